@@ -1,0 +1,100 @@
+"""Many runs at once, in parallel over the cores.
+
+Each element is a run of ``turns`` linked turns: the first starts at
+(β_ini, v_ini); each next one at ``β = π − β_fin + Δβ`` with ``v = v_fin cos Δβ``
+(eqs. str1, str2; Δβ = 0 is the ideal transition).  Only the state at the
+end is kept, so nothing is stored per step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from carving.core.events import COMPLETED
+from carving.core.jit import jit, jit_parallel
+from carving.core.system import N_STATE, S_U
+from carving.core.turn import integrate_turn
+
+
+@jit
+def run_one(
+    p: np.ndarray,
+    beta_ini: float,
+    u_ini: float,
+    beta_fin: float,
+    steering: float,
+    turns: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+) -> tuple[float, int, float, int]:
+    """One run; returns ``(u_end, status, beta_end, turns_completed)``."""
+    y = np.zeros(N_STATE)
+    y[S_U] = u_ini
+    beta = beta_ini
+    status = COMPLETED
+    done = 0
+    restart = math.pi - beta_fin + steering
+    factor = math.cos(steering) ** 2
+    for i in range(turns):
+        if i > 0:
+            beta = restart
+            y[S_U] *= factor
+            y[1] = 0.0
+            y[2] = 0.0
+            y[3] = 0.0
+        status, beta, yend, _n, _a, _b, _c, _ci, _nr, _nj = integrate_turn(
+            p, beta, y, beta_fin, rtol, atol, h_max, max_steps, False
+        )
+        y[:] = yend
+        if status != COMPLETED:
+            break
+        done += 1
+    return y[S_U], status, beta, done
+
+
+@jit_parallel
+def run_many(
+    params: np.ndarray,
+    beta_ini: np.ndarray,
+    u_ini: np.ndarray,
+    beta_fin: np.ndarray,
+    steering: np.ndarray,
+    turns: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Run every row of ``params`` with its own initial state, in parallel.
+
+    Returns arrays of the squared end speed, the termination code, the
+    traverse angle where the run ended [rad] and the number of completed turns.
+    """
+    m = params.shape[0]
+    u_end = np.empty(m)
+    status = np.empty(m, dtype=np.int64)
+    beta_end = np.empty(m)
+    done = np.empty(m, dtype=np.int64)
+    for i in numba.prange(m):
+        ue, st, be, dn = run_one(
+            params[i],
+            beta_ini[i],
+            u_ini[i],
+            beta_fin[i],
+            steering[i],
+            turns,
+            rtol,
+            atol,
+            h_max,
+            max_steps,
+        )
+        u_end[i] = ue
+        status[i] = st
+        beta_end[i] = be
+        done[i] = dn
+    return u_end, status, beta_end, done

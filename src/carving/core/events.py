@@ -1,0 +1,86 @@
+"""Terminal events of a turn as margins that must stay non-negative.
+
+Each margin is a smooth function of (β, u) that is positive while the turn can
+go on and changes sign where it must end.  The integrator locates a sign change
+by root-finding on the dense output of the step in which it happens.
+
+The codes below are the compiled core's termination codes; the model layer maps
+them to the :class:`carving.model.reasons.Termination` enumeration.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from carving.core.closure import radius, upper_margin
+from carving.core.jit import jit
+from carving.core.system import (
+    P_COS_ALPHA,
+    P_ETA,
+    P_G_MAX,
+    P_OFFSET,
+    P_PHYSICAL,
+    P_R_MIN,
+    P_SHEAR,
+    P_TAN_ALPHA,
+    P_TAN_PHI_MAX,
+    P_U_STOP,
+)
+
+# Termination codes.  The margins use the same numbers as indices (minus one).
+COMPLETED = 0
+LOWER_SPEED_LIMIT = 1
+NO_BALANCE = 2
+STOPPED = 3
+INCLINATION_LIMIT = 4
+G_FORCE_LIMIT = 5
+SKI_BENDING_LIMIT = 6
+SNOW_SHEAR_LIMIT = 7
+STEP_LIMIT = 8  #: the solver gave up: too many steps
+STEP_UNDERFLOW = 9  #: the solver gave up: the step size fell below resolution
+
+N_MARGINS = 7  #: margins 0..6 end a turn with code margin + 1
+
+
+@jit
+def margins(beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
+    """Evaluate every margin at (β, u) into ``out`` (length :data:`N_MARGINS`).
+
+    Disabled limits give the constant 1.0.  The margins, in code order:
+
+    1. lower speed limit ``a' + b'`` (physical policy only; eq. s3);
+    2. balance ``1 − a'² + min(b', 0)²`` (upper speed limit; eqs. cc1d, b-dissapear);
+    3. stop ``v² − v_stop²``;
+    4. inclination ``tan Φ_max · R − |R tan Φ|``;
+    5. g-force ``g_max · R − cos α · R/cos Φ`` (g = cos α / cos Φ, eq. g-force);
+    6. ski bending ``R − R_min``;
+    7. snow shear ``C R sqrt(1 − R²) − (R tan Φ)²`` (tan²Φ ≤ C tan Ψ, eq. Phi-cond
+       generalised to an angulated skier; see :mod:`carving.analysis.limits`).
+
+    Each is multiplied by R where needed so that it stays finite as R → 0.
+    """
+    ta = p[P_TAN_ALPHA]
+    b = -math.cos(beta) * ta
+    eta = p[P_ETA]
+    ap = eta * u
+    bp = eta * b + p[P_OFFSET]
+    R = radius(ap, bp)
+    rtphi = u + b * R
+    out[0] = ap + bp if p[P_PHYSICAL] != 0.0 else 1.0
+    out[1] = upper_margin(ap, bp)
+    out[2] = u - p[P_U_STOP]
+    tmax = p[P_TAN_PHI_MAX]
+    out[3] = tmax * R - abs(rtphi) if tmax < math.inf else 1.0
+    gmax = p[P_G_MAX]
+    out[4] = (
+        gmax * R - p[P_COS_ALPHA] * math.sqrt(R * R + rtphi * rtphi) if gmax < math.inf else 1.0
+    )
+    rmin = p[P_R_MIN]
+    out[5] = R - rmin if rmin > 0.0 else 1.0
+    c = p[P_SHEAR]
+    if c < math.inf:
+        out[6] = c * R * math.sqrt(max(1.0 - R * R, 0.0)) - rtphi * rtphi
+    else:
+        out[6] = 1.0

@@ -1,0 +1,190 @@
+"""The dimensionless system of a carving turn, with the traverse angle β as clock.
+
+State (units: speed ``V_sc``, length ``R_sc``, time ``T_sc``)::
+
+    y[0] = u = v²   squared speed
+    y[1] = x        across the slope
+    y[2] = y        down the fall line
+    y[3] = t        time
+
+Equations (paper, eqs. DVDB, DXDB, DYDB, dbdt), written for ``u = v²`` so that
+the speed equation stays smooth down to ``v = 0``::
+
+    du/dβ = 2 [ R sin β tan α − μ R/cos Φ − K u R ]
+    dx/dβ = ∓ R cos β        (upper sign: right turns)
+    dy/dβ =   R sin β
+    dt/dβ =   R / v
+
+with ``R/cos Φ = sqrt(R² + (u + bR)²)`` (eq. f-normal: the normal force is
+``m g cos α / cos Φ``), finite even as ``R → 0``.  With ``μ = K = 0`` the
+quantity ``u/2 − y tan α`` is a linear invariant, which every Runge–Kutta
+method conserves to rounding.
+
+Optional quadrature components ``y[4:]`` integrate the turn averages of the
+summary (see the ``Q_*`` indices); they take no part in step-size control, so
+that a run's trajectory does not depend on whether summaries are requested.
+
+Parameters are passed to compiled code as one float64 vector; the ``P_*``
+constants index it.  :func:`pack_parameters` builds it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from carving.core.closure import radius
+from carving.core.jit import jit
+
+ArrayLike = float | np.ndarray
+
+# --- parameter vector layout -----------------------------------------------------------------
+P_TAN_ALPHA = 0  #: tan α
+P_COS_ALPHA = 1  #: cos α
+P_MU = 2  #: μ, coefficient of dynamic friction
+P_K = 3  #: K = R_sc / L_g, dynamic sidecut parameter
+P_ETA = 4  #: η, angulation ratio (1: stacked)
+P_OFFSET = 5  #: A, angulation offset (0: stacked)
+P_SIGN = 6  #: +1 for a right turn, −1 for a left turn (sign of −dx/dβ / (R cos β))
+P_PHYSICAL = 7  #: 1 for the physical root policy (lower limit ends a turn), 0 for squared
+P_TAN_PHI_MAX = 8  #: limit on |tan Φ| (inf: none)
+P_G_MAX = 9  #: limit on the g-force (inf: none)
+P_R_MIN = 10  #: limit on the turn radius from below, R ≥ R_min [R_sc] (0: none)
+P_SHEAR = 11  #: snow-shear constant C of tan²Φ ≤ C tan Ψ (inf: none)
+P_U_STOP = 12  #: squared speed below which the skier counts as stopped
+N_PARAMETERS = 13
+
+# --- state layout ------------------------------------------------------------------------------
+S_U = 0
+S_X = 1
+S_Y = 2
+S_T = 3
+N_STATE = 4  #: components under step-size control
+
+# Quadratures (integrals over β of the turn, from the start of the turn).
+Q_V = 4  #: ∫ v dβ
+Q_XI = 5  #: ∫ 1/R dβ
+Q_G = 6  #: ∫ g dβ
+Q_FRICTION = 7  #: ∫ μ/cos Φ dβ
+Q_DRAG = 8  #: ∫ K v² dβ
+Q_PATH = 9  #: ∫ R dβ, the path length
+Q_INV_V = 10  #: ∫ 1/v dβ = ∫ (1/R) dt
+Q_G_TIME = 11  #: ∫ g R/v dβ = ∫ g dt
+Q_GEOMETRIC_TIME = 12  #: ∫ sin β tan α dt
+Q_FRICTION_TIME = 13  #: ∫ μ/cos Φ dt
+Q_DRAG_TIME = 14  #: ∫ K v² dt
+N_FULL = 15  #: state plus quadratures
+
+#: Speed [V_sc] below which a turn ends as "stopped" (about 1 mm/s for slalom skis).
+STOP_SPEED = 1.0e-4
+
+
+def pack_parameters(
+    tan_alpha: ArrayLike,
+    mu: ArrayLike,
+    K: ArrayLike,
+    eta: ArrayLike = 1.0,
+    offset: ArrayLike = 0.0,
+    right_turn: bool = True,
+    physical: bool = True,
+    tan_phi_max: ArrayLike = math.inf,
+    g_max: ArrayLike = math.inf,
+    R_min: ArrayLike = 0.0,
+    shear: ArrayLike = math.inf,
+) -> np.ndarray:
+    """Build the parameter vector the compiled core reads (no validation here).
+
+    Scalars give one vector of length :data:`N_PARAMETERS`; arrays broadcast
+    together and give one row per element, shape ``(..., N_PARAMETERS)``.
+
+    Parameters
+    ----------
+    tan_alpha : float or ndarray
+        tan α of the slope angle α [-].
+    mu : float or ndarray
+        Coefficient of dynamic friction μ [-].
+    K : float or ndarray
+        Dynamic sidecut parameter K = R_sc/L_g [-].
+    eta, offset : float or ndarray
+        Balance law tan Ψ = η tan Φ + A [-].
+    right_turn : bool
+        Direction of the turn (sign of dx/dβ).
+    physical : bool
+        Root policy: True ends a turn at the lower speed limit.
+    tan_phi_max, g_max, R_min, shear : float or ndarray
+        Optional limits: |tan Φ| ≤ tan_phi_max, g-force ≤ g_max, R ≥ R_min [R_sc],
+        tan²Φ ≤ shear · tan Ψ.  ``inf`` (or 0 for ``R_min``) disables a limit.
+    """
+    cols = np.broadcast_arrays(
+        *(
+            np.asarray(c, dtype=float)
+            for c in (tan_alpha, mu, K, eta, offset, tan_phi_max, g_max, R_min, shear)
+        )
+    )
+    ta, mu_, K_, eta_, off, tmax, gmax, rmin, c = cols
+    p = np.empty((*ta.shape, N_PARAMETERS))
+    p[..., P_TAN_ALPHA] = ta
+    p[..., P_COS_ALPHA] = 1.0 / np.sqrt(1.0 + ta * ta)
+    p[..., P_MU] = mu_
+    p[..., P_K] = K_
+    p[..., P_ETA] = eta_
+    p[..., P_OFFSET] = off
+    p[..., P_SIGN] = 1.0 if right_turn else -1.0
+    p[..., P_PHYSICAL] = 1.0 if physical else 0.0
+    p[..., P_TAN_PHI_MAX] = tmax
+    p[..., P_G_MAX] = gmax
+    p[..., P_R_MIN] = rmin
+    p[..., P_SHEAR] = c
+    p[..., P_U_STOP] = STOP_SPEED * STOP_SPEED
+    return p
+
+
+@jit
+def closure_at(beta: float, u: float, p: np.ndarray) -> tuple[float, float, float, float]:
+    """``(R, b, R tan Φ, R / cos Φ)`` at traverse angle β and squared speed u."""
+    ta = p[P_TAN_ALPHA]
+    b = -math.cos(beta) * ta
+    eta = p[P_ETA]
+    R = radius(eta * u, eta * b + p[P_OFFSET])
+    rtphi = u + b * R
+    return R, b, rtphi, math.sqrt(R * R + rtphi * rtphi)
+
+
+@jit
+def rhs(beta: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
+    """Write dy/dβ of the system (and of the quadratures, if ``y`` has them) into ``dy``."""
+    u = y[S_U]
+    ta = p[P_TAN_ALPHA]
+    cb = math.cos(beta)
+    sb = math.sin(beta)
+    b = -cb * ta
+    eta = p[P_ETA]
+    R = radius(eta * u, eta * b + p[P_OFFSET])
+    rtphi = u + b * R  # R tan Φ
+    r_over_cos = math.sqrt(R * R + rtphi * rtphi)  # R / cos Φ
+    mu = p[P_MU]
+    K = p[P_K]
+    dy[S_U] = 2.0 * (R * sb * ta - mu * r_over_cos - K * u * R)
+    dy[S_X] = -p[P_SIGN] * R * cb
+    dy[S_Y] = R * sb
+    # Past the stop the speed is clamped so that a step straddling it stays finite.
+    v = math.sqrt(max(u, 0.25 * p[P_U_STOP]))
+    dy[S_T] = R / v
+    if y.shape[0] > N_STATE:
+        # R can reach zero at the upper speed limit; the guard keeps stage values finite
+        # (the quadratures take no part in step control).
+        Rg = max(R, 1e-300)
+        xi = 1.0 / Rg
+        g = p[P_COS_ALPHA] * r_over_cos * xi
+        dy[Q_V] = v
+        dy[Q_XI] = xi
+        dy[Q_G] = g
+        dy[Q_FRICTION] = mu * r_over_cos * xi
+        dy[Q_DRAG] = K * u
+        dy[Q_PATH] = R
+        dy[Q_INV_V] = 1.0 / v
+        dy[Q_G_TIME] = p[P_COS_ALPHA] * r_over_cos / v
+        dy[Q_GEOMETRIC_TIME] = sb * ta * R / v
+        dy[Q_FRICTION_TIME] = mu * r_over_cos / v
+        dy[Q_DRAG_TIME] = K * u * R / v

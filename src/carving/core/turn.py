@@ -1,0 +1,348 @@
+"""Integration of one carving turn, with event location on the dense output.
+
+:func:`integrate_turn` advances the system of :mod:`carving.core.system` in the
+traverse angle β from the start of a turn to its end with the Dormand–Prince
+pair of :mod:`carving.core.dopri5` and adaptive steps.  After every accepted
+step it evaluates the margins of :mod:`carving.core.events`; where one has
+changed sign it finds the crossing with Brent's method on the step's
+continuous extension and ends the turn there.  The turn end β_fin itself is not
+searched for: the last step is cut to land on it exactly.
+
+With the squared root policy it also measures, by the same root-finding, the
+β-length of the turn during which the skier is counter-inclined (lower margin
+``a' + b' < 0``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from carving.core.dopri5 import (
+    ERROR_ORDER,
+    dense_coefficients,
+    dense_component,
+    dense_state,
+    error_norm,
+    initial_step,
+    step,
+)
+from carving.core.events import (
+    COMPLETED,
+    N_MARGINS,
+    STEP_LIMIT,
+    STEP_UNDERFLOW,
+    margins,
+)
+from carving.core.jit import jit
+from carving.core.system import P_ETA, P_OFFSET, P_PHYSICAL, P_TAN_ALPHA, S_U, rhs
+
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+ROOT_XTOL = 1e-14  #: tolerance in θ (fraction of a step) of event location
+
+
+@jit
+def _raw_lower_margin(beta: float, u: float, p: np.ndarray) -> float:
+    """``a' + b'`` regardless of the root policy (for counter-inclination)."""
+    eta = p[P_ETA]
+    return eta * (u - math.cos(beta) * p[P_TAN_ALPHA]) + p[P_OFFSET]
+
+
+@jit
+def _event_value(j: int, beta: float, u: float, p: np.ndarray, scratch: np.ndarray) -> float:
+    """Margin j at (β, u); j = −1 is the raw lower margin."""
+    if j < 0:
+        return _raw_lower_margin(beta, u, p)
+    margins(beta, u, p, scratch)
+    return scratch[j]
+
+
+@jit
+def _locate(
+    j: int,
+    beta: float,
+    h: float,
+    rc: np.ndarray,
+    p: np.ndarray,
+    ta: float,
+    tb: float,
+    fa: float,
+    fb: float,
+    scratch: np.ndarray,
+) -> float:
+    """Root θ ∈ [ta, tb] of margin j along the continuous extension (Brent's method).
+
+    ``fa`` and ``fb`` are the margin at ``ta`` and ``tb`` and have opposite
+    signs, ``fa ≥ 0``.  Returns the end of the final bracket on the side where
+    the margin is still non-negative, so the state returned is feasible.
+    """
+    a, b, c = ta, tb, ta
+    f_a, f_b, f_c = fa, fb, fa
+    d = b - a
+    e = d
+    for _ in range(200):
+        if (f_b > 0.0 and f_c > 0.0) or (f_b < 0.0 and f_c < 0.0):
+            c, f_c = a, f_a
+            d = b - a
+            e = d
+        if abs(f_c) < abs(f_b):
+            a, b, c = b, c, b
+            f_a, f_b, f_c = f_b, f_c, f_b
+        tol = 2.0 * 2.2e-16 * abs(b) + 0.5 * ROOT_XTOL
+        m = 0.5 * (c - b)
+        if abs(m) <= tol or f_b == 0.0:
+            break
+        if abs(e) >= tol and abs(f_a) > abs(f_b):
+            s = f_b / f_a
+            if a == c:
+                pp = 2.0 * m * s
+                q = 1.0 - s
+            else:
+                q = f_a / f_c
+                r = f_b / f_c
+                pp = s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0))
+                q = (q - 1.0) * (r - 1.0) * (s - 1.0)
+            if pp > 0.0:
+                q = -q
+            else:
+                pp = -pp
+            if 2.0 * pp < min(3.0 * m * q - abs(tol * q), abs(e * q)):
+                e = d
+                d = pp / q
+            else:
+                d = m
+                e = d
+        else:
+            d = m
+            e = d
+        a, f_a = b, f_b
+        if abs(d) > tol:
+            b += d
+        else:
+            b += tol if m > 0.0 else -tol
+        b = min(max(b, ta), tb)
+        f_b = _event_value(j, beta + b * h, dense_component(rc, S_U, b), p, scratch)
+    # Return the bracket end on the feasible side.
+    if f_b >= 0.0:
+        return b
+    return c
+
+
+@jit
+def _lower_crossing(
+    beta: float, h: float, rc: np.ndarray, p: np.ndarray, tb: float, rising: bool
+) -> float:
+    """θ ∈ [0, tb] where the raw lower margin changes sign inside a step (bisection).
+
+    Used only to measure the counter-inclined part of a turn, never to end one.
+    """
+    lo, hi = 0.0, tb
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        negative = _raw_lower_margin(beta + mid * h, dense_component(rc, S_U, mid), p) < 0.0
+        if negative == rising:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= ROOT_XTOL:
+            break
+    return 0.5 * (lo + hi)
+
+
+@jit
+def integrate_turn(
+    p: np.ndarray,
+    beta0: float,
+    y0: np.ndarray,
+    beta_end: float,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    store: bool,
+) -> tuple[int, float, np.ndarray, int, np.ndarray, np.ndarray, np.ndarray, float, int, int]:
+    """Integrate one turn from β₀ to ``beta_end`` or to the first event.
+
+    Parameters
+    ----------
+    p : ndarray
+        Parameter vector (:func:`carving.core.system.pack_parameters`).
+    beta0 : float
+        Traverse angle at the start of the turn [rad].
+    y0 : ndarray
+        State at the start: 4 components (u, x, y, t), or 15 with quadratures
+        (which should start at zero).
+    beta_end : float
+        Traverse angle at which the turn is complete, β_fin [rad], > β₀.
+    rtol, atol : float
+        Relative and absolute tolerances of the local error.
+    h_max : float
+        Largest step [rad]; bounds how much an event can hide inside one step.
+    max_steps : int
+        Largest number of accepted steps.
+    store : bool
+        Keep the nodes and continuous extensions of all steps (for sampling).
+
+    Returns
+    -------
+    status : int
+        A termination code of :mod:`carving.core.events`.
+    beta : float
+        Traverse angle where the turn ended [rad].
+    y : ndarray
+        State there.
+    n_steps : int
+        Accepted steps.
+    nodes_beta, nodes_y, dense : ndarray
+        With ``store``: β and state at the ``n_steps + 1`` step ends, and the
+        (n_steps, 5, n) continuous-extension coefficients; empty otherwise.
+    counter_inclined : float
+        β-length of the turn with ``a' + b' < 0`` [rad].
+    n_rhs, n_rejected : int
+        Right-hand-side evaluations and rejected steps.
+    """
+    n = y0.shape[0]
+    y = y0.copy()
+    k = np.empty((7, n))
+    ytmp = np.empty(n)
+    ynew = np.empty(n)
+    rc = np.empty((5, n))
+    m_end = np.empty(N_MARGINS)
+    scratch = np.empty(N_MARGINS)
+
+    cap = 64 if store else 0
+    nodes_beta = np.empty(cap + 1)
+    nodes_y = np.empty((cap + 1, n))
+    dense = np.empty((cap, 5, n))
+    if store:
+        nodes_beta[0] = beta0
+        nodes_y[0, :] = y
+
+    n_steps = 0
+    n_rhs = 0
+    n_rejected = 0
+    counter = 0.0
+    beta = beta0
+
+    # An event that holds already at the start ends the turn before it begins.
+    margins(beta, y[S_U], p, m_end)
+    for j in range(N_MARGINS):
+        if m_end[j] < 0.0:
+            return (j + 1, beta, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0)
+    low0 = _raw_lower_margin(beta, y[S_U], p)
+    track_counter = p[P_PHYSICAL] == 0.0
+
+    rhs(beta, y, p, k[0])
+    n_rhs += 1
+    h = initial_step(beta, y, k[0], 1.0, p, rtol, atol, ytmp, k[1])
+    n_rhs += 1
+    h = min(h, h_max)
+    previous_rejected = False
+    status = COMPLETED
+
+    while True:
+        if n_steps >= max_steps:
+            status = STEP_LIMIT
+            break
+        remaining = beta_end - beta
+        last = h >= remaining * (1.0 - 1e-12)
+        if last:
+            h = remaining
+        step(beta, y, h, p, k, ytmp, ynew)
+        n_rhs += 6
+        err = error_norm(y, ynew, k, h, rtol, atol)
+        if not err <= 1.0:  # also catches NaN
+            factor = MIN_FACTOR
+            if err < math.inf:
+                factor = max(MIN_FACTOR, SAFETY * err ** (-1.0 / (ERROR_ORDER + 1)))
+            h *= factor
+            n_rejected += 1
+            previous_rejected = True
+            if h < 1e-13 * max(1.0, abs(beta)):
+                status = STEP_UNDERFLOW
+                break
+            continue
+
+        # Accepted step: locate the earliest event inside it.
+        beta_new = beta_end if last else beta + h
+        dense_coefficients(y, ynew, k, h, rc)
+        margins(beta_new, ynew[S_U], p, m_end)
+        theta_event = 2.0
+        code = COMPLETED
+        for j in range(N_MARGINS):
+            if m_end[j] < 0.0:
+                f0 = _event_value(j, beta, y[S_U], p, scratch)
+                th = _locate(j, beta, h, rc, p, 0.0, 1.0, f0, m_end[j], scratch)
+                if th < theta_event:
+                    theta_event = th
+                    code = j + 1
+        theta_stop = min(theta_event, 1.0)
+
+        if track_counter:
+            low1 = _raw_lower_margin(beta + theta_stop * h, dense_component(rc, S_U, theta_stop), p)
+            if low0 < 0.0 and low1 < 0.0:
+                counter += theta_stop * h
+            elif (low0 < 0.0) != (low1 < 0.0):
+                th = _lower_crossing(beta, h, rc, p, theta_stop, low0 < 0.0)
+                counter += th * h if low0 < 0.0 else (theta_stop - th) * h
+            low0 = low1
+
+        if code != COMPLETED:
+            dense_state(rc, theta_event, ynew)
+            beta_new = beta + theta_event * h
+            status = code
+        if store:
+            if n_steps + 1 > cap:
+                cap2 = 2 * cap
+                nb = np.empty(cap2 + 1)
+                ny = np.empty((cap2 + 1, n))
+                nd = np.empty((cap2, 5, n))
+                nb[: n_steps + 1] = nodes_beta[: n_steps + 1]
+                ny[: n_steps + 1, :] = nodes_y[: n_steps + 1, :]
+                nd[:n_steps] = dense[:n_steps]
+                nodes_beta, nodes_y, dense = nb, ny, nd
+                cap = cap2
+            dense[n_steps] = rc
+            nodes_beta[n_steps + 1] = beta_new
+            nodes_y[n_steps + 1, :] = ynew
+        n_steps += 1
+        y[:] = ynew
+        beta = beta_new
+        if code != COMPLETED or last:
+            break
+        k[0, :] = k[6, :]
+        factor = SAFETY * err ** (-1.0 / (ERROR_ORDER + 1)) if err > 0.0 else MAX_FACTOR
+        factor = min(MAX_FACTOR, max(MIN_FACTOR, factor))
+        if previous_rejected:
+            factor = min(factor, 1.0)
+        previous_rejected = False
+        h = min(h * factor, h_max)
+
+    if store:
+        return (
+            status,
+            beta,
+            y,
+            n_steps,
+            nodes_beta[: n_steps + 1],
+            nodes_y[: n_steps + 1],
+            dense[:n_steps],
+            counter,
+            n_rhs,
+            n_rejected,
+        )
+    return (
+        status,
+        beta,
+        y,
+        n_steps,
+        nodes_beta[:0],
+        nodes_y[:0],
+        dense[:0],
+        counter,
+        n_rhs,
+        n_rejected,
+    )

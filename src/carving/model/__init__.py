@@ -1,0 +1,1 @@
+"""The model API: parameters, scales, presets, runs and their results."""

@@ -1,0 +1,274 @@
+"""Many runs at once: arrays in, arrays out, computed in parallel compiled code."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from carving.core.batch import run_many
+from carving.core.system import pack_parameters
+from carving.model.balance import RootPolicy
+from carving.model.errors import ParameterError, as_real
+from carving.model.reasons import Termination
+from carving.model.setup import MAX_TURNS, SolverOptions
+
+ArrayLike = float | int | np.ndarray | list[float] | tuple[float, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """End states of many runs (arrays of the broadcast shape of the inputs).
+
+    Attributes
+    ----------
+    end_speed : ndarray
+        Speed where each run ended [V_sc].
+    end_traverse_deg : ndarray
+        Traverse angle where each run ended [deg].
+    turns_completed : ndarray of int
+        Turns that reached β_fin.
+    codes : ndarray of int
+        Termination codes of the compiled core (see :class:`Termination`).
+    """
+
+    end_speed: np.ndarray
+    end_traverse_deg: np.ndarray
+    turns_completed: np.ndarray
+    codes: np.ndarray
+
+    @property
+    def reason(self) -> np.ndarray:
+        """Termination names (``"completed"``, ``"no_balance"``, ...) as a string array."""
+        names = np.array([t.value for t in sorted(Termination, key=lambda t: t.code)])
+        return names[self.codes]
+
+    @property
+    def completed(self) -> np.ndarray:
+        """True where every turn of the run completed."""
+        return self.codes == Termination.COMPLETED.code
+
+    def reasons(self) -> list[Termination]:
+        """The termination of each run, flattened, as enumeration members."""
+        return [Termination.from_code(int(c)) for c in self.codes.ravel()]
+
+
+def _check_array(
+    name: str,
+    x: np.ndarray,
+    low: float | None,
+    high: float | None,
+    low_open: bool,
+    high_open: bool,
+    unit: str,
+) -> None:
+    bad = ~np.isfinite(x)
+    if low is not None:
+        bad |= (x <= low) if low_open else (x < low)
+    if high is not None:
+        bad |= (x >= high) if high_open else (x > high)
+    if bad.any():
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        where = f"[{', '.join(map(str, idx))}]" if x.ndim else ""
+        lo = "" if low is None else ("(" if low_open else "[") + f"{low:g}"
+        hi = "" if high is None else f"{high:g}" + (")" if high_open else "]")
+        if low is not None and high is not None:
+            rng = f"in {lo}, {hi}"
+        elif low is not None:
+            rng = ("> " if low_open else ">= ") + f"{low:g}"
+        else:
+            rng = ("< " if high_open else "<= ") + f"{high:g}"
+        u = f" [{unit}]" if unit else ""
+        raise ParameterError(f"{name}{where}", f"must be finite and {rng}{u}, got {x[idx]:.6g}")
+
+
+def _as_array(name: str, value: ArrayLike) -> np.ndarray:
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            name, f"must be a number or an array of numbers, got {value!r}"
+        ) from None
+
+
+def simulate_turns(
+    initial_speed: ArrayLike,
+    *,
+    slope_deg: ArrayLike = 15.0,
+    friction: ArrayLike = 0.04,
+    sidecut_parameter: ArrayLike = 0.0325,
+    initial_traverse_deg: ArrayLike = 54.0,
+    turn_end_deg: ArrayLike = 162.0,
+    turns: int = 1,
+    steering_deg: ArrayLike = 0.0,
+    eta: ArrayLike = 1.0,
+    angulation_offset: ArrayLike = 0.0,
+    root_policy: str | RootPolicy = RootPolicy.PHYSICAL,
+    max_inclination_deg: ArrayLike | None = None,
+    max_g_force: ArrayLike | None = None,
+    min_radius: ArrayLike | None = None,
+    snow_shear: ArrayLike | None = None,
+    solver: SolverOptions | None = None,
+) -> BatchResult:
+    """Simulate many runs, one per element of the broadcast inputs, in parallel.
+
+    Every numeric argument may be a scalar or an array; they broadcast together
+    (numpy rules) and each element is one run of ``turns`` linked turns from
+    (β_ini, v_ini), with the transition of eqs. str1/str2 between turns.  Only
+    the end state is returned; use :func:`carving.simulate_run` for samples.
+
+    Parameters
+    ----------
+    initial_speed : array_like
+        v_ini [V_sc], > 0.
+    slope_deg : array_like
+        α [deg], in (0, 90).
+    friction : array_like
+        μ [-], ≥ 0.
+    sidecut_parameter : array_like
+        K [-], ≥ 0.
+    initial_traverse_deg : array_like
+        β_ini [deg], in (0, 180).
+    turn_end_deg : array_like
+        β_fin [deg], in (β_ini, 180) (with ``turns = 1``: up to β_ini + 360).
+    turns : int
+        Turns per run, in [1, 10000].
+    steering_deg : array_like
+        Steering angle Δβ of the transitions [deg], in [0, 90), with
+        180 − β_fin + Δβ < β_fin.
+    eta, angulation_offset : array_like
+        Balance law tan Ψ = η tan Φ + A: η ≥ 1, A ≥ 0.
+    root_policy : {"physical", "squared"}
+        See :class:`RootPolicy`.  Under ``"physical"`` an initial state below
+        the lower speed limit ends at once with reason ``lower_speed_limit``
+        (no exception: the other elements still run).
+    max_inclination_deg, max_g_force, min_radius, snow_shear : array_like, optional
+        Limits as in :class:`carving.Limits`.
+    solver : SolverOptions, optional
+        Tolerances (sampling options are ignored).
+
+    Returns
+    -------
+    BatchResult
+        End speeds, end traverse angles, completed turns and reasons.
+
+    Examples
+    --------
+    >>> import numpy as np, carving
+    >>> out = carving.simulate_turns(np.linspace(0.5, 0.9, 5), slope_deg=15)
+    >>> out.reason.tolist()
+    ['completed', 'completed', 'completed', 'completed', 'completed']
+    """
+    solver = solver or SolverOptions()
+    t = as_real("turns", turns)
+    if t != int(t) or not 1 <= t <= MAX_TURNS:
+        raise ParameterError("turns", f"must be a whole number in [1, {MAX_TURNS}], got {turns}")
+    n_turns = int(t)
+    policy = RootPolicy.parse(root_policy)
+
+    raw = {
+        "initial_speed": initial_speed,
+        "slope_deg": slope_deg,
+        "friction": friction,
+        "sidecut_parameter": sidecut_parameter,
+        "initial_traverse_deg": initial_traverse_deg,
+        "turn_end_deg": turn_end_deg,
+        "steering_deg": steering_deg,
+        "eta": eta,
+        "angulation_offset": angulation_offset,
+        "max_inclination_deg": math.inf if max_inclination_deg is None else max_inclination_deg,
+        "max_g_force": math.inf if max_g_force is None else max_g_force,
+        "min_radius": 0.0 if min_radius is None else min_radius,
+        "snow_shear": math.inf if snow_shear is None else snow_shear,
+    }
+    arrays = {k: _as_array(k, v) for k, v in raw.items()}
+    try:
+        b = np.broadcast_arrays(*arrays.values())
+    except ValueError:
+        shapes = ", ".join(f"{k}{tuple(v.shape)}" for k, v in arrays.items() if v.ndim)
+        raise ParameterError("arrays", f"must broadcast to one shape, got {shapes}") from None
+    a = dict(zip(arrays, b, strict=True))
+    shape = b[0].shape
+
+    _check_array("initial_speed", a["initial_speed"], 0.0, None, True, False, "V_sc")
+    _check_array("slope_deg", a["slope_deg"], 0.0, 90.0, True, True, "deg")
+    _check_array("friction", a["friction"], 0.0, None, False, False, "")
+    _check_array("sidecut_parameter", a["sidecut_parameter"], 0.0, None, False, False, "")
+    _check_array("initial_traverse_deg", a["initial_traverse_deg"], 0.0, 180.0, True, True, "deg")
+    _check_array("steering_deg", a["steering_deg"], 0.0, 90.0, False, True, "deg")
+    _check_array("eta", a["eta"], 1.0, None, False, False, "")
+    _check_array("angulation_offset", a["angulation_offset"], 0.0, None, False, False, "")
+    for name, lo, hi, lo_open, hi_open, unit, off in (
+        ("max_inclination_deg", 0.0, 90.0, True, True, "deg", math.inf),
+        ("max_g_force", 0.0, None, True, False, "g", math.inf),
+        ("min_radius", 0.0, 1.0, True, True, "R_sc", 0.0),
+        ("snow_shear", 0.0, None, True, False, "", math.inf),
+    ):
+        x = a[name]
+        on = x != off
+        if on.any():
+            _check_array(
+                name, np.where(on, x, 0.5 if hi == 1.0 else 1.0), lo, hi, lo_open, hi_open, unit
+            )
+    b0 = a["initial_traverse_deg"]
+    b1 = a["turn_end_deg"]
+    top = b0 + 360.0 if n_turns == 1 else np.full(shape, 180.0)
+    bad = ~np.isfinite(b1) | (b1 <= b0) | ((b1 > top) if n_turns == 1 else (b1 >= top))
+    if bad.any():
+        i = tuple(int(j) for j in np.argwhere(bad)[0])
+        where = f"[{', '.join(map(str, i))}]" if b1.ndim else ""
+        limit = "initial_traverse_deg + 360" if n_turns == 1 else "180"
+        raise ParameterError(
+            f"turn_end_deg{where}",
+            f"must be in (initial_traverse_deg, {limit}{']' if n_turns == 1 else ')'} [deg] "
+            f"for {'a single turn' if n_turns == 1 else 'linked turns'}, "
+            f"got {b1[i]:.6g} with initial_traverse_deg = {b0[i]:.6g}",
+        )
+    if n_turns > 1:
+        restart = 180.0 - b1 + a["steering_deg"]
+        bad = restart >= b1
+        if bad.any():
+            i = tuple(int(j) for j in np.argwhere(bad)[0])
+            where = f"[{', '.join(map(str, i))}]" if b1.ndim else ""
+            raise ParameterError(
+                f"steering_deg{where}",
+                f"must be < 2 turn_end_deg - 180 = {2 * b1[i] - 180:.6g} [deg], "
+                f"got {a['steering_deg'][i]:.6g}",
+            )
+
+    m = int(np.prod(shape)) if shape else 1
+    flat = {k: np.ascontiguousarray(v, dtype=float).reshape(m) for k, v in a.items()}
+    inc = flat["max_inclination_deg"]
+    finite = np.isfinite(inc)
+    P = pack_parameters(
+        np.tan(np.radians(flat["slope_deg"])),
+        flat["friction"],
+        flat["sidecut_parameter"],
+        flat["eta"],
+        flat["angulation_offset"],
+        True,
+        policy is RootPolicy.PHYSICAL,
+        np.where(finite, np.tan(np.radians(np.where(finite, inc, 0.0))), np.inf),
+        flat["max_g_force"],
+        flat["min_radius"],
+        flat["snow_shear"],
+    ).reshape(m, -1)
+    u_end, codes, beta_end, done = run_many(
+        P,
+        np.radians(flat["initial_traverse_deg"]),
+        flat["initial_speed"] ** 2,
+        np.radians(flat["turn_end_deg"]),
+        np.radians(flat["steering_deg"]),
+        n_turns,
+        solver.rtol,
+        solver.atol,
+        solver.max_step,
+        solver.max_steps,
+    )
+    return BatchResult(
+        end_speed=np.sqrt(np.maximum(u_end, 0.0)).reshape(shape),
+        end_traverse_deg=np.degrees(beta_end).reshape(shape),
+        turns_completed=done.reshape(shape),
+        codes=codes.reshape(shape),
+    )

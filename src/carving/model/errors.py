@@ -1,0 +1,92 @@
+"""Errors raised for bad input: ``ValueError`` subclasses with one-line messages."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+
+class ParameterError(ValueError):
+    """A parameter is outside its valid range.
+
+    Attributes
+    ----------
+    parameter : str
+        The name of the parameter in the Python API (the command line
+        substitutes its option name).
+    requirement : str
+        What is wrong and what is valid, e.g. ``"must be in (0, 90) [deg], got 95"``.
+    """
+
+    def __init__(self, parameter: str, requirement: str) -> None:
+        self.parameter = parameter
+        self.requirement = requirement
+        super().__init__(f"{parameter} {requirement}")
+
+
+class InitialStateError(ParameterError):
+    """The initial state of a run admits no carving balance under the chosen policy."""
+
+
+def _fmt(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return repr(value) if isinstance(value, str) else str(value)
+
+
+def as_real(name: str, value: object) -> float:
+    """``value`` as a finite float, or a ParameterError naming ``name``."""
+    if isinstance(value, bool):
+        raise ParameterError(name, f"must be a number, got {value!r}")
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(name, f"must be a number, got {_fmt(value)}") from None
+    if not math.isfinite(x):
+        raise ParameterError(name, f"must be finite, got {_fmt(value)}")
+    return x
+
+
+def check_range(
+    name: str,
+    value: object,
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+    unit: str = "",
+) -> float:
+    """Validate a finite number against an interval; return it as a float.
+
+    The message names the parameter, the valid interval in the usual bracket
+    notation, the unit and the value given, e.g.
+    ``slope_deg must be in (0, 90) [deg], got 95``.
+    """
+    x = as_real(name, value)
+    ok = True
+    if low is not None:
+        ok = ok and (x > low if low_open else x >= low)
+    if high is not None:
+        ok = ok and (x < high if high_open else x <= high)
+    if ok:
+        return x
+    u = f" [{unit}]" if unit else ""
+    if low is not None and high is not None:
+        interval = (
+            f"in {'(' if low_open else '['}{_fmt(low)}, {_fmt(high)}{')' if high_open else ']'}"
+        )
+    elif low is not None:
+        interval = f"> {_fmt(low)}" if low_open else f">= {_fmt(low)}"
+    else:
+        interval = f"< {_fmt(high)}" if high_open else f"<= {_fmt(high)}"
+    raise ParameterError(name, f"must be {interval}{u}, got {_fmt(x)}")
+
+
+def check_choice(name: str, value: str, choices: Iterable[str]) -> str:
+    """Validate a name against a set of choices (case-insensitive); return the canonical one."""
+    options = list(choices)
+    for c in options:
+        if str(value).lower() == c.lower():
+            return c
+    raise ParameterError(name, f"must be one of {', '.join(options)}, got {value!r}")

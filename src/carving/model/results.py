@@ -1,0 +1,359 @@
+"""Results of a run: per-turn samples and summaries, and the run as a whole.
+
+All quantities are dimensionless (speeds in V_sc, lengths in R_sc, times in
+T_sc, angles in radians in the sample arrays and degrees in the summaries)
+unless their name carries a unit suffix (``_kmh``, ``_m``, ``_s``).  The
+dimensional twins need the skier's scales, which a run has when its setup has
+a :class:`~carving.model.parameters.SkierSki`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from carving.model.parameters import Scales
+from carving.model.reasons import Termination
+from carving.model.setup import RunSetup, SolverOptions
+
+#: Columns of the sample table, with their units.
+SAMPLE_COLUMNS: dict[str, str] = {
+    "beta_deg": "traverse angle β [deg]",
+    "t": "time [T_sc]",
+    "x": "position across the slope [R_sc]",
+    "y": "position down the fall line [R_sc]",
+    "v": "speed [V_sc]",
+    "R": "turn radius [R_sc]",
+    "psi_deg": "ski inclination Ψ [deg]",
+    "phi_deg": "inclination of the effective gravity Φ [deg]",
+    "g_force": "g-force cos α / cos Φ [g]",
+}
+
+
+@dataclass(frozen=True, eq=False)
+class TurnSamples:
+    """A turn sampled evenly in β (arrays of equal length).
+
+    Attributes
+    ----------
+    beta : ndarray
+        Traverse angle β [rad].
+    t : ndarray
+        Time since the start of the run [T_sc].
+    x, y : ndarray
+        Position on the slope, y down the fall line [R_sc].
+    v : ndarray
+        Speed [V_sc].
+    R : ndarray
+        Turn radius [R_sc].
+    psi : ndarray
+        Ski inclination Ψ [rad] (eq. turn-r: R = cos Ψ).
+    phi : ndarray
+        Inclination of the effective gravity Φ [rad] (eq. turn-phi); negative
+        when the skier is counter-inclined.
+    g_force : ndarray
+        cos α / cos Φ [g] (eq. g-force).
+    """
+
+    beta: np.ndarray
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    v: np.ndarray
+    R: np.ndarray
+    psi: np.ndarray
+    phi: np.ndarray
+    g_force: np.ndarray
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            getattr(self, f.name).setflags(write=False)
+
+    def __len__(self) -> int:
+        return int(self.beta.shape[0])
+
+    @property
+    def beta_deg(self) -> np.ndarray:
+        """β [deg]."""
+        return np.degrees(self.beta)
+
+    @property
+    def psi_deg(self) -> np.ndarray:
+        """Ψ [deg]."""
+        return np.degrees(self.psi)
+
+    @property
+    def phi_deg(self) -> np.ndarray:
+        """Φ [deg]."""
+        return np.degrees(self.phi)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The samples as named columns (see :data:`SAMPLE_COLUMNS`)."""
+        return {
+            "beta_deg": self.beta_deg,
+            "t": self.t,
+            "x": self.x,
+            "y": self.y,
+            "v": self.v,
+            "R": self.R,
+            "psi_deg": self.psi_deg,
+            "phi_deg": self.phi_deg,
+            "g_force": self.g_force,
+        }
+
+
+@dataclass(frozen=True)
+class TurnSummary:
+    """What a turn did, in numbers.
+
+    Averages ``mean_*`` are over β, the paper's "mean turn value" ⟨·⟩ of
+    eq. s5; ``time_mean_*`` are over time.  ``geometric_term``,
+    ``friction_term`` and ``drag_term`` are the three terms of eq. s5,
+    ⟨sin β⟩ tan α, ⟨μ / cos Φ⟩ (μ⟨1/R⟩ for a stacked skier) and K⟨v²⟩; their
+    ``time_`` versions are time averages, for which
+    ``time_geometric_term − time_friction_term − time_drag_term = (v_end − v_start) / duration``
+    holds exactly (eq. deq-speed integrated over the turn).
+
+    Attributes
+    ----------
+    beta_start_deg, beta_end_deg : float
+        β at the start and end of the turn [deg].
+    v_start, v_end : float
+        Speed at the start and end [V_sc].
+    R_min : float
+        Smallest turn radius [R_sc]; ``beta_at_R_min_deg`` where [deg].
+    psi_max_deg : float
+        Largest ski inclination Ψ [deg] (at R_min, since R = cos Ψ).
+    phi_max_deg : float
+        Largest inclination Φ [deg]; ``beta_at_phi_max_deg`` where.
+    g_max : float
+        Largest g-force [g]; ``beta_at_g_max_deg`` where.
+    mean_v, mean_inv_R, mean_g : float
+        ⟨v⟩ [V_sc], ⟨1/R⟩ [1/R_sc], ⟨g⟩ [g] over β.
+    time_mean_v, time_mean_inv_R, time_mean_g : float
+        The same averaged over time.
+    duration : float
+        Time taken [T_sc].
+    path_length : float
+        Distance travelled along the trajectory [R_sc].
+    dx, dy : float
+        Displacement across the slope and down the fall line [R_sc].
+    counter_inclined_fraction : float
+        Fraction of the turn's β-range with the skier counter-inclined
+        (``a' + b' < 0``; only under the squared root policy) [-].
+    steps : int
+        Integrator steps taken.
+    """
+
+    beta_start_deg: float
+    beta_end_deg: float
+    v_start: float
+    v_end: float
+    R_min: float
+    beta_at_R_min_deg: float
+    psi_max_deg: float
+    phi_max_deg: float
+    beta_at_phi_max_deg: float
+    g_max: float
+    beta_at_g_max_deg: float
+    mean_v: float
+    mean_inv_R: float
+    mean_g: float
+    time_mean_v: float
+    time_mean_inv_R: float
+    time_mean_g: float
+    duration: float
+    path_length: float
+    dx: float
+    dy: float
+    counter_inclined_fraction: float
+    geometric_term: float
+    friction_term: float
+    drag_term: float
+    time_geometric_term: float
+    time_friction_term: float
+    time_drag_term: float
+    steps: int
+
+    @property
+    def friction_to_drag(self) -> float:
+        """Ratio of the friction and drag terms of eq. s5 (inf without drag)."""
+        return self.friction_term / self.drag_term if self.drag_term > 0.0 else math.inf
+
+    def as_dict(self, scales: Scales | None = None) -> dict[str, Any]:
+        """The summary as a flat dict, with dimensional twins when ``scales`` is given."""
+        d: dict[str, Any] = asdict(self)
+        if scales is not None:
+            for key in ("v_start", "v_end", "mean_v", "time_mean_v"):
+                d[f"{key}_kmh"] = scales.speed_kmh(d[key])
+            for key in ("R_min", "path_length", "dx", "dy"):
+                d[f"{key}_m"] = scales.length_m(d[key])
+            d["duration_s"] = scales.time_s(d["duration"])
+            d["mean_inv_R_per_m"] = d["mean_inv_R"] / scales.sidecut_radius
+        return d
+
+
+@dataclass(frozen=True, eq=False)
+class Turn:
+    """One turn of a run.
+
+    Attributes
+    ----------
+    index : int
+        Turn number, from 1.
+    direction : str
+        ``"right"`` or ``"left"``.
+    reason : Termination
+        How the turn ended.
+    samples : TurnSamples
+        The turn sampled evenly in β.
+    summary : TurnSummary
+        The turn's numbers.
+    """
+
+    index: int
+    direction: str
+    reason: Termination
+    samples: TurnSamples
+    summary: TurnSummary
+
+    @property
+    def completed(self) -> bool:
+        """True when the turn reached β_fin."""
+        return self.reason.completed
+
+    def as_dict(self, scales: Scales | None = None) -> dict[str, Any]:
+        """The turn's summary for files, with index, direction and reason."""
+        d: dict[str, Any] = {"index": self.index, "direction": self.direction}
+        d.update(self.summary.as_dict(scales))
+        d["reason"] = self.reason.value
+        d["completed"] = self.completed
+        return d
+
+
+@dataclass(frozen=True, eq=False)
+class RunResult:
+    """A simulated run.
+
+    Attributes
+    ----------
+    setup : RunSetup
+        What was run.
+    solver : SolverOptions
+        How it was integrated.
+    turns : tuple of Turn
+        The turns, in order.  A run that cannot start its next turn ends with a
+        zero-length turn carrying the reason.
+    status : Termination
+        ``COMPLETED`` when every turn completed, else the reason of the last.
+    message : str
+        A sentence saying how the run ended.
+    scales : Scales or None
+        The skier's scales on this slope, when the setup has a skier.
+    """
+
+    setup: RunSetup
+    solver: SolverOptions
+    turns: tuple[Turn, ...]
+    status: Termination
+    message: str
+    scales: Scales | None
+
+    @property
+    def completed(self) -> bool:
+        """True when every turn completed."""
+        return self.status.completed
+
+    @property
+    def last_turn(self) -> Turn:
+        """The last turn simulated."""
+        return self.turns[-1]
+
+    @property
+    def final_speed(self) -> float:
+        """Speed at the end of the run [V_sc]."""
+        return self.turns[-1].summary.v_end
+
+    def end_speeds(self) -> np.ndarray:
+        """Speed at the end of each turn [V_sc]."""
+        return np.array([t.summary.v_end for t in self.turns])
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """All samples of all turns as columns, with ``turn`` and ``direction`` first,
+        and dimensional twins when the run has scales."""
+        parts = [t.samples.columns() for t in self.turns]
+        cols: dict[str, np.ndarray] = {
+            "turn": np.concatenate([np.full(len(t.samples), t.index) for t in self.turns]),
+            "direction": np.concatenate([np.full(len(t.samples), t.direction) for t in self.turns]),
+        }
+        for key in SAMPLE_COLUMNS:
+            cols[key] = np.concatenate([p[key] for p in parts])
+        if self.scales is not None:
+            s = self.scales
+            cols["t_s"] = cols["t"] * s.carving_time
+            cols["x_m"] = cols["x"] * s.sidecut_radius
+            cols["y_m"] = cols["y"] * s.sidecut_radius
+            cols["v_kmh"] = cols["v"] * s.carving_speed_kmh
+            cols["R_m"] = cols["R"] * s.sidecut_radius
+        return cols
+
+    def to_dict(self) -> dict[str, Any]:
+        """The run for files: status, message, parameters, scales and turn summaries."""
+        st = self.setup
+        p = st.parameters
+        params: dict[str, Any] = {
+            "name": st.name,
+            "slope_deg": p.slope_deg,
+            "friction": p.friction,
+            "K": p.sidecut_parameter,
+            "initial_traverse_deg": st.initial_traverse_deg,
+            "initial_speed": st.initial_speed,
+            "turn_end_deg": st.turn_end_deg,
+            "turns": st.turns,
+            "steering_deg": st.transition.steering_deg,
+            "balance": st.balance.as_dict(),
+            "root_policy": st.root_policy.value,
+            "limits": st.limits.as_dict(),
+        }
+        if st.skier is not None:
+            params["skier"] = {
+                "name": st.skier.name,
+                "sidecut_radius_m": st.skier.sidecut_radius,
+                "drag_length_m": st.skier.drag_length,
+                "mass_kg": st.skier.mass,
+                "ski_length_m": st.skier.ski_length,
+                "gravity_ms2": st.skier.gravity,
+                "citation": st.skier.citation,
+            }
+        scales: dict[str, Any] = {
+            "V_sc": 1.0,
+            "R_sc": 1.0,
+            "T_sc": 1.0,
+            "Sr": p.speed_ratio if math.isfinite(p.speed_ratio) else None,
+        }
+        if self.scales is not None:
+            scales.update(self.scales.as_dict())
+        return {
+            "status": self.status.value,
+            "message": self.message,
+            "completed": self.completed,
+            "parameters": params,
+            "scales": scales,
+            "solver": {
+                "method": "Dormand-Prince 5(4), compiled",
+                "rtol": self.solver.rtol,
+                "atol": self.solver.atol,
+                "max_step_deg": self.solver.max_step_deg,
+            },
+            "units": {
+                "speed": "V_sc",
+                "length": "R_sc",
+                "time": "T_sc",
+                "angle": "deg",
+                "g_force": "g",
+            },
+            "turns": [t.as_dict(self.scales) for t in self.turns],
+        }

@@ -1,0 +1,255 @@
+"""What a run is: its parameters, initial state, turns, transitions, balance and limits."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from carving.core import events as core_events
+from carving.core.events import margins
+from carving.core.system import pack_parameters
+from carving.model.balance import BalanceLaw, RootPolicy
+from carving.model.errors import InitialStateError, ParameterError, check_range
+from carving.model.limits import Limits
+from carving.model.parameters import ModelParameters, SkierSki
+from carving.model.transitions import Transition
+
+#: Most turns a run may have.
+MAX_TURNS = 10_000
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Accuracy and output options of the compiled integrator.
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Relative and absolute tolerance of the local error per step, on
+        (v², x, y, t).  ``rtol`` in [1e-14, 1e-3], ``atol`` in [1e-16, 1e-3].
+    max_step_deg : float
+        Largest step in β [deg], in (0, 45]: bounds how long an event could
+        hide inside one step.
+    max_steps : int
+        Largest number of steps per turn.
+    samples_per_turn : int
+        Number of samples per turn, evenly spaced in β, at least 2.
+    """
+
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    max_step_deg: float = 10.0
+    max_steps: int = 200_000
+    samples_per_turn: int = 201
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rtol", check_range("rtol", self.rtol, 1e-14, 1e-3))
+        object.__setattr__(self, "atol", check_range("atol", self.atol, 1e-16, 1e-3))
+        object.__setattr__(
+            self,
+            "max_step_deg",
+            check_range("max_step_deg", self.max_step_deg, 0.0, 45.0, low_open=True, unit="deg"),
+        )
+        object.__setattr__(
+            self, "max_steps", int(check_range("max_steps", self.max_steps, 10, 10_000_000))
+        )
+        object.__setattr__(
+            self,
+            "samples_per_turn",
+            int(check_range("samples_per_turn", self.samples_per_turn, 2, 1_000_000)),
+        )
+
+    @property
+    def max_step(self) -> float:
+        """Largest step [rad]."""
+        return math.radians(self.max_step_deg)
+
+
+@dataclass(frozen=True)
+class RunSetup:
+    """A run of linked carving turns, or a single turn (sec. "Ideal carving solutions").
+
+    The run starts as a right turn at β_ini with speed v_ini and x = y = t = 0.
+    Each turn ends at β_fin; the transition starts the next one.  A single turn
+    (``turns = 1``) may run past β = 180° up to β_ini + 360°: the 360° turn of
+    sec. "The effect of angulation".
+
+    Parameters
+    ----------
+    parameters : ModelParameters
+        α, μ and K.
+    initial_traverse_deg : float
+        β_ini [deg], in (0, 180).
+    initial_speed : float
+        v_ini [V_sc], > 0.
+    turn_end_deg : float
+        β_fin [deg]: in (β_ini, 180) for linked turns, in (β_ini, β_ini + 360]
+        for a single turn.
+    turns : int
+        Number of turns, in [1, 10000].
+    transition : Transition
+        Ideal (Δβ = 0) or steered.  The steered restart angle 180° − β_fin + Δβ
+        must be below β_fin.
+    balance : BalanceLaw
+        Stacked, angulation ratio η or angulation offset A.
+    root_policy : RootPolicy
+        ``PHYSICAL`` (default) or ``SQUARED``.
+    limits : Limits
+        Optional limits on Φ, g-force, R and snow shear.
+    skier : SkierSki or None
+        The skier on skis, for dimensional output; its R_sc/L_g must equal K.
+    name : str
+        Label of the run (a preset's name).
+    """
+
+    parameters: ModelParameters = field(default_factory=lambda: ModelParameters(15.0))
+    initial_traverse_deg: float = 54.0
+    initial_speed: float = 0.57
+    turn_end_deg: float = 162.0
+    turns: int = 20
+    transition: Transition = field(default_factory=Transition)
+    balance: BalanceLaw = field(default_factory=BalanceLaw)
+    root_policy: RootPolicy = RootPolicy.PHYSICAL
+    limits: Limits = field(default_factory=Limits)
+    skier: SkierSki | None = None
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.parameters, ModelParameters):
+            raise ParameterError("parameters", "must be a ModelParameters")
+        turns = check_range("turns", self.turns, 1, MAX_TURNS)
+        if turns != int(turns):
+            raise ParameterError("turns", f"must be a whole number, got {self.turns}")
+        object.__setattr__(self, "turns", int(turns))
+        b0 = check_range(
+            "initial_traverse_deg",
+            self.initial_traverse_deg,
+            0.0,
+            180.0,
+            low_open=True,
+            high_open=True,
+            unit="deg",
+        )
+        object.__setattr__(self, "initial_traverse_deg", b0)
+        if self.turns == 1:
+            b1 = check_range(
+                "turn_end_deg", self.turn_end_deg, b0, b0 + 360.0, low_open=True, unit="deg"
+            )
+        else:
+            b1 = check_range(
+                "turn_end_deg",
+                self.turn_end_deg,
+                b0,
+                180.0,
+                low_open=True,
+                high_open=True,
+                unit="deg",
+            )
+        object.__setattr__(self, "turn_end_deg", b1)
+        object.__setattr__(
+            self,
+            "initial_speed",
+            check_range("initial_speed", self.initial_speed, 0.0, low_open=True, unit="V_sc"),
+        )
+        object.__setattr__(self, "root_policy", RootPolicy.parse(self.root_policy))
+        if self.turns > 1:
+            restart = self.transition.restart_deg(b1)
+            if restart >= b1:
+                raise ParameterError(
+                    "steering_deg",
+                    f"must be < {2.0 * b1 - 180.0:.6g} [deg] so that the next turn starts "
+                    f"before beta_fin: 180 - beta_fin + steering = {restart:.6g} >= "
+                    f"beta_fin = {b1:.6g}",
+                )
+        if self.skier is not None:
+            self.skier.check_consistent(self.parameters)
+        check_initial_state(self)
+
+    # --- derived quantities ---------------------------------------------------------------
+    @property
+    def physical(self) -> bool:
+        """True under the physical root policy."""
+        return self.root_policy is RootPolicy.PHYSICAL
+
+    def core_parameters(self, right_turn: bool = True) -> np.ndarray:
+        """The parameter vector of the compiled core for one turn."""
+        p = self.parameters
+        t, g, r, c = self.limits.core_values()
+        return pack_parameters(
+            p.tan_alpha,
+            p.friction,
+            p.sidecut_parameter,
+            self.balance.eta,
+            self.balance.offset,
+            right_turn,
+            self.physical,
+            t,
+            g,
+            r,
+            c,
+        )
+
+    def with_changes(self, **changes: object) -> RunSetup:
+        """A copy with some fields replaced (validated anew)."""
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+
+def lower_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
+    """Least speed [V_sc] at traverse angle β for which balance needs no counter-inclination.
+
+    From ``a' + b' ≥ 0``: ``v² ≥ cos β tan α − A/η`` (eq. cc2d for the stacked
+    skier, ``v² ≥ cos β tan α``).  Zero where any speed will do.
+    """
+    u = math.cos(math.radians(beta_deg)) * parameters.tan_alpha - balance.offset / balance.eta
+    return math.sqrt(u) if u > 0.0 else 0.0
+
+
+def upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
+    """Greatest speed [V_sc] at traverse angle β for which a balance exists.
+
+    From the upper margin ``1 − a'² + min(b', 0)² ≥ 0``: ``η v² ≤ sqrt(1 + min(b', 0)²)``
+    (``v ≤ V_sc(η)`` of eq. upper-limit-ang in the Lower-C, eq. cc2da in the Upper-C).
+    """
+    bp = -balance.eta * math.cos(math.radians(beta_deg)) * parameters.tan_alpha + balance.offset
+    m = min(bp, 0.0)
+    return math.sqrt(math.sqrt(1.0 + m * m) / balance.eta)
+
+
+def check_initial_state(setup: RunSetup) -> None:
+    """Raise :class:`InitialStateError` if the run cannot start at its initial state."""
+    p = setup.core_parameters()
+    out = np.empty(core_events.N_MARGINS)
+    beta = math.radians(setup.initial_traverse_deg)
+    v = setup.initial_speed
+    margins(beta, v * v, p, out)
+    b0 = setup.initial_traverse_deg
+    if out[core_events.LOWER_SPEED_LIMIT - 1] < 0.0:
+        low = lower_speed_limit(setup.parameters, setup.balance, b0)
+        raise InitialStateError(
+            "initial_speed",
+            f"= {v:.6g} V_sc is below the lower speed limit {low:.6g} V_sc at beta = {b0:g} deg "
+            f"(eq. cc2d): balance needs the skier counter-inclined; use root policy 'squared' "
+            f"(--root squared) to follow the squared equation as the paper does",
+        )
+    if out[core_events.NO_BALANCE - 1] < 0.0:
+        high = upper_speed_limit(setup.parameters, setup.balance, b0)
+        raise InitialStateError(
+            "initial_speed",
+            f"= {v:.6g} V_sc is above the upper speed limit {high:.6g} V_sc at beta = {b0:g} deg "
+            f"(eqs. cc1d, cc2da): no balance exists",
+        )
+    checks = (
+        (core_events.INCLINATION_LIMIT, "max_inclination_deg", "the inclination"),
+        (core_events.G_FORCE_LIMIT, "max_g_force", "the g-force"),
+        (core_events.SKI_BENDING_LIMIT, "min_radius", "the turn radius"),
+        (core_events.SNOW_SHEAR_LIMIT, "snow_shear", "the snow shear"),
+    )
+    for code, name, what in checks:
+        if out[code - 1] < 0.0:
+            raise InitialStateError(
+                name,
+                f"is already exceeded by {what} at the initial state (beta = {b0:g} deg, "
+                f"v = {v:.6g} V_sc); relax the limit or change the initial state",
+            )

@@ -1,0 +1,217 @@
+"""Simulating a run: linked turns integrated by the compiled core, with summaries."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from carving.core import sampling
+from carving.core.system import (
+    N_FULL,
+    P_COS_ALPHA,
+    P_ETA,
+    P_K,
+    P_MU,
+    P_OFFSET,
+    P_PHYSICAL,
+    P_TAN_ALPHA,
+    Q_DRAG,
+    Q_DRAG_TIME,
+    Q_FRICTION,
+    Q_FRICTION_TIME,
+    Q_G,
+    Q_G_TIME,
+    Q_GEOMETRIC_TIME,
+    Q_INV_V,
+    Q_PATH,
+    Q_V,
+    Q_XI,
+    S_T,
+    S_U,
+    S_X,
+    S_Y,
+)
+from carving.core.turn import integrate_turn
+from carving.model.reasons import Termination
+from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
+from carving.model.setup import RunSetup, SolverOptions
+
+
+def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunResult:
+    """Simulate a run of linked carving turns.
+
+    Parameters
+    ----------
+    setup : RunSetup
+        The run (validated on construction).
+    solver : SolverOptions, optional
+        Tolerances and sampling; the defaults give about ten significant digits.
+
+    Returns
+    -------
+    RunResult
+        Turns with samples and summaries, and how the run ended.
+
+    Examples
+    --------
+    >>> import carving
+    >>> result = carving.simulate_run(carving.run_preset("15deg"))
+    >>> result.status.value
+    'completed'
+    >>> round(result.turns[-1].summary.v_end, 3)  # doctest: +SKIP
+    0.97
+    """
+    solver = solver or SolverOptions()
+    params = {True: setup.core_parameters(True), False: setup.core_parameters(False)}
+    beta_end = math.radians(setup.turn_end_deg)
+    beta = math.radians(setup.initial_traverse_deg)
+    restart = math.radians(setup.transition.restart_deg(setup.turn_end_deg))
+    speed_factor = setup.transition.speed_factor()
+    state = np.zeros(N_FULL)
+    state[S_U] = setup.initial_speed**2
+    turns: list[Turn] = []
+    for i in range(setup.turns):
+        right = i % 2 == 0
+        if i > 0:
+            beta = restart
+            state[S_U] *= speed_factor**2
+        state[4:] = 0.0
+        p = params[right]
+        out = integrate_turn(
+            p,
+            beta,
+            state,
+            beta_end,
+            solver.rtol,
+            solver.atol,
+            solver.max_step,
+            solver.max_steps,
+            True,
+        )
+        turn = _build_turn(i + 1, right, p, beta, state, out, solver.samples_per_turn)
+        turns.append(turn)
+        if not turn.completed:
+            break
+        state = out[2].copy()
+    status = turns[-1].reason
+    return RunResult(
+        setup=setup,
+        solver=solver,
+        turns=tuple(turns),
+        status=status,
+        message=_message(setup, turns),
+        scales=setup.skier.scales(setup.parameters.slope_deg) if setup.skier else None,
+    )
+
+
+def _message(setup: RunSetup, turns: list[Turn]) -> str:
+    last = turns[-1]
+    if last.completed:
+        n = len(turns)
+        return f"all {n} turn{'s' if n > 1 else ''} completed"
+    s = last.summary
+    where = (
+        f"could not start at beta = {s.beta_start_deg:.2f} deg"
+        if s.steps == 0
+        else f"ended at beta = {s.beta_end_deg:.2f} deg"
+    )
+    return (
+        f"turn {last.index} ({last.direction}) {where} with v = {s.v_end:.4g} V_sc: "
+        f"{last.reason.message}"
+    )
+
+
+def _build_turn(
+    index: int,
+    right: bool,
+    p: np.ndarray,
+    beta0: float,
+    start: np.ndarray,
+    out: tuple,  # type: ignore[type-arg]
+    n_samples: int,
+) -> Turn:
+    """Samples and summary of one integrated turn."""
+    status, beta1, end, n_steps, nodes_beta, nodes_y, dense, counter, _nrhs, _nrej = out
+    span = beta1 - beta0
+    grid = np.linspace(beta0, beta1, n_samples) if span > 0.0 else np.array([beta0])
+    table = sampling.evaluate(nodes_beta, nodes_y, dense, p, grid)
+    u = np.maximum(table[:, sampling.C_U], 0.0)
+    samples = TurnSamples(
+        beta=grid,
+        t=table[:, sampling.C_T].copy(),
+        x=table[:, sampling.C_X].copy(),
+        y=table[:, sampling.C_Y].copy(),
+        v=np.sqrt(u),
+        R=table[:, sampling.C_R].copy(),
+        psi=np.arctan(table[:, sampling.C_TAN_PSI]),
+        phi=np.arctan(table[:, sampling.C_TAN_PHI]),
+        g_force=table[:, sampling.C_G].copy(),
+    )
+    b_r, r_min = sampling.extremum(nodes_beta, nodes_y, dense, p, sampling.MIN_RADIUS)
+    b_phi, tphi_max = sampling.extremum(nodes_beta, nodes_y, dense, p, sampling.MAX_TAN_PHI)
+    b_g, g_max = sampling.extremum(nodes_beta, nodes_y, dense, p, sampling.MAX_G_FORCE)
+
+    tan_alpha = float(p[P_TAN_ALPHA])
+    duration = float(end[S_T] - start[S_T])
+    v0 = math.sqrt(max(start[S_U], 0.0))
+    v1 = math.sqrt(max(end[S_U], 0.0))
+    if span > 0.0:
+        q = end / span
+        mean_v, mean_xi, mean_g = q[Q_V], q[Q_XI], q[Q_G]
+        friction, drag = q[Q_FRICTION], q[Q_DRAG]
+        geometric = tan_alpha * (math.cos(beta0) - math.cos(beta1)) / span
+        counter_fraction = counter / span
+    else:
+        # A turn that could not start: the mean over a vanishing range is the point value.
+        mean_v, mean_xi, mean_g = v0, 1.0 / table[0, sampling.C_R], table[0, sampling.C_G]
+        friction = float(p[P_MU]) * table[0, sampling.C_G] / float(p[P_COS_ALPHA])
+        drag = float(p[P_K]) * start[S_U]
+        geometric = tan_alpha * math.sin(beta0)
+        lower = p[P_ETA] * (start[S_U] - math.cos(beta0) * tan_alpha) + p[P_OFFSET]
+        counter_fraction = 1.0 if lower < 0.0 and p[P_PHYSICAL] == 0.0 else 0.0
+    if duration > 0.0:
+        qt = end / duration
+        t_v, t_xi, t_g = qt[Q_PATH], qt[Q_INV_V], qt[Q_G_TIME]
+        t_geo, t_fr, t_dr = qt[Q_GEOMETRIC_TIME], qt[Q_FRICTION_TIME], qt[Q_DRAG_TIME]
+    else:
+        t_v, t_xi, t_g = mean_v, mean_xi, mean_g
+        t_geo, t_fr, t_dr = geometric, friction, drag
+    summary = TurnSummary(
+        beta_start_deg=math.degrees(beta0),
+        beta_end_deg=math.degrees(beta1),
+        v_start=v0,
+        v_end=v1,
+        R_min=float(r_min),
+        beta_at_R_min_deg=math.degrees(b_r),
+        psi_max_deg=math.degrees(math.acos(min(max(r_min, -1.0), 1.0))),
+        phi_max_deg=math.degrees(math.atan(tphi_max)),
+        beta_at_phi_max_deg=math.degrees(b_phi),
+        g_max=float(g_max),
+        beta_at_g_max_deg=math.degrees(b_g),
+        mean_v=float(mean_v),
+        mean_inv_R=float(mean_xi),
+        mean_g=float(mean_g),
+        time_mean_v=float(t_v),
+        time_mean_inv_R=float(t_xi),
+        time_mean_g=float(t_g),
+        duration=duration,
+        path_length=float(end[Q_PATH]),
+        dx=float(end[S_X] - start[S_X]),
+        dy=float(end[S_Y] - start[S_Y]),
+        counter_inclined_fraction=float(counter_fraction),
+        geometric_term=float(geometric),
+        friction_term=float(friction),
+        drag_term=float(drag),
+        time_geometric_term=float(t_geo),
+        time_friction_term=float(t_fr),
+        time_drag_term=float(t_dr),
+        steps=int(n_steps),
+    )
+    return Turn(
+        index=index,
+        direction="right" if right else "left",
+        reason=Termination.from_code(status),
+        samples=samples,
+        summary=summary,
+    )
