@@ -24,6 +24,7 @@ from carving.model.balance import (
     angulation_offset,
     angulation_offset_from_angle,
     angulation_ratio,
+    inside_ski_loading,
     stacked,
 )
 from carving.model.batch import BatchResult, simulate_turns
@@ -74,6 +75,7 @@ __all__ = [
     "downhill",
     "giant_slalom",
     "ideal_transition",
+    "inside_ski_loading",
     "lower_speed_limit",
     "run_preset",
     "simulate_run",

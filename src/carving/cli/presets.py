@@ -9,7 +9,7 @@ from carving.io.files import write_json
 from carving.model.presets import RUN_PRESETS, SKIER_PRESETS
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``carving presets``."""
     p = sub.add_parser(
         "presets",
@@ -57,14 +57,14 @@ def main(args: argparse.Namespace) -> int:
         write_json({"skiers": skiers, "runs": runs}, args.json)
         return 0
     out = ["skier+ski sets (--preset NAME sets K and the scales):"]
-    for s in skiers:
+    for row in skiers:
         out.append(
-            f"  {s['name']:<4} R_sc = {s['sidecut_radius_m']:g} m, L_g = "
-            f"{s['drag_length_m']:g} m, K = {s['K']:.4g}   [{s['citation']}]"
+            f"  {row['name']!s:<4} R_sc = {row['sidecut_radius_m']:g} m, L_g = "
+            f"{row['drag_length_m']:g} m, K = {row['K']:.4g}   [{row['citation']}]"
         )
     out.append("")
     out.append("the paper's runs (--preset NAME):")
-    for r in runs:
-        out.append(f"  {r['name']:<17} {r['summary']}  ({', '.join(r['figures'])})")
+    for name, preset in RUN_PRESETS.items():
+        out.append(f"  {name:<17} {preset.summary}  ({', '.join(preset.figures)})")
     sys.stdout.write("\n".join(out) + "\n")
     return 0

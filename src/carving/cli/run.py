@@ -39,7 +39,7 @@ Speeds are in units of V_sc = sqrt(g R_sc cos alpha), lengths of R_sc,
 times of T_sc = R_sc/V_sc; angles on the command line are in degrees."""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``carving run``."""
     runs = ", ".join(RUN_PRESETS)
     p = sub.add_parser(

@@ -153,7 +153,7 @@ def _radius_ufunc() -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     def radius_ufunc(ap: float, bp: float) -> float:  # pragma: no cover - compiled
         return radius(ap, bp)
 
-    return radius_ufunc  # type: ignore[no-any-return]
+    return radius_ufunc
 
 
 def balance_radius(

@@ -18,15 +18,13 @@ from carving.core.closure import radius, upper_margin
 from carving.core.jit import jit
 from carving.core.system import (
     P_COS_ALPHA,
-    P_ETA,
     P_G_MAX,
-    P_OFFSET,
     P_PHYSICAL,
     P_R_MIN,
     P_SHEAR,
-    P_TAN_ALPHA,
     P_TAN_PHI_MAX,
     P_U_STOP,
+    coefficients,
 )
 
 # Termination codes.  The margins use the same numbers as indices (minus one).
@@ -61,11 +59,7 @@ def margins(beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
 
     Each is multiplied by R where needed so that it stays finite as R → 0.
     """
-    ta = p[P_TAN_ALPHA]
-    b = -math.cos(beta) * ta
-    eta = p[P_ETA]
-    ap = eta * u
-    bp = eta * b + p[P_OFFSET]
+    ap, bp, b = coefficients(beta, u, p)
     R = radius(ap, bp)
     rtphi = u + b * R
     out[0] = ap + bp if p[P_PHYSICAL] != 0.0 else 1.0

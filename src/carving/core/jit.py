@@ -13,10 +13,16 @@ options are the same everywhere:
   relies on such a value; every division is guarded where it can happen.
 * ``fastmath`` stays off: the results are compared with high-precision
   references and reordering floating-point operations would blur them.
+
+numba keys its cache on each source file alone, so a compiled function that
+inlines code from another module keeps the old code when only that module
+changes.  :func:`_purge_stale_cache` therefore stamps the cache directory with
+a hash of all the core's sources and empties it when the hash changes.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from collections.abc import Callable
@@ -59,11 +65,58 @@ def _cache_location() -> str:
     return "none"
 
 
+_CORE_DIR = Path(__file__).resolve().parent
+_STAMP = "carving-core-sources.sha256"
+
+
+def _sources_hash() -> str:
+    h = hashlib.sha256()
+    for f in sorted(_CORE_DIR.glob("*.py")):
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _cache_dirs(location: str) -> list[Path]:
+    if location == "package":
+        return [_CORE_DIR / "__pycache__"]
+    if location == "user":
+        from numba.core.caching import _UserWideCacheLocator
+
+        sub = _UserWideCacheLocator.get_suitable_cache_subpath(str(_CORE_DIR / "jit.py"))
+        return [_user_cache_dir() / sub]
+    if location == "env":
+        from numba.core.caching import _UserProvidedCacheLocator
+
+        sub = _UserProvidedCacheLocator.get_suitable_cache_subpath(str(_CORE_DIR / "jit.py"))
+        return [Path(os.environ["NUMBA_CACHE_DIR"]) / sub]
+    return []
+
+
+def _purge_stale_cache(location: str) -> None:
+    """Delete the core's compiled-code cache if any core source changed since it was written."""
+    digest = _sources_hash()
+    for d in _cache_dirs(location):
+        stamp = d / _STAMP
+        try:
+            if stamp.is_file() and stamp.read_text().strip() == digest:
+                continue
+            d.mkdir(parents=True, exist_ok=True)
+            for f in list(d.glob("*.nbi")) + list(d.glob("*.nbc")):
+                f.unlink(missing_ok=True)
+            stamp.write_text(digest + "\n")
+        except OSError:
+            # A cache we cannot manage is left to numba; correctness is unaffected only
+            # if sources did not change, which is the case for installed packages.
+            continue
+
+
 #: Where the compiled core is cached on disk: ``"package"`` (beside the
 #: sources), ``"user"`` (numba's user-wide cache directory, used when the
 #: package directory is read-only), ``"env"`` (``$NUMBA_CACHE_DIR``) or
 #: ``"none"`` (nothing writable: every process compiles afresh).
 CACHE_LOCATION = _cache_location()
+_purge_stale_cache(CACHE_LOCATION)
 
 _OPTIONS: dict[str, Any] = {
     "cache": CACHE_LOCATION != "none",
@@ -74,9 +127,9 @@ _OPTIONS: dict[str, Any] = {
 
 def jit(func: F) -> F:
     """Compile ``func`` in nopython mode with the core's options."""
-    return numba.njit(**_OPTIONS)(func)  # type: ignore[no-any-return]
+    return numba.njit(**_OPTIONS)(func)
 
 
 def jit_parallel(func: F) -> F:
     """Like :func:`jit`, with ``parallel=True`` for ``prange`` loops over the cores."""
-    return numba.njit(parallel=True, **_OPTIONS)(func)  # type: ignore[no-any-return]
+    return numba.njit(parallel=True, **_OPTIONS)(func)

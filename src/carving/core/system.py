@@ -53,7 +53,8 @@ P_G_MAX = 9  #: limit on the g-force (inf: none)
 P_R_MIN = 10  #: limit on the turn radius from below, R ≥ R_min [R_sc] (0: none)
 P_SHEAR = 11  #: snow-shear constant C of tan²Φ ≤ C tan Ψ (inf: none)
 P_U_STOP = 12  #: squared speed below which the skier counts as stopped
-N_PARAMETERS = 13
+P_LOAD = 13  #: λ, inside-ski loading term of tan Ψ = η tan Φ + A + λ sec Ψ (0: none)
+N_PARAMETERS = 14
 
 # --- state layout ------------------------------------------------------------------------------
 S_U = 0
@@ -92,6 +93,7 @@ def pack_parameters(
     g_max: ArrayLike = math.inf,
     R_min: ArrayLike = 0.0,
     shear: ArrayLike = math.inf,
+    load: ArrayLike = 0.0,
 ) -> np.ndarray:
     """Build the parameter vector the compiled core reads (no validation here).
 
@@ -115,14 +117,12 @@ def pack_parameters(
     tan_phi_max, g_max, R_min, shear : float or ndarray
         Optional limits: |tan Φ| ≤ tan_phi_max, g-force ≤ g_max, R ≥ R_min [R_sc],
         tan²Φ ≤ shear · tan Ψ.  ``inf`` (or 0 for ``R_min``) disables a limit.
+    load : float or ndarray
+        Inside-ski loading term λ of the balance law (appendix LIS) [-].
     """
-    cols = np.broadcast_arrays(
-        *(
-            np.asarray(c, dtype=float)
-            for c in (tan_alpha, mu, K, eta, offset, tan_phi_max, g_max, R_min, shear)
-        )
-    )
-    ta, mu_, K_, eta_, off, tmax, gmax, rmin, c = cols
+    values = (tan_alpha, mu, K, eta, offset, tan_phi_max, g_max, R_min, shear, load)
+    cols = np.broadcast_arrays(*(np.asarray(c, dtype=float) for c in values))
+    ta, mu_, K_, eta_, off, tmax, gmax, rmin, c, lam = cols
     p = np.empty((*ta.shape, N_PARAMETERS))
     p[..., P_TAN_ALPHA] = ta
     p[..., P_COS_ALPHA] = 1.0 / np.sqrt(1.0 + ta * ta)
@@ -137,16 +137,27 @@ def pack_parameters(
     p[..., P_R_MIN] = rmin
     p[..., P_SHEAR] = c
     p[..., P_U_STOP] = STOP_SPEED * STOP_SPEED
+    p[..., P_LOAD] = lam
     return p
+
+
+@jit
+def coefficients(beta: float, u: float, p: np.ndarray) -> tuple[float, float, float]:
+    """``(a', b', b)`` of the balance law at traverse angle β and squared speed u.
+
+    ``b = −cos β tan α``; the law ``tan Ψ = η tan Φ + A + λ sec Ψ`` becomes
+    ``sqrt(ξ² − 1) = a'ξ + b'`` with ``a' = η u + λ`` and ``b' = η b + A``.
+    """
+    b = -math.cos(beta) * p[P_TAN_ALPHA]
+    eta = p[P_ETA]
+    return eta * u + p[P_LOAD], eta * b + p[P_OFFSET], b
 
 
 @jit
 def closure_at(beta: float, u: float, p: np.ndarray) -> tuple[float, float, float, float]:
     """``(R, b, R tan Φ, R / cos Φ)`` at traverse angle β and squared speed u."""
-    ta = p[P_TAN_ALPHA]
-    b = -math.cos(beta) * ta
-    eta = p[P_ETA]
-    R = radius(eta * u, eta * b + p[P_OFFSET])
+    ap, bp, b = coefficients(beta, u, p)
+    R = radius(ap, bp)
     rtphi = u + b * R
     return R, b, rtphi, math.sqrt(R * R + rtphi * rtphi)
 
@@ -160,7 +171,7 @@ def rhs(beta: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     sb = math.sin(beta)
     b = -cb * ta
     eta = p[P_ETA]
-    R = radius(eta * u, eta * b + p[P_OFFSET])
+    R = radius(eta * u + p[P_LOAD], eta * b + p[P_OFFSET])
     rtphi = u + b * R  # R tan Φ
     r_over_cos = math.sqrt(R * R + rtphi * rtphi)  # R / cos Φ
     mu = p[P_MU]

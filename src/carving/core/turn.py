@@ -36,7 +36,7 @@ from carving.core.events import (
     margins,
 )
 from carving.core.jit import jit
-from carving.core.system import P_ETA, P_OFFSET, P_PHYSICAL, P_TAN_ALPHA, S_U, rhs
+from carving.core.system import P_PHYSICAL, S_U, coefficients, rhs
 
 SAFETY = 0.9
 MIN_FACTOR = 0.2
@@ -45,17 +45,17 @@ ROOT_XTOL = 1e-14  #: tolerance in θ (fraction of a step) of event location
 
 
 @jit
-def _raw_lower_margin(beta: float, u: float, p: np.ndarray) -> float:
+def raw_lower_margin(beta: float, u: float, p: np.ndarray) -> float:
     """``a' + b'`` regardless of the root policy (for counter-inclination)."""
-    eta = p[P_ETA]
-    return eta * (u - math.cos(beta) * p[P_TAN_ALPHA]) + p[P_OFFSET]
+    ap, bp, _b = coefficients(beta, u, p)
+    return ap + bp
 
 
 @jit
 def _event_value(j: int, beta: float, u: float, p: np.ndarray, scratch: np.ndarray) -> float:
     """Margin j at (β, u); j = −1 is the raw lower margin."""
     if j < 0:
-        return _raw_lower_margin(beta, u, p)
+        return raw_lower_margin(beta, u, p)
     margins(beta, u, p, scratch)
     return scratch[j]
 
@@ -142,7 +142,7 @@ def _lower_crossing(
     lo, hi = 0.0, tb
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        negative = _raw_lower_margin(beta + mid * h, dense_component(rc, S_U, mid), p) < 0.0
+        negative = raw_lower_margin(beta + mid * h, dense_component(rc, S_U, mid), p) < 0.0
         if negative == rising:
             lo = mid
         else:
@@ -232,7 +232,7 @@ def integrate_turn(
     for j in range(N_MARGINS):
         if m_end[j] < 0.0:
             return (j + 1, beta, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0)
-    low0 = _raw_lower_margin(beta, y[S_U], p)
+    low0 = raw_lower_margin(beta, y[S_U], p)
     track_counter = p[P_PHYSICAL] == 0.0
 
     rhs(beta, y, p, k[0])
@@ -282,7 +282,7 @@ def integrate_turn(
         theta_stop = min(theta_event, 1.0)
 
         if track_counter:
-            low1 = _raw_lower_margin(beta + theta_stop * h, dense_component(rc, S_U, theta_stop), p)
+            low1 = raw_lower_margin(beta + theta_stop * h, dense_component(rc, S_U, theta_stop), p)
             if low0 < 0.0 and low1 < 0.0:
                 counter += theta_stop * h
             elif (low0 < 0.0) != (low1 < 0.0):

@@ -73,9 +73,9 @@ def atomic_write(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[A
     target = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
-        with os.fdopen(
-            fd, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": ""})
-        ) as f:
+        text = "b" not in mode
+        encoding = "utf-8" if text else None
+        with os.fdopen(fd, mode, encoding=encoding, newline="" if text else None) as f:
             yield f
             f.flush()
             os.fsync(f.fileno())

@@ -19,7 +19,7 @@ from carving.model.errors import check_choice, check_range
 
 @dataclass(frozen=True)
 class BalanceLaw:
-    """The general law ``tan Ψ = η tan Φ + A``.
+    """The general law ``tan Ψ = η tan Φ + A + λ sec Ψ``.
 
     Parameters
     ----------
@@ -27,19 +27,26 @@ class BalanceLaw:
         Angulation ratio η = tan Ψ / tan Φ [-], ≥ 1 (eq. ang-1).
     offset : float
         Angulation offset A = tan Θ(0) [-], ≥ 0 (eq. ang-2), Θ the angulation angle.
+    load : float
+        Inside-ski loading term λ = a w / L [-], in [0, 1) (appendix LIS; see
+        :func:`inside_ski_loading`).  With ``sec Ψ = ξ`` it adds λ to ``a'``.
     """
 
     eta: float = 1.0
     offset: float = 0.0
+    load: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "eta", check_range("eta", self.eta, 1.0))
         object.__setattr__(self, "offset", check_range("angulation_offset", self.offset, 0.0))
+        object.__setattr__(
+            self, "load", check_range("inside_ski_load", self.load, 0.0, 1.0, high_open=True)
+        )
 
     @property
     def is_stacked(self) -> bool:
         """True for the stacked skier of the Ideal Carving Equation (Φ = Ψ)."""
-        return self.eta == 1.0 and self.offset == 0.0
+        return self.eta == 1.0 and self.offset == 0.0 and self.load == 0.0
 
     @property
     def offset_deg(self) -> float:
@@ -55,6 +62,8 @@ class BalanceLaw:
             parts.append(f"angulation ratio η = {self.eta:g}")
         if self.offset != 0.0:
             parts.append(f"angulation offset A = {self.offset:.4g} (Θ(0) = {self.offset_deg:.3g}°)")
+        if self.load != 0.0:
+            parts.append(f"inside-ski loading λ = {self.load:.4g}")
         return ", ".join(parts)
 
     def as_dict(self) -> dict[str, float | str]:
@@ -64,18 +73,25 @@ class BalanceLaw:
             "eta": self.eta,
             "offset": self.offset,
             "offset_deg": self.offset_deg,
+            "inside_ski_load": self.load,
         }
 
     @property
     def kind(self) -> str:
-        """``"stacked"``, ``"ratio"``, ``"offset"`` or ``"ratio+offset"``."""
+        """``"stacked"`` or the terms present joined by ``+``: ``"ratio"``, ``"offset"``,
+        ``"inside-ski"`` (e.g. ``"ratio+offset"``)."""
         if self.is_stacked:
             return "stacked"
-        if self.offset == 0.0:
-            return "ratio"
-        if self.eta == 1.0:
-            return "offset"
-        return "ratio+offset"
+        terms = [
+            name
+            for name, on in (
+                ("ratio", self.eta != 1.0),
+                ("offset", self.offset != 0.0),
+                ("inside-ski", self.load != 0.0),
+            )
+            if on
+        ]
+        return "+".join(terms)
 
 
 def stacked() -> BalanceLaw:
@@ -91,6 +107,42 @@ def angulation_ratio(eta: float) -> BalanceLaw:
 def angulation_offset(offset: float) -> BalanceLaw:
     """Angulation ``tan Ψ = A + tan Φ`` with A = tan Θ(0) ≥ 0 (eq. ang-2)."""
     return BalanceLaw(1.0, offset)
+
+
+def inside_ski_loading(
+    fraction: float, stance_width: float = 0.25, edge_to_cm: float = 1.0
+) -> BalanceLaw:
+    """Balance with part of the load on the inside ski (appendix LIS).
+
+    With a fraction ``a`` of the load on the inside ski, the effective gravity
+    points from the centre of mass (CM) to a point a fraction ``a`` of the way
+    from the inside edge of the outside ski to that of the inside ski (eq. ap2).
+    If the CM lies a distance L from the outside ski's edge along the ski
+    normal (at the ski inclination Ψ) and the inside edge is a distance w
+    further into the turn along the slope, then in the frontal plane
+    ``tan Φ = (L sin Ψ − a w) / (L cos Ψ)``, i.e.
+
+        tan Ψ = tan Φ + λ sec Ψ,   λ = a w / L,
+
+    so that Φ < Ψ, as the paper states.  Since ``sec Ψ = ξ`` this is the
+    stacked law with ``a' = v² + λ``: the upper speed limit falls to
+    ``V_sc sqrt(1 − λ)`` and the lower one to ``v² ≥ cos β tan α − λ``.
+
+    Parameters
+    ----------
+    fraction : float
+        Fraction a of the load on the inside ski, in [0, 1].
+    stance_width : float
+        Distance w between the inside edges of the two skis [m], > 0
+        (0.25 m is a typical race stance).
+    edge_to_cm : float
+        Distance L from the outside ski's edge to the CM [m], > 0
+        (about 1 m for an adult skier).
+    """
+    a = check_range("fraction", fraction, 0.0, 1.0)
+    w = check_range("stance_width", stance_width, 0.0, low_open=True, unit="m")
+    L = check_range("edge_to_cm", edge_to_cm, 0.0, low_open=True, unit="m")
+    return BalanceLaw(1.0, 0.0, a * w / L)
 
 
 def angulation_offset_from_angle(theta0_deg: float) -> BalanceLaw:

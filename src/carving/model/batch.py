@@ -104,6 +104,7 @@ def simulate_turns(
     steering_deg: ArrayLike = 0.0,
     eta: ArrayLike = 1.0,
     angulation_offset: ArrayLike = 0.0,
+    inside_ski_load: ArrayLike = 0.0,
     root_policy: str | RootPolicy = RootPolicy.PHYSICAL,
     max_inclination_deg: ArrayLike | None = None,
     max_g_force: ArrayLike | None = None,
@@ -137,8 +138,9 @@ def simulate_turns(
     steering_deg : array_like
         Steering angle Δβ of the transitions [deg], in [0, 90), with
         180 − β_fin + Δβ < β_fin.
-    eta, angulation_offset : array_like
-        Balance law tan Ψ = η tan Φ + A: η ≥ 1, A ≥ 0.
+    eta, angulation_offset, inside_ski_load : array_like
+        Balance law tan Ψ = η tan Φ + A + λ sec Ψ: η ≥ 1, A ≥ 0, λ in [0, 1)
+        (see :class:`carving.BalanceLaw`).
     root_policy : {"physical", "squared"}
         See :class:`RootPolicy`.  Under ``"physical"`` an initial state below
         the lower speed limit ends at once with reason ``lower_speed_limit``
@@ -177,6 +179,7 @@ def simulate_turns(
         "steering_deg": steering_deg,
         "eta": eta,
         "angulation_offset": angulation_offset,
+        "inside_ski_load": inside_ski_load,
         "max_inclination_deg": math.inf if max_inclination_deg is None else max_inclination_deg,
         "max_g_force": math.inf if max_g_force is None else max_g_force,
         "min_radius": 0.0 if min_radius is None else min_radius,
@@ -199,6 +202,7 @@ def simulate_turns(
     _check_array("steering_deg", a["steering_deg"], 0.0, 90.0, False, True, "deg")
     _check_array("eta", a["eta"], 1.0, None, False, False, "")
     _check_array("angulation_offset", a["angulation_offset"], 0.0, None, False, False, "")
+    _check_array("inside_ski_load", a["inside_ski_load"], 0.0, 1.0, False, True, "")
     for name, lo, hi, lo_open, hi_open, unit, off in (
         ("max_inclination_deg", 0.0, 90.0, True, True, "deg", math.inf),
         ("max_g_force", 0.0, None, True, False, "g", math.inf),
@@ -253,6 +257,7 @@ def simulate_turns(
         flat["max_g_force"],
         flat["min_radius"],
         flat["snow_shear"],
+        flat["inside_ski_load"],
     ).reshape(m, -1)
     u_end, codes, beta_end, done = run_many(
         P,

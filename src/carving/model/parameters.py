@@ -215,7 +215,10 @@ class SkierSki:
         mass: float,
         drag_area: float,
         air_density: float = DEFAULT_AIR_DENSITY,
-        **kwargs: float | str,
+        ski_length: float = 1.65,
+        gravity: float = STANDARD_GRAVITY,
+        name: str = "custom",
+        citation: str = "",
     ) -> SkierSki:
         """A skier whose L_g = 2m / (C_d A ρ) follows from the drag (eq. i5).
 
@@ -234,8 +237,14 @@ class SkierSki:
         cda = check_range("drag_area", drag_area, 0.0, low_open=True, unit="m^2")
         rho = check_range("air_density", air_density, 0.0, low_open=True, unit="kg/m^3")
         return cls(
-            sidecut_radius=sidecut_radius, drag_length=2.0 * m / (cda * rho), mass=m, **kwargs
-        )  # type: ignore[arg-type]
+            sidecut_radius=sidecut_radius,
+            drag_length=2.0 * m / (cda * rho),
+            mass=m,
+            ski_length=ski_length,
+            gravity=gravity,
+            name=name,
+            citation=citation,
+        )
 
     @property
     def sidecut_parameter(self) -> float:

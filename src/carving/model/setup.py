@@ -189,6 +189,7 @@ class RunSetup:
             g,
             r,
             c,
+            self.balance.load,
         )
 
     def with_changes(self, **changes: object) -> RunSetup:
@@ -199,22 +200,24 @@ class RunSetup:
 def lower_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
     """Least speed [V_sc] at traverse angle β for which balance needs no counter-inclination.
 
-    From ``a' + b' ≥ 0``: ``v² ≥ cos β tan α − A/η`` (eq. cc2d for the stacked
-    skier, ``v² ≥ cos β tan α``).  Zero where any speed will do.
+    From ``a' + b' ≥ 0``: ``v² ≥ cos β tan α − (A + λ)/η`` (eq. cc2d for the
+    stacked skier: ``v² ≥ cos β tan α``).  Zero where any speed will do.
     """
-    u = math.cos(math.radians(beta_deg)) * parameters.tan_alpha - balance.offset / balance.eta
+    u = math.cos(math.radians(beta_deg)) * parameters.tan_alpha
+    u -= (balance.offset + balance.load) / balance.eta
     return math.sqrt(u) if u > 0.0 else 0.0
 
 
 def upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
     """Greatest speed [V_sc] at traverse angle β for which a balance exists.
 
-    From the upper margin ``1 − a'² + min(b', 0)² ≥ 0``: ``η v² ≤ sqrt(1 + min(b', 0)²)``
-    (``v ≤ V_sc(η)`` of eq. upper-limit-ang in the Lower-C, eq. cc2da in the Upper-C).
+    From the upper margin ``1 − a'² + min(b', 0)² ≥ 0`` with ``a' = η v² + λ``:
+    ``η v² + λ ≤ sqrt(1 + min(b', 0)²)`` (``v ≤ V_sc(η)`` of eq. upper-limit-ang in
+    the Lower-C, eq. cc2da in the Upper-C).
     """
     bp = -balance.eta * math.cos(math.radians(beta_deg)) * parameters.tan_alpha + balance.offset
     m = min(bp, 0.0)
-    return math.sqrt(math.sqrt(1.0 + m * m) / balance.eta)
+    return math.sqrt(max(math.sqrt(1.0 + m * m) - balance.load, 0.0) / balance.eta)
 
 
 def check_initial_state(setup: RunSetup) -> None:

@@ -10,10 +10,8 @@ from carving.core import sampling
 from carving.core.system import (
     N_FULL,
     P_COS_ALPHA,
-    P_ETA,
     P_K,
     P_MU,
-    P_OFFSET,
     P_PHYSICAL,
     P_TAN_ALPHA,
     Q_DRAG,
@@ -32,7 +30,7 @@ from carving.core.system import (
     S_X,
     S_Y,
 )
-from carving.core.turn import integrate_turn
+from carving.core.turn import integrate_turn, raw_lower_margin
 from carving.model.reasons import Termination
 from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
 from carving.model.setup import RunSetup, SolverOptions
@@ -128,7 +126,7 @@ def _build_turn(
     p: np.ndarray,
     beta0: float,
     start: np.ndarray,
-    out: tuple,  # type: ignore[type-arg]
+    out: tuple,
     n_samples: int,
 ) -> Turn:
     """Samples and summary of one integrated turn."""
@@ -168,7 +166,7 @@ def _build_turn(
         friction = float(p[P_MU]) * table[0, sampling.C_G] / float(p[P_COS_ALPHA])
         drag = float(p[P_K]) * start[S_U]
         geometric = tan_alpha * math.sin(beta0)
-        lower = p[P_ETA] * (start[S_U] - math.cos(beta0) * tan_alpha) + p[P_OFFSET]
+        lower = raw_lower_margin(beta0, start[S_U], p)
         counter_fraction = 1.0 if lower < 0.0 and p[P_PHYSICAL] == 0.0 else 0.0
     if duration > 0.0:
         qt = end / duration

@@ -148,7 +148,7 @@ def plot_turn_panels(
 def plot_run(result: RunResult) -> Figure:
     """The trajectory above the four panels of :func:`plot_turn_panels`, in one figure."""
     fig = Figure(figsize=(10.0, 10.0), layout="constrained")
-    top, bottom = fig.subfigures(2, 1, height_ratios=[0.6, 1.6])
+    top, bottom = np.asarray(fig.subfigures(2, 1, height_ratios=[0.6, 1.6])).ravel()
     plot_trajectory(result, top.subplots())
     panels = list(bottom.subplots(2, 2).ravel())
     plot_turn_panels(result, panels)
