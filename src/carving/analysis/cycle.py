@@ -1,0 +1,484 @@
+"""The asymptotic turn: the fixed point of the turn-to-turn map (a limit cycle).
+
+A run of linked turns defines the map ``F: v_fin ↦ v_fin'`` from the speed at
+the end of one turn to the speed at the end of the next: the next turn starts
+at ``β = 180° − β_fin + Δβ`` with ``v = v_fin cos Δβ`` (eqs. str1, str2) and is
+integrated to β_fin.  The turns of a run converge to a turn that repeats itself
+(the paper's "asymptotic turn solution", sec. "Flat slope") exactly when the
+run's end speeds converge to a stable fixed point ``v* = F(v*)``.
+
+:func:`asymptotic_turn` finds the fixed points directly: it evaluates F on a
+grid of speeds over the whole range where the next turn can start (one
+parallel batch), brackets every sign change of ``F(v) − v`` — including those
+next to the edge of the speeds whose turns complete, which it locates by
+bisection — and refines each by Brent's method to about 1e-13.  The
+multiplier ``F'(v*)`` comes from a central difference at tight tolerance; the
+fixed point is stable when ``|F'(v*)| < 1``, and then the distance to it
+shrinks by that factor every turn.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from carving.analysis.roots import bisect_boundary, brentq
+from carving.core.batch import run_many, run_one
+from carving.core.events import COMPLETED
+from carving.model.balance import RootPolicy
+from carving.model.parameters import Scales
+from carving.model.reasons import Termination
+from carving.model.results import Turn
+from carving.model.setup import (
+    MAX_TURNS,
+    RunSetup,
+    SolverOptions,
+    lower_speed_limit,
+    upper_speed_limit,
+)
+from carving.model.simulate import simulate_run
+
+#: Default tolerance of :func:`turns_to_converge`: relative distance of the end speed
+#: from the asymptotic one below which two turns are indistinguishable on the paper's plots.
+CONVERGENCE_TOLERANCE = 1e-3
+#: Solver options used for the fixed point and its multiplier.
+TIGHT = SolverOptions(rtol=1e-12, atol=1e-14)
+#: Smallest start speed tried under the squared root policy [V_sc].
+MIN_START_SPEED = 1e-3
+
+
+@dataclass(frozen=True)
+class TurnMap:
+    """The turn-to-turn map of a run, ``v_fin ↦ v_fin'`` [V_sc].
+
+    Build it with :meth:`from_setup`; call it on an end speed or use
+    :meth:`many` for an array (in parallel).
+    """
+
+    core_parameters: np.ndarray
+    beta_start: float
+    beta_end: float
+    steering: float
+    solver: SolverOptions
+    start_speed_range: tuple[float, float]
+
+    @classmethod
+    def from_setup(cls, setup: RunSetup, solver: SolverOptions | None = None) -> TurnMap:
+        """The map of ``setup``'s linked turns (its initial state is not used)."""
+        solver = solver or TIGHT
+        start_deg = setup.transition.restart_deg(setup.turn_end_deg)
+        hi = upper_speed_limit(setup.parameters, setup.balance, start_deg)
+        if setup.root_policy is RootPolicy.PHYSICAL:
+            lo = lower_speed_limit(setup.parameters, setup.balance, start_deg)
+        else:
+            lo = 0.0
+        return cls(
+            core_parameters=setup.core_parameters(True),
+            beta_start=math.radians(start_deg),
+            beta_end=math.radians(setup.turn_end_deg),
+            steering=setup.transition.steering,
+            solver=solver,
+            start_speed_range=(max(lo, MIN_START_SPEED), hi),
+        )
+
+    @property
+    def end_speed_range(self) -> tuple[float, float]:
+        """End speeds v_fin [V_sc] from which the next turn can start at all."""
+        c = math.cos(self.steering)
+        lo, hi = self.start_speed_range
+        return lo / c, hi / c
+
+    def evaluate(self, v_fin: float) -> tuple[float, Termination, float]:
+        """``(v_fin', reason, β_end [deg])`` of the turn after one ending at ``v_fin``."""
+        s = self.solver
+        u, code, beta, _n = run_one(
+            self.core_parameters,
+            self.beta_start,
+            (v_fin * math.cos(self.steering)) ** 2,
+            self.beta_end,
+            0.0,
+            1,
+            s.rtol,
+            s.atol,
+            s.max_step,
+            s.max_steps,
+        )
+        return math.sqrt(max(u, 0.0)), Termination.from_code(code), math.degrees(beta)
+
+    def __call__(self, v_fin: float) -> float:
+        """The next end speed, NaN when the next turn does not complete."""
+        v, reason, _b = self.evaluate(v_fin)
+        return v if reason.completed else math.nan
+
+    def many(self, v_fin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arrays of next end speeds, termination codes and end angles [deg], in parallel."""
+        v = np.asarray(v_fin, dtype=float).ravel()
+        m = v.shape[0]
+        s = self.solver
+        u, codes, beta, _done = run_many(
+            np.tile(self.core_parameters, (m, 1)),
+            np.full(m, self.beta_start),
+            (v * math.cos(self.steering)) ** 2,
+            np.full(m, self.beta_end),
+            np.zeros(m),
+            1,
+            s.rtol,
+            s.atol,
+            s.max_step,
+            s.max_steps,
+        )
+        return np.sqrt(np.maximum(u, 0.0)), codes, np.degrees(beta)
+
+
+@dataclass(frozen=True)
+class FixedPoint:
+    """A fixed point ``v* = F(v*)`` of the turn-to-turn map."""
+
+    v_end: float
+    multiplier: float
+
+    @property
+    def stable(self) -> bool:
+        """True when nearby runs converge to it: ``|F'(v*)| < 1``."""
+        return abs(self.multiplier) < 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class AsymptoticTurn:
+    """The asymptotic turn of a run, or why there is none.
+
+    Attributes
+    ----------
+    exists : bool
+        True when the map has a stable fixed point.
+    v_end : float or None
+        End speed v* of the asymptotic turn [V_sc].
+    v_start : float or None
+        Its start speed v* cos Δβ [V_sc].
+    multiplier : float or None
+        F'(v*): distances to v* shrink by this factor each turn.
+    turns_to_converge : int or None
+        Turns the setup's run needs to end within ``tolerance`` (relative) of
+        v*; None if it never does (it fails first, or the turn does not exist).
+    tolerance : float
+        The relative tolerance of ``turns_to_converge``.
+    reason : Termination or None
+        When there is no asymptotic turn: what ends the runs.
+    where_deg : float or None
+        When there is none: the traverse angle where that happens [deg].
+    message : str
+        A sentence saying what was found.
+    fixed_points : tuple of FixedPoint
+        Every fixed point found, stable or not.
+    turn : Turn or None
+        The asymptotic turn itself, sampled and summarised.
+    """
+
+    exists: bool
+    v_end: float | None
+    v_start: float | None
+    multiplier: float | None
+    turns_to_converge: int | None
+    tolerance: float
+    reason: Termination | None
+    where_deg: float | None
+    message: str
+    fixed_points: tuple[FixedPoint, ...]
+    turn: Turn | None
+
+    def to_dict(self, scales: Scales | None = None) -> dict[str, Any]:
+        """For files: exists, v_end, multiplier, turns_to_converge, turn, ..."""
+        d: dict[str, Any] = {
+            "exists": self.exists,
+            "v_end": self.v_end,
+            "v_start": self.v_start,
+            "multiplier": self.multiplier,
+            "stable": None if self.multiplier is None else abs(self.multiplier) < 1.0,
+            "turns_to_converge": self.turns_to_converge,
+            "tolerance": self.tolerance,
+            "reason": None if self.reason is None else self.reason.value,
+            "where_deg": self.where_deg,
+            "message": self.message,
+            "fixed_points": [
+                {"v_end": f.v_end, "multiplier": f.multiplier, "stable": f.stable}
+                for f in self.fixed_points
+            ],
+            "turn": None if self.turn is None else self.turn.as_dict(scales),
+        }
+        if self.turn is not None:
+            s = self.turn.summary
+            d["force_budget"] = {
+                "geometric": s.geometric_term,
+                "friction": s.friction_term,
+                "drag": s.drag_term,
+                "friction_to_drag": s.friction_to_drag,
+                "time_geometric": s.time_geometric_term,
+                "time_friction": s.time_friction_term,
+                "time_drag": s.time_drag_term,
+            }
+        if scales is not None and self.v_end is not None:
+            d["v_end_kmh"] = scales.speed_kmh(self.v_end)
+        return d
+
+
+def fixed_points(turn_map: TurnMap, grid: int = 64) -> tuple[list[FixedPoint], dict[str, Any]]:
+    """All fixed points of ``turn_map`` over the speeds where a next turn can start.
+
+    Returns the fixed points (ascending v*) and a diagnosis of the scan used when
+    there are none: the sign of ``F(v) − v`` and the failures at both ends.
+    """
+    lo, hi = turn_map.end_speed_range
+    diag: dict[str, Any] = {"completed_any": False}
+    if not hi > lo:
+        diag["reasons"] = Counter()
+        return [], diag
+    # Stay off the exact limits, where the next turn starts on a margin.
+    v = np.linspace(lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo), grid)
+    f, codes, beta_end = turn_map.many(v)
+    ok = codes == COMPLETED
+    diag.update(v=v, f=f, codes=codes, beta_end=beta_end, completed_any=bool(ok.any()))
+    if not ok.any():
+        return [], diag
+
+    def g(x: float) -> float:
+        return turn_map(x) - x
+
+    def completes(x: float) -> bool:
+        return turn_map.evaluate(x)[1].completed
+
+    # Candidate points: the grid plus the refined edges of every run of completed points.
+    pts: list[tuple[float, float]] = []
+    for i in range(grid):
+        if ok[i]:
+            if i > 0 and not ok[i - 1]:
+                edge, _ = bisect_boundary(completes, v[i], v[i - 1])
+                pts.append((edge, g(edge)))
+            pts.append((float(v[i]), float(f[i] - v[i])))
+            if i < grid - 1 and not ok[i + 1]:
+                edge, _ = bisect_boundary(completes, v[i], v[i + 1])
+                pts.append((edge, g(edge)))
+        elif pts and not math.isnan(pts[-1][1]):
+            pts.append((float(v[i]), math.nan))
+    found: list[float] = []
+    for (xa, ga), (xb, gb) in itertools.pairwise(pts):
+        if math.isnan(ga) or math.isnan(gb):
+            continue
+        if ga == 0.0:
+            found.append(xa)
+        elif (ga > 0.0) != (gb > 0.0):
+            found.append(brentq(g, xa, xb, fa=ga, fb=gb, xtol=1e-14))
+    g_values = np.array([q for _x, q in pts if not math.isnan(q)])
+    diag["g_sign"] = int(np.sign(g_values).min() + np.sign(g_values).max()) // 2
+    out = []
+    for x in sorted(set(found)):
+        out.append(FixedPoint(x, _multiplier(turn_map, x)))
+    return out, diag
+
+
+def _multiplier(turn_map: TurnMap, v: float) -> float:
+    """F'(v) by central differences (one-sided where a neighbour does not complete)."""
+    h = 1e-6 * max(v, 1e-3)
+    fp, fm, f0 = turn_map(v + h), turn_map(v - h), turn_map(v)
+    if not math.isnan(fp) and not math.isnan(fm):
+        return (fp - fm) / (2.0 * h)
+    if not math.isnan(fp):
+        return (fp - f0) / h
+    if not math.isnan(fm):
+        return (f0 - fm) / h
+    return math.nan
+
+
+def turns_to_converge(
+    setup: RunSetup,
+    v_star: float,
+    tolerance: float = CONVERGENCE_TOLERANCE,
+    solver: SolverOptions | None = None,
+) -> int | None:
+    """Turns the run of ``setup`` needs until a turn ends within ``tolerance``
+    (relative) of the asymptotic end speed ``v_star``; None if it fails first or
+    needs more than 10000 turns."""
+    solver = solver or TIGHT
+    m = TurnMap.from_setup(setup, solver)
+    u, code, _b, _n = run_one(
+        m.core_parameters,
+        math.radians(setup.initial_traverse_deg),
+        setup.initial_speed**2,
+        m.beta_end,
+        0.0,
+        1,
+        solver.rtol,
+        solver.atol,
+        solver.max_step,
+        solver.max_steps,
+    )
+    if code != COMPLETED:
+        return None
+    v = math.sqrt(u)
+    for k in range(1, MAX_TURNS + 1):
+        if abs(v - v_star) <= tolerance * v_star:
+            return k
+        v, reason, _b = m.evaluate(v)
+        if not reason.completed:
+            return None
+    return None
+
+
+def asymptotic_turn(
+    setup: RunSetup,
+    *,
+    tolerance: float = CONVERGENCE_TOLERANCE,
+    solver: SolverOptions | None = None,
+    grid: int = 64,
+    with_turn: bool = True,
+) -> AsymptoticTurn:
+    """Find the asymptotic turn of ``setup``'s run directly, as a fixed point of the turn map.
+
+    Parameters
+    ----------
+    setup : RunSetup
+        The run: slope, friction, K, β_fin, transition, balance law, root
+        policy and limits.  Its initial state is used only for
+        ``turns_to_converge``.
+    tolerance : float
+        Relative tolerance of ``turns_to_converge``, in (0, 0.5).
+    solver : SolverOptions, optional
+        Tolerances of the map (default rtol 1e-12).
+    grid : int
+        Speeds in the initial scan, at least 8.
+    with_turn : bool
+        Also simulate the asymptotic turn with samples and summary.
+
+    Returns
+    -------
+    AsymptoticTurn
+    """
+    if not 0.0 < tolerance < 0.5:
+        from carving.model.errors import ParameterError
+
+        raise ParameterError("tolerance", f"must be in (0, 0.5), got {tolerance:g}")
+    if setup.turns == 1 and setup.turn_end_deg >= 180.0:
+        from carving.model.errors import ParameterError
+
+        raise ParameterError(
+            "turn_end_deg",
+            "must be < 180 [deg]: an asymptotic turn needs "
+            f"linked turns, got {setup.turn_end_deg:g}",
+        )
+    solver = solver or TIGHT
+    tm = TurnMap.from_setup(setup, solver)
+    points, diag = fixed_points(tm, max(int(grid), 8))
+    stable = [p for p in points if p.stable]
+    if not stable:
+        reason, where, message = _diagnose(setup, tm, points, diag)
+        return AsymptoticTurn(
+            False, None, None, None, None, tolerance, reason, where, message, tuple(points), None
+        )
+    best = stable[0]
+    n = turns_to_converge(setup, best.v_end, tolerance, solver)
+    turn = None
+    if with_turn:
+        turn = simulate_run(
+            setup.with_changes(
+                initial_traverse_deg=math.degrees(tm.beta_start),
+                initial_speed=best.v_end * math.cos(tm.steering),
+                turns=1,
+                name=f"{setup.name} (asymptotic turn)",
+            ),
+            solver,
+        ).turns[0]
+    conv = (
+        f"the run from v_ini = {setup.initial_speed:.4g} reaches it within "
+        f"{tolerance:g} after {n} turn(s)"
+        if n is not None
+        else "the run from the given initial state does not reach it"
+    )
+    message = (
+        f"asymptotic turn: v_end = {best.v_end:.6g} V_sc, multiplier "
+        f"{best.multiplier:.4g} (stable); {conv}"
+    )
+    return AsymptoticTurn(
+        True,
+        best.v_end,
+        best.v_end * math.cos(tm.steering),
+        best.multiplier,
+        n,
+        tolerance,
+        None,
+        None,
+        message,
+        tuple(points),
+        turn,
+    )
+
+
+def _diagnose(
+    setup: RunSetup, tm: TurnMap, points: list[FixedPoint], diag: dict[str, Any]
+) -> tuple[Termination, float | None, str]:
+    """Why there is no stable fixed point: which limit ends the runs, and where."""
+    start_deg = math.degrees(tm.beta_start)
+    if points:
+        return (
+            Termination.COMPLETED,
+            None,
+            "the turn map has only unstable fixed points ("
+            + ", ".join(f"v = {p.v_end:.5g}, multiplier {p.multiplier:.3g}" for p in points)
+            + "): runs move away from them",
+        )
+    if not diag.get("completed_any"):
+        codes = diag.get("codes")
+        if codes is None or len(codes) == 0:
+            return (
+                Termination.NO_BALANCE,
+                start_deg,
+                f"no turn can start at beta = {start_deg:.4g} deg: the lower speed limit "
+                "is above the upper one",
+            )
+        common = Counter(int(c) for c in codes).most_common(1)[0][0]
+        reason = Termination.from_code(common)
+        where = float(np.median(diag["beta_end"][codes == common]))
+        return (
+            reason,
+            where,
+            f"no turn from beta = {start_deg:.4g} to {setup.turn_end_deg:g} "
+            f"deg completes at any start speed: {reason.message} (near beta = {where:.4g} deg)",
+        )
+    v, _f, codes, beta_end = diag["v"], diag["f"], diag["codes"], diag["beta_end"]
+    ok = codes == COMPLETED
+    if diag["g_sign"] > 0:
+        # Every turn speeds up: runs climb to the fastest completed turn and beyond.
+        above = np.nonzero(~ok & (v > v[ok].max()))[0]
+        if above.size:
+            i = above[0]
+            reason = Termination.from_code(int(codes[i]))
+            where = float(beta_end[i])
+        else:
+            reason, where = Termination.NO_BALANCE, start_deg
+        return (
+            reason,
+            where,
+            "every turn ends faster than it started, so the speed grows "
+            f"until {reason.message} (at beta = {where:.4g} deg)",
+        )
+    below = np.nonzero(~ok & (v < v[ok].min()))[0]
+    if below.size:
+        i = below[-1]
+        reason = Termination.from_code(int(codes[i]))
+        where = float(beta_end[i])
+    else:
+        reason = (
+            Termination.LOWER_SPEED_LIMIT
+            if setup.root_policy is RootPolicy.PHYSICAL
+            else Termination.STOPPED
+        )
+        where = start_deg
+    return (
+        reason,
+        where,
+        "every turn ends slower than it started, so the speed falls "
+        f"until {reason.message} (at beta = {where:.4g} deg)",
+    )
