@@ -1,4 +1,4 @@
-"""Critical slopes: where pure carving stops being possible (secs. "sidecut-effect", "sec:gradient").
+"""Critical slopes: where pure carving stops being possible (secs. sidecut-effect, sec:gradient).
 
 Two critical slope angles, both properties of the asymptotic turn of
 :mod:`carving.analysis.cycle` for given K, μ, β_fin and transition:

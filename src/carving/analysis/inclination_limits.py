@@ -1,0 +1,241 @@
+"""Limits on the inclination: ski bending, g-force and snow shear (sec. "top-angle").
+
+* Ski bending (appendix RBS).  A ski of length ``l_ski = 2l`` whose edge is an
+  arc of radius R_sc has sidecut depth ``h_sc = R_sc (1 − cos(l/R_sc))`` (eq. r1).
+  Put on edge at Ψ and pressed flat it bends to radius R with
+  ``h = R (1 − cos(l/R))`` (eq. r2a) and ``h_sc = h cos Ψ``.  For small l/R this
+  gives ``R = R_sc cos Ψ`` (eq. turn-rr); :func:`ski_inclination_for_radius`
+  evaluates both.  A ski can hardly bend tighter than its own length.
+* g-force: ``g = cos α / cos Φ`` (eq. g-force).
+* Snow shear: the snow fractures when ``S = F_n,c/(l_ski e)`` (eq. shear)
+  exceeds S_c, with the penetration ``e`` set by ``F_n,k = H l_ski e²/(2 tan Ψ)``
+  (eq. hardness).  For a stacked skier this gives ``e < 2 S_c/H`` (eq. e-cond)
+  and ``tan Φ < 2 S_c² l_ski / (m g H cos α)`` (eq. Phi-cond).  With angulation
+  the same two equations give ``tan²Φ / tan Ψ < 2 S_c² l_ski / (m g H cos α)``;
+  the constant on the right is what :class:`carving.Limits` takes as ``snow_shear``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from carving.analysis.roots import brentq
+from carving.model.errors import ParameterError, check_range
+from carving.model.parameters import STANDARD_GRAVITY
+
+#: Ratio of the paper's units for S_c [N/mm²] and H [N/mm³] to SI.
+_MM = 1e-3
+
+
+@dataclass(frozen=True)
+class Snow:
+    """Snow strength for the shear limit.
+
+    Parameters
+    ----------
+    critical_shear_stress : float
+        S_c [N/mm²], > 0.
+    hardness : float
+        H [N/mm³], > 0.
+    name : str
+        Label.
+    citation : str
+        Where the values come from.
+    """
+
+    critical_shear_stress: float
+    hardness: float
+    name: str = "custom"
+    citation: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        check_range(
+            "critical_shear_stress", self.critical_shear_stress, 0.0, low_open=True, unit="N/mm^2"
+        )
+        check_range("hardness", self.hardness, 0.0, low_open=True, unit="N/mm^3")
+
+
+def race_track() -> Snow:
+    """A well-prepared race track: S_c ≈ 0.52 N/mm², H ≈ 0.21 N/mm³ (sec. "top-angle",
+    after Mössner et al. 2013, the paper's [M13])."""
+    return Snow(0.52, 0.21, "race-track", "Komissarov 2018 sec. top-angle, after [M13]")
+
+
+def sledge_study() -> Snow:
+    """The snow of the sledge simulations: H = 0.01 N/mm³, S_c = 0.036 N/mm² (sec. "mss",
+    after Mössner et al. 2008, 2009, the paper's [M08, M09])."""
+    return Snow(0.036, 0.01, "sledge", "Komissarov 2018 sec. mss, after [M08, M09]")
+
+
+SNOW_PRESETS = {"race-track": race_track, "sledge": sledge_study}
+
+
+def snow_preset(name: str) -> Snow:
+    """The snow called ``name`` ("race-track" or "sledge")."""
+    for key, build in SNOW_PRESETS.items():
+        if key == name.lower():
+            return build()
+    raise ParameterError("snow", f"must be one of {', '.join(SNOW_PRESETS)}, got {name!r}")
+
+
+def penetration_limit_mm(snow: Snow) -> float:
+    """Largest penetration that carves without fracturing the snow, 2 S_c / H [mm] (eq. e-cond)."""
+    return 2.0 * snow.critical_shear_stress / snow.hardness
+
+
+def snow_shear_constant(
+    snow: Snow,
+    mass: float,
+    ski_length: float,
+    slope_deg: float,
+    gravity: float = STANDARD_GRAVITY,
+) -> float:
+    """``C = 2 S_c² l_ski / (m g H cos α)`` [-] of the shear condition ``tan²Φ ≤ C tan Ψ``.
+
+    Parameters
+    ----------
+    snow : Snow
+        S_c and H.
+    mass : float
+        Skier mass m [kg].
+    ski_length : float
+        l_ski [m].
+    slope_deg : float
+        α [deg].
+    gravity : float
+        g [m/s²].
+    """
+    m = check_range("mass", mass, 0.0, low_open=True, unit="kg")
+    lski = check_range("ski_length", ski_length, 0.0, low_open=True, unit="m")
+    a = math.radians(
+        check_range("slope_deg", slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg")
+    )
+    s_c = snow.critical_shear_stress / _MM**2  # N/m²
+    h = snow.hardness / _MM**3  # N/m³
+    return 2.0 * s_c**2 * lski / (m * gravity * h * math.cos(a))
+
+
+def shear_inclination_limit_deg(
+    snow: Snow,
+    mass: float,
+    ski_length: float,
+    slope_deg: float,
+    gravity: float = STANDARD_GRAVITY,
+) -> float:
+    """Largest Φ of a stacked skier before the snow fractures [deg] (eq. Phi-cond)."""
+    return math.degrees(math.atan(snow_shear_constant(snow, mass, ski_length, slope_deg, gravity)))
+
+
+def penetration_mm(
+    tan_psi: float,
+    snow: Snow,
+    mass: float,
+    ski_length: float,
+    slope_deg: float,
+    gravity: float = STANDARD_GRAVITY,
+) -> float:
+    """Penetration depth e = sqrt(2 m g cos α tan Ψ / (H l_ski)) [mm] (eqs. m8, hardness)."""
+    a = math.radians(slope_deg)
+    h = snow.hardness / _MM**3
+    e = math.sqrt(2.0 * mass * gravity * math.cos(a) * max(tan_psi, 0.0) / (h * ski_length))
+    return e / _MM
+
+
+def g_force(slope_deg: float, inclination_deg: float) -> float:
+    """g-force cos α / cos Φ [g] (eq. g-force)."""
+    return math.cos(math.radians(slope_deg)) / math.cos(math.radians(inclination_deg))
+
+
+def inclination_for_g_force(slope_deg: float, g: float) -> float:
+    """Φ at which the g-force reaches ``g`` [deg]: cos Φ = cos α / g."""
+    c = math.cos(math.radians(slope_deg)) / check_range("g", g, 0.0, low_open=True, unit="g")
+    if c > 1.0:
+        raise ParameterError(
+            "g", f"must be at least cos(alpha) = {c * g:.4g} on this slope, got {g:g}"
+        )
+    return math.degrees(math.acos(c))
+
+
+def sidecut_depth(sidecut_radius: float, ski_length: float) -> float:
+    """h_sc = R_sc (1 − cos(l/R_sc)) with l = l_ski/2 [m] (eq. r1)."""
+    l_half = 0.5 * ski_length
+    return sidecut_radius * (1.0 - math.cos(l_half / sidecut_radius))
+
+
+def ski_inclination_for_radius(
+    radius: float, sidecut_radius: float, ski_length: float, *, exact: bool = True
+) -> float:
+    """Ski inclination Ψ [deg] that bends the ski to a turn radius R [m] (appendix RBS).
+
+    Exact: ``cos Ψ = h_sc / h`` with eqs. r1 and r2a; approximate: ``cos Ψ = R / R_sc``
+    (eq. turn-rr).  R must be in ``[l_ski/π, R_sc]`` for the exact form, where the
+    bent edge is at most a half circle.
+    """
+    R = check_range("radius", radius, 0.0, low_open=True, unit="m")
+    rsc = check_range("sidecut_radius", sidecut_radius, 0.0, low_open=True, unit="m")
+    lski = check_range("ski_length", ski_length, 0.0, low_open=True, unit="m")
+    if not exact:
+        return math.degrees(math.acos(min(R / rsc, 1.0)))
+    l_half = 0.5 * lski
+    if l_half / math.pi > R or rsc < R:
+        raise ParameterError(
+            "radius",
+            f"must be in [{l_half / math.pi:.4g}, {rsc:g}] [m] for "
+            f"the exact ski geometry, got {R:g}",
+        )
+    h = R * (1.0 - math.cos(l_half / R))
+    return math.degrees(math.acos(min(sidecut_depth(rsc, lski) / h, 1.0)))
+
+
+def ski_radius_for_inclination(
+    inclination_deg: float, sidecut_radius: float, ski_length: float, *, exact: bool = True
+) -> float:
+    """Turn radius R [m] of a ski on edge at Ψ (appendix RBS; the inverse of
+    :func:`ski_inclination_for_radius`)."""
+    psi = math.radians(
+        check_range("inclination_deg", inclination_deg, 0.0, 90.0, high_open=True, unit="deg")
+    )
+    if not exact:
+        return sidecut_radius * math.cos(psi)
+    target = sidecut_depth(sidecut_radius, ski_length) / math.cos(psi)
+    l_half = 0.5 * ski_length
+    lo = l_half / math.pi
+    if target > 2.0 * lo:
+        raise ParameterError("inclination_deg", "bends the ski beyond a half circle")
+
+    def f(R: float) -> float:
+        return R * (1.0 - math.cos(l_half / R)) - target
+
+    return brentq(f, lo, sidecut_radius, xtol=1e-13)
+
+
+@dataclass(frozen=True)
+class SkiBending:
+    """The inclination at which a ski bends to its own length (sec. "top-angle")."""
+
+    ski_length: float
+    sidecut_radius: float
+    min_radius_m: float
+    psi_max_exact_deg: float
+    psi_max_approx_deg: float
+
+    @property
+    def min_radius(self) -> float:
+        """Smallest turn radius in units of R_sc, for :class:`carving.Limits`."""
+        return self.min_radius_m / self.sidecut_radius
+
+
+def ski_bending_limit(
+    ski_length: float, sidecut_radius: float, min_radius: float | None = None
+) -> SkiBending:
+    """Ψ at which the ski bends to ``min_radius`` [m] (default: its length), exact and
+    approximate (eqs. r1, r2a, turn-rr)."""
+    R = ski_length if min_radius is None else min_radius
+    return SkiBending(
+        ski_length,
+        sidecut_radius,
+        R,
+        ski_inclination_for_radius(R, sidecut_radius, ski_length, exact=True),
+        ski_inclination_for_radius(R, sidecut_radius, ski_length, exact=False),
+    )

@@ -1,0 +1,226 @@
+"""Speed limits imposed by the Ideal Carving Equation and its root structure (sec. "SL").
+
+In the notation of eq. s2, ``sqrt(ξ² − 1) = aξ + b`` with ``ξ = R_sc/R``,
+``a = v²/(g R_sc cos α)`` (v² in units of V_sc²) and ``b = −cos β tan α``:
+
+* ``a < 1`` (``v < V_sc``, eq. cc1d): one root if ``a + b ≥ 0`` (eq. s3), none otherwise;
+* ``a > 1``: one root if ``a + b < 0``, two if ``−a ≤ b < b_c = −sqrt(a² − 1)``
+  (eq. b-dissapear), none above ``b_c``, so never in the Lower-C.
+
+For an angulated skier ``a`` and ``b`` become ``a' = ηa`` and ``b' = ηb`` (eq.
+ang-1), so the upper limit falls to ``V_sc(η) = V_sc/sqrt(η)`` (eq.
+upper-limit-ang) and the lower one is unchanged.  All speeds here are in units
+of V_sc unless named ``_kmh``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from carving.core.closure import squared_roots
+from carving.model.balance import BalanceLaw
+from carving.model.errors import check_range
+from carving.model.parameters import ModelParameters, Scales, SkierSki
+
+
+def ice_roots(a: float, b: float) -> tuple[float, ...]:
+    """The roots ξ ≥ 1 of ``sqrt(ξ² − 1) = aξ + b`` (eq. s2), ascending.
+
+    Parameters
+    ----------
+    a : float
+        ``a = v²/(g R_sc cos α)`` [-], > 0 (or a' = ηa for an angulated skier).
+    b : float
+        ``b = −cos β tan α`` [-] (or b').
+
+    Returns
+    -------
+    tuple of float
+        None, one or two roots; a double root (``b = b_c``) is returned once.
+    """
+    a = check_range("a", a, 0.0, low_open=True)
+    b = check_range("b", b)
+    if a == 1.0:
+        # The quadratic degenerates: ξ = −(1 + b²)/(2b).
+        if b >= 0.0:
+            return ()
+        xi = -(1.0 + b * b) / (2.0 * b)
+        return (xi,) if a * xi + b >= 0.0 and xi >= 1.0 else ()
+    x1, x2 = squared_roots(a, b)
+    roots = []
+    for x in (x1, x2):
+        if math.isfinite(x) and x >= 1.0 - 1e-12 and a * x + b >= -1e-12 * max(1.0, abs(b)):
+            roots.append(max(x, 1.0))
+    roots.sort()
+    if len(roots) == 2 and math.isclose(roots[0], roots[1], rel_tol=1e-9):
+        roots = roots[:1]
+    return tuple(roots)
+
+
+def root_count(a: float, b: float) -> int:
+    """Number of roots of ICE at (a, b): 0, 1 or 2 (the map of figure 7)."""
+    return len(ice_roots(a, b))
+
+
+def root_count_map(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """:func:`root_count` over a grid (``a`` and ``b`` broadcast together)."""
+    A, B = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    out = np.zeros(A.shape, dtype=int)
+    for idx in np.ndindex(A.shape):
+        if A[idx] > 0.0:
+            out[idx] = root_count(float(A[idx]), float(B[idx]))
+    return out
+
+
+def merge_point(a: float) -> tuple[float, float]:
+    """``(b_c, ξ_c)`` where the two roots of ``a > 1`` merge (eqs. b-dissapear, xi-dissapear)."""
+    a = check_range("a", a, 1.0, low_open=True)
+    s = math.sqrt(a * a - 1.0)
+    return -s, a / s
+
+
+@dataclass(frozen=True)
+class CriticalTraverse:
+    """Where balance is lost in the Upper-C for a speed above V_sc (eq. cc2da).
+
+    Attributes
+    ----------
+    speed : float
+        v [V_sc], > 1.
+    beta_c_deg : float or None
+        β_c with ``cos β_c = cot α sqrt(v⁴ − 1)`` [deg]; None when
+        ``cot α sqrt(v⁴ − 1) > 1``: no balance anywhere in the turn.
+    phi_c_deg : float
+        Φ_c with ``tan Φ_c = (v⁴ − 1)^(−1/2)`` [deg].
+    b_c, xi_c : float
+        The merge point (eqs. b-dissapear, xi-dissapear).
+    """
+
+    speed: float
+    beta_c_deg: float | None
+    phi_c_deg: float
+    b_c: float
+    xi_c: float
+
+
+def critical_traverse(parameters: ModelParameters, speed: float) -> CriticalTraverse:
+    """The critical traverse angle β_c and inclination Φ_c at a speed above V_sc (eq. cc2da)."""
+    v = check_range("speed", speed, 1.0, low_open=True, unit="V_sc")
+    q = math.sqrt(v**4 - 1.0)
+    c = q / parameters.tan_alpha
+    beta_c = math.degrees(math.acos(c)) if c <= 1.0 else None
+    b_c, xi_c = merge_point(v * v)
+    return CriticalTraverse(v, beta_c, math.degrees(math.atan(1.0 / q)), b_c, xi_c)
+
+
+@dataclass(frozen=True)
+class SpeedLimits:
+    """The speed limits of carving on a slope (sec. "SL"), in units of V_sc.
+
+    Attributes
+    ----------
+    slope_deg : float
+        α [deg].
+    eta : float
+        Angulation ratio η used for the upper limit.
+    carving_limit : float
+        Upper limit V_sc(η)/V_sc = 1/sqrt(η) (eqs. cc1d, upper-limit-ang);
+        with inside-ski loading λ, sqrt((1 − λ)/η).
+    fully_rounded : float
+        sqrt(g R_sc sin α)/V_sc = sqrt(tan α): above it turns can pass through
+        γ = 90° (eq. cc4d).
+    half_circle_window : tuple of float or None
+        (sqrt(tan α), 1/sqrt(η)): the speeds allowing a half-circle turn from
+        β = 0 to π (eq. cc5d); None when it is closed (α ≥ 45° for η = 1).
+    vsc_over_vg : float or None
+        V_sc/V_g = sqrt(K/tan α) (eq. cc6d); None without drag (K = 0).
+    """
+
+    slope_deg: float
+    eta: float
+    carving_limit: float
+    fully_rounded: float
+    half_circle_window: tuple[float, float] | None
+    vsc_over_vg: float | None
+
+    def upper_c_speed(self, beta_deg: float) -> float:
+        """Least speed that allows carving at traverse angle β (eqs. cc2d, cc3d) [V_sc].
+
+        ``v² ≥ cos β tan α``; zero in the Lower-C (β ≥ 90°).
+        """
+        c = math.cos(math.radians(beta_deg)) * math.tan(math.radians(self.slope_deg))
+        return math.sqrt(c) if c > 0.0 else 0.0
+
+    def max_fall_line_angle_deg(self, speed: float) -> float:
+        """Largest γ = |β − 90°| carvable in the Upper-C at speed v [V_sc] (eq. cc3d) [deg]:
+        ``sin γ ≤ v² / tan α``."""
+        s = speed * speed / math.tan(math.radians(self.slope_deg))
+        return 90.0 if s >= 1.0 else math.degrees(math.asin(s))
+
+    def to_dict(self, scales: Scales | None = None) -> dict[str, Any]:
+        """For files, with km/h twins when ``scales`` is given."""
+        d: dict[str, Any] = {
+            "slope_deg": self.slope_deg,
+            "eta": self.eta,
+            "carving_limit": self.carving_limit,
+            "fully_rounded": self.fully_rounded,
+            "half_circle_window": None
+            if self.half_circle_window is None
+            else list(self.half_circle_window),
+            "half_circle_closes_at_deg": half_circle_closing_slope_deg(self.eta),
+            "vsc_over_vg": self.vsc_over_vg,
+            "upper_c_speed_at_54deg": self.upper_c_speed(54.0),
+            "upper_c_speed_at_18deg": self.upper_c_speed(18.0),
+        }
+        if scales is not None:
+            k = scales.carving_speed_kmh
+            d["V_sc_kmh"] = k
+            d["V_g_kmh"] = scales.drag_speed_kmh
+            d["carving_limit_kmh"] = self.carving_limit * k
+            d["fully_rounded_kmh"] = self.fully_rounded * k
+            d["half_circle_window_kmh"] = (
+                None
+                if self.half_circle_window is None
+                else [x * k for x in self.half_circle_window]
+            )
+        return d
+
+
+def half_circle_closing_slope_deg(eta: float = 1.0) -> float:
+    """Slope at which the half-circle window of eq. cc5d closes [deg]: tan α = 1/η
+    (45° for a stacked skier)."""
+    return math.degrees(math.atan(1.0 / eta))
+
+
+def speed_limits(parameters: ModelParameters, balance: BalanceLaw | None = None) -> SpeedLimits:
+    """The speed limits for α, K of ``parameters`` and the balance law (default stacked)."""
+    law = balance or BalanceLaw()
+    ta = parameters.tan_alpha
+    upper = math.sqrt(max(1.0 - law.load, 0.0) / law.eta)
+    rounded = math.sqrt(ta)
+    window = (rounded, upper) if rounded < upper else None
+    K = parameters.sidecut_parameter
+    return SpeedLimits(
+        slope_deg=parameters.slope_deg,
+        eta=law.eta,
+        carving_limit=upper,
+        fully_rounded=rounded,
+        half_circle_window=window,
+        vsc_over_vg=math.sqrt(K / ta) if K > 0.0 else None,
+    )
+
+
+def vsc_over_vg_slalom(
+    sidecut_radius: float = 13.0, drag_length: float = 400.0, slope_deg: float = 20.0
+) -> float:
+    """V_sc/V_g = sqrt(R_sc/(L_g tan α)) (eq. cc6d), e.g. 0.3 for the SL values of eq. s4."""
+    return math.sqrt(sidecut_radius / (drag_length * math.tan(math.radians(slope_deg))))
+
+
+def dimensional_limits(skier: SkierSki, parameters: ModelParameters) -> dict[str, Any]:
+    """The limits of :func:`speed_limits` with the skier's scales, as a dict."""
+    return speed_limits(parameters).to_dict(skier.scales(parameters.slope_deg))
