@@ -197,14 +197,13 @@ def format_limits(d: dict[str, Any]) -> str:
     )
     if "critical_traverse" in d:
         c = d["critical_traverse"]
-        bc = (
-            "nowhere (no balance at any beta)"
-            if c["beta_c_deg"] is None
-            else f"beta_c = {c['beta_c_deg']:.3f} deg"
-        )
+        if c["beta_c_deg"] is None:
+            where = "no balance exists at any traverse angle"
+        else:
+            where = f"balance is lost at beta_c = {c['beta_c_deg']:.3f} deg"
         out.append(
-            f"  at v = {c['speed']:.4g} V_sc balance is lost at {bc}, Phi_c = "
-            f"{c['phi_c_deg']:.3f} deg (eq. cc2da)"
+            f"  at v = {c['speed']:.4g} V_sc {where}; Phi_c = {c['phi_c_deg']:.3f} deg "
+            "(eq. cc2da)"
         )
     if "roots" in d:
         r = d["roots"]
