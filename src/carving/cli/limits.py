@@ -202,8 +202,7 @@ def format_limits(d: dict[str, Any]) -> str:
         else:
             where = f"balance is lost at beta_c = {c['beta_c_deg']:.3f} deg"
         out.append(
-            f"  at v = {c['speed']:.4g} V_sc {where}; Phi_c = {c['phi_c_deg']:.3f} deg "
-            "(eq. cc2da)"
+            f"  at v = {c['speed']:.4g} V_sc {where}; Phi_c = {c['phi_c_deg']:.3f} deg (eq. cc2da)"
         )
     if "roots" in d:
         r = d["roots"]

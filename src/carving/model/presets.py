@@ -136,7 +136,7 @@ def _paper_run(
     )
 
 
-def _turn360(name: str, offset: float) -> RunSetup:
+def _turn360(name: str, offset: float, root_policy: RootPolicy) -> RunSetup:
     s = slalom()
     p = ModelParameters(5.0, PAPER_FRICTION, s.sidecut_parameter)
     # v_ini = 0.5 V_g = 0.5 Sr V_sc ([K18] sec. "The effect of angulation").
@@ -147,6 +147,7 @@ def _turn360(name: str, offset: float) -> RunSetup:
         turn_end_deg=PAPER_INITIAL_TRAVERSE_DEG + 360.0,
         turns=1,
         balance=BalanceLaw(1.0, offset),
+        root_policy=root_policy,
         skier=s,
         name=name,
     )
@@ -229,15 +230,16 @@ RUN_PRESETS: dict[str, RunPreset] = {
             "360-stacked",
             "The effect of angulation",
             ("fig-a",),
-            "360 deg turn, alpha = 5 deg, v_ini = 0.5 V_g, A = 0: stops short of the summit",
-            lambda: _turn360("360-stacked", 0.0),
+            "360 deg turn, alpha = 5 deg, v_ini = 0.5 V_g, A = 0: the speed falls to zero just "
+            "short of the summit (squared root policy; the physical one ends it at beta = 327 deg)",
+            lambda: _turn360("360-stacked", 0.0, RootPolicy.SQUARED),
         ),
         RunPreset(
             "360-angulated",
             "The effect of angulation",
             ("fig-a",),
             "360 deg turn, alpha = 5 deg, v_ini = 0.5 V_g, A = tan 30 deg: completes it",
-            lambda: _turn360("360-angulated", math.tan(math.radians(30.0))),
+            lambda: _turn360("360-angulated", math.tan(math.radians(30.0)), RootPolicy.PHYSICAL),
         ),
     )
 }
