@@ -154,6 +154,12 @@ def _run_360_squared() -> RunResult:
     return simulate_run(run_preset("360-stacked").with_changes(root_policy=RootPolicy.SQUARED))
 
 
+def _kmh(run_name: str, v: float) -> float:
+    skier = run_preset(run_name).skier
+    assert skier is not None
+    return skier.scales(run_preset(run_name).parameters.slope_deg).speed_kmh(v)
+
+
 def _slalom_skier() -> SkierSki:
     # "m/κ can be about twice as low" as the downhill skier's (eq. i9).
     ls = lind_sanders_downhill()
@@ -355,13 +361,7 @@ PUBLISHED: tuple[PublishedValue, ...] = (
         "Flat slope",
         "⟨v⟩ at 5° in km/h",
         27.0,
-        lambda: (
-            run_preset("5deg")
-            .skier.scales(5.0)
-            .speed_kmh(  # type: ignore[union-attr]
-                _summary("5deg").mean_v
-            )
-        ),
+        lambda: _kmh("5deg", _summary("5deg").mean_v),
         4.0,
         unit="km/h",
         note="V_sc = sqrt(g R_sc cos α) = 40.6 km/h for R_sc = 13 m, so ⟨v⟩ = 30 km/h; "
@@ -473,13 +473,7 @@ PUBLISHED: tuple[PublishedValue, ...] = (
         "mss",
         "⟨v⟩ at 15° in km/h",
         35.0,
-        lambda: (
-            run_preset("15deg")
-            .skier.scales(15.0)
-            .speed_kmh(  # type: ignore[union-attr]
-                _summary("15deg").mean_v
-            )
-        ),
+        lambda: _kmh("15deg", _summary("15deg").mean_v),
         5.0,
         unit="km/h",
         note="V_sc = 40.0 km/h for R_sc = 13 m, so ⟨v⟩ = 39.4 km/h; the paper's 35 "

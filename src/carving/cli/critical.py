@@ -29,7 +29,7 @@ With several --mu values it prints a table and the least-squares fit
 tan alpha_c = slope * mu + intercept (eqs. cr-angle-SL, cr-angle-DH)."""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``carving critical``."""
     p = sub.add_parser(
         "critical",
@@ -107,11 +107,8 @@ def main(args: argparse.Namespace) -> int:
         data: dict[str, Any] = rows[0].to_dict()
     else:
         good = [r for r in rows if r.alpha_c_deg is not None]
-        fit = (
-            fit_tan_alpha([r.friction for r in good], [r.alpha_c_deg for r in good])
-            if len(good) >= 2
-            else None
-        )  # type: ignore[misc]
+        alphas = [float(r.alpha_c_deg) for r in good if r.alpha_c_deg is not None]
+        fit = fit_tan_alpha([r.friction for r in good], alphas) if len(good) >= 2 else None
         data = {
             "K": K,
             "critical_inclination_deg": phic,

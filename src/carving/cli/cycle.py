@@ -20,7 +20,7 @@ directly by a scan and Brent's method, with its multiplier F'(v*) (stable when
 where.  The run options are those of `carving run` (default: the 15 deg run)."""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``carving cycle``."""
     p = sub.add_parser(
         "cycle",

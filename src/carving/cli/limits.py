@@ -46,7 +46,7 @@ to their length (appendix RBS), at which the g-force reaches --max-g, and at
 which the snow shears (eqs. e-cond, Phi-cond)."""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``carving limits``."""
     p = sub.add_parser(
         "limits",

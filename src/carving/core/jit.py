@@ -77,19 +77,23 @@ def _sources_hash() -> str:
     return h.hexdigest()
 
 
+def _locator_subpath() -> str:
+    """numba's cache subdirectory for the core's sources (outside the package tree)."""
+    from numba.core import caching
+
+    # The class is public in recent numba and private (leading underscore) in older ones.
+    names = vars(caching)
+    cls = names.get("UserWideCacheLocator") or names["_UserWideCacheLocator"]
+    return str(cls.get_suitable_cache_subpath(str(_CORE_DIR / "jit.py")))
+
+
 def _cache_dirs(location: str) -> list[Path]:
     if location == "package":
         return [_CORE_DIR / "__pycache__"]
     if location == "user":
-        from numba.core.caching import _UserWideCacheLocator
-
-        sub = _UserWideCacheLocator.get_suitable_cache_subpath(str(_CORE_DIR / "jit.py"))
-        return [_user_cache_dir() / sub]
+        return [_user_cache_dir() / _locator_subpath()]
     if location == "env":
-        from numba.core.caching import _UserProvidedCacheLocator
-
-        sub = _UserProvidedCacheLocator.get_suitable_cache_subpath(str(_CORE_DIR / "jit.py"))
-        return [Path(os.environ["NUMBA_CACHE_DIR"]) / sub]
+        return [Path(os.environ["NUMBA_CACHE_DIR"]) / _locator_subpath()]
     return []
 
 

@@ -1,0 +1,1 @@
+"""Every result figure of the paper, each drawn by a short function of the public API."""
