@@ -126,6 +126,35 @@ def dense_coefficients(
 
 
 @jit
+def truncate_dense(rc: np.ndarray, theta: float) -> None:
+    """Re-express the continuous extension in place for the sub-step [0, θ].
+
+    The extension is a quartic in θ, ``r₁ + θ(r₂ + (1 − θ)(r₃ + θ(r₄ + (1 − θ) r₅)))``,
+    whose monomial coefficients are ``c₀ = r₁, c₁ = r₂ + r₃, c₂ = r₄ + r₅ − r₃,
+    c₃ = −r₄ − 2r₅, c₄ = r₅``.  Substituting θ → θs scales ``c_k`` by θᵏ; inverting
+    the same relations gives the coefficients of the sub-step, so that a step cut
+    short by an event is described exactly on the part that was kept.
+    """
+    t2 = theta * theta
+    t3 = t2 * theta
+    t4 = t3 * theta
+    for i in range(rc.shape[1]):
+        r1, r2, r3, r4, r5 = rc[0, i], rc[1, i], rc[2, i], rc[3, i], rc[4, i]
+        d1 = (r2 + r3) * theta
+        d2 = (r4 + r5 - r3) * t2
+        d3 = (-r4 - 2.0 * r5) * t3
+        d4 = r5 * t4
+        n5 = d4
+        n4 = -d3 - 2.0 * n5
+        n3 = n4 + n5 - d2
+        rc[0, i] = r1
+        rc[1, i] = d1 - n3
+        rc[2, i] = n3
+        rc[3, i] = n4
+        rc[4, i] = n5
+
+
+@jit
 def dense_component(rc: np.ndarray, i: int, theta: float) -> float:
     """Component i of the continuous extension at fraction θ ∈ [0, 1] of the step."""
     t1 = 1.0 - theta

@@ -27,6 +27,7 @@ from carving.core.dopri5 import (
     error_norm,
     initial_step,
     step,
+    truncate_dense,
 )
 from carving.core.events import (
     COMPLETED,
@@ -206,12 +207,15 @@ def integrate_turn(
     """
     n = y0.shape[0]
     y = y0.copy()
-    k = np.empty((7, n))
-    ytmp = np.empty(n)
-    ynew = np.empty(n)
-    rc = np.empty((5, n))
-    m_end = np.empty(N_MARGINS)
-    scratch = np.empty(N_MARGINS)
+    # One allocation for all work arrays: a turn is short, and allocations show in its cost.
+    work = np.empty((14, n))
+    k = work[0:7]
+    rc = work[7:12]
+    ytmp = work[12]
+    ynew = work[13]
+    marg = np.empty((2, N_MARGINS))
+    m_end = marg[0]
+    scratch = marg[1]
 
     cap = 64 if store else 0
     nodes_beta = np.empty(cap + 1)
@@ -266,14 +270,20 @@ def integrate_turn(
                 break
             continue
 
-        # Accepted step: locate the earliest event inside it.
+        # Accepted step: locate the earliest event inside it.  The continuous extension
+        # is built only when something needs it (storage, an event, a counter crossing).
         beta_new = beta_end if last else beta + h
-        dense_coefficients(y, ynew, k, h, rc)
         margins(beta_new, ynew[S_U], p, m_end)
+        have_rc = store
+        if have_rc:
+            dense_coefficients(y, ynew, k, h, rc)
         theta_event = 2.0
         code = COMPLETED
         for j in range(N_MARGINS):
             if m_end[j] < 0.0:
+                if not have_rc:
+                    dense_coefficients(y, ynew, k, h, rc)
+                    have_rc = True
                 f0 = _event_value(j, beta, y[S_U], p, scratch)
                 th = _locate(j, beta, h, rc, p, 0.0, 1.0, f0, m_end[j], scratch)
                 if th < theta_event:
@@ -282,16 +292,25 @@ def integrate_turn(
         theta_stop = min(theta_event, 1.0)
 
         if track_counter:
-            low1 = raw_lower_margin(beta + theta_stop * h, dense_component(rc, S_U, theta_stop), p)
+            if theta_stop < 1.0:
+                low1 = raw_lower_margin(
+                    beta + theta_stop * h, dense_component(rc, S_U, theta_stop), p
+                )
+            else:
+                low1 = raw_lower_margin(beta_new, ynew[S_U], p)
             if low0 < 0.0 and low1 < 0.0:
                 counter += theta_stop * h
             elif (low0 < 0.0) != (low1 < 0.0):
+                if not have_rc:
+                    dense_coefficients(y, ynew, k, h, rc)
+                    have_rc = True
                 th = _lower_crossing(beta, h, rc, p, theta_stop, low0 < 0.0)
                 counter += th * h if low0 < 0.0 else (theta_stop - th) * h
             low0 = low1
 
         if code != COMPLETED:
             dense_state(rc, theta_event, ynew)
+            truncate_dense(rc, theta_event)
             beta_new = beta + theta_event * h
             status = code
         if store:

@@ -61,9 +61,29 @@ def check_range(
 
     The message names the parameter, the valid interval in the usual bracket
     notation, the unit and the value given, e.g.
-    ``slope_deg must be in (0, 90) [deg], got 95``.
+    ``slope_deg must be in (0, 90) [deg], got 95`` or, for NaN,
+    ``friction must be a finite number >= 0, got nan``.
     """
-    x = as_real(name, value)
+    u = f" [{unit}]" if unit else ""
+    if low is not None and high is not None:
+        left, right = ("(" if low_open else "["), (")" if high_open else "]")
+        interval = f"in {left}{_fmt(low)}, {_fmt(high)}{right}"
+    elif low is not None:
+        interval = f"> {_fmt(low)}" if low_open else f">= {_fmt(low)}"
+    elif high is not None:
+        interval = f"< {_fmt(high)}" if high_open else f"<= {_fmt(high)}"
+    else:
+        interval = ""
+    number = f"a number {interval}".rstrip() + u
+    if isinstance(value, bool):
+        raise ParameterError(name, f"must be {number}, got {value!r}")
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(name, f"must be {number}, got {_fmt(value)}") from None
+    if not math.isfinite(x):
+        finite = number.replace("a number", "a finite number", 1)
+        raise ParameterError(name, f"must be {finite}, got {_fmt(x)}")
     ok = True
     if low is not None:
         ok = ok and (x > low if low_open else x >= low)
@@ -71,15 +91,6 @@ def check_range(
         ok = ok and (x < high if high_open else x <= high)
     if ok:
         return x
-    u = f" [{unit}]" if unit else ""
-    if low is not None and high is not None:
-        interval = (
-            f"in {'(' if low_open else '['}{_fmt(low)}, {_fmt(high)}{')' if high_open else ']'}"
-        )
-    elif low is not None:
-        interval = f"> {_fmt(low)}" if low_open else f">= {_fmt(low)}"
-    else:
-        interval = f"< {_fmt(high)}" if high_open else f"<= {_fmt(high)}"
     raise ParameterError(name, f"must be {interval}{u}, got {_fmt(x)}")
 
 

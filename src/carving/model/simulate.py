@@ -66,15 +66,19 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
     beta = math.radians(setup.initial_traverse_deg)
     restart = math.radians(setup.transition.restart_deg(setup.turn_end_deg))
     speed_factor = setup.transition.speed_factor()
+    # Each turn is integrated in its own x, y, t (starting at zero) and shifted by where
+    # the run is: the steps, and so the results, then do not depend on where on the slope
+    # a turn starts, and a run's turns are exactly those of simulate_turns.
     state = np.zeros(N_FULL)
     state[S_U] = setup.initial_speed**2
+    origin = np.zeros(3)  # x, y, t at the start of the turn
     turns: list[Turn] = []
     for i in range(setup.turns):
         right = i % 2 == 0
         if i > 0:
             beta = restart
             state[S_U] *= speed_factor**2
-        state[4:] = 0.0
+        state[1:] = 0.0
         p = params[right]
         out = integrate_turn(
             p,
@@ -87,11 +91,12 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
             solver.max_steps,
             True,
         )
-        turn = _build_turn(i + 1, right, p, beta, state, out, solver.samples_per_turn)
+        turn = _build_turn(i + 1, right, p, beta, state, out, solver.samples_per_turn, origin)
         turns.append(turn)
         if not turn.completed:
             break
         state = out[2].copy()
+        origin = origin + state[S_X : S_T + 1]
     status = turns[-1].reason
     return RunResult(
         setup=setup,
@@ -128,6 +133,7 @@ def _build_turn(
     start: np.ndarray,
     out: tuple,
     n_samples: int,
+    origin: np.ndarray,
 ) -> Turn:
     """Samples and summary of one integrated turn."""
     status, beta1, end, n_steps, nodes_beta, nodes_y, dense, counter, _nrhs, _nrej = out
@@ -137,9 +143,9 @@ def _build_turn(
     u = np.maximum(table[:, sampling.C_U], 0.0)
     samples = TurnSamples(
         beta=grid,
-        t=table[:, sampling.C_T].copy(),
-        x=table[:, sampling.C_X].copy(),
-        y=table[:, sampling.C_Y].copy(),
+        t=table[:, sampling.C_T] + origin[2],
+        x=table[:, sampling.C_X] + origin[0],
+        y=table[:, sampling.C_Y] + origin[1],
         v=np.sqrt(u),
         R=table[:, sampling.C_R].copy(),
         psi=np.arctan(table[:, sampling.C_TAN_PSI]),
@@ -155,9 +161,8 @@ def _build_turn(
     v0 = math.sqrt(max(start[S_U], 0.0))
     v1 = math.sqrt(max(end[S_U], 0.0))
     if span > 0.0:
-        q = end / span
-        mean_v, mean_xi, mean_g = q[Q_V], q[Q_XI], q[Q_G]
-        friction, drag = q[Q_FRICTION], q[Q_DRAG]
+        mean_v, mean_xi, mean_g = end[Q_V] / span, end[Q_XI] / span, end[Q_G] / span
+        friction, drag = end[Q_FRICTION] / span, end[Q_DRAG] / span
         geometric = tan_alpha * (math.cos(beta0) - math.cos(beta1)) / span
         counter_fraction = counter / span
     else:
@@ -169,9 +174,10 @@ def _build_turn(
         lower = raw_lower_margin(beta0, start[S_U], p)
         counter_fraction = 1.0 if lower < 0.0 and p[P_PHYSICAL] == 0.0 else 0.0
     if duration > 0.0:
-        qt = end / duration
-        t_v, t_xi, t_g = qt[Q_PATH], qt[Q_INV_V], qt[Q_G_TIME]
-        t_geo, t_fr, t_dr = qt[Q_GEOMETRIC_TIME], qt[Q_FRICTION_TIME], qt[Q_DRAG_TIME]
+        t_v, t_xi, t_g = (end[Q_PATH] / duration, end[Q_INV_V] / duration, end[Q_G_TIME] / duration)
+        t_geo = end[Q_GEOMETRIC_TIME] / duration
+        t_fr = end[Q_FRICTION_TIME] / duration
+        t_dr = end[Q_DRAG_TIME] / duration
     else:
         t_v, t_xi, t_g = mean_v, mean_xi, mean_g
         t_geo, t_fr, t_dr = geometric, friction, drag
