@@ -1,0 +1,82 @@
+"""Where the compiled core is cached, and that a stale cache is purged.
+
+numba caches compiled code beside the sources, falls back to a user-wide
+directory when the package is read-only, and keys each cache file on its own
+source file only; :mod:`carving.core.jit` decides the location and empties the
+core's cache when any core source changes.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from carving.core import jit
+
+
+def test_location_prefers_the_package_then_the_user_directory(monkeypatch):
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.delenv("NUMBA_DISABLE_JIT", raising=False)
+    monkeypatch.setattr(jit, "_writable", lambda d: True)
+    assert jit._cache_location() == "package"
+    pkg = jit._CORE_DIR / "__pycache__"
+    monkeypatch.setattr(jit, "_writable", lambda d: Path(d) != pkg)
+    assert jit._cache_location() == "user"
+    monkeypatch.setattr(jit, "_writable", lambda d: False)
+    assert jit._cache_location() == "none"
+
+
+def test_user_cache_directory_is_outside_the_package():
+    (d,) = jit._cache_dirs("user")
+    assert jit._CORE_DIR not in d.parents
+    assert d.name == jit._locator_subpath()
+
+
+def test_environment_cache_directory_is_used(tmp_path):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    code = (
+        "import carving\n"
+        "from carving.core.jit import CACHE_LOCATION\n"
+        "r = carving.simulate_turns([0.6], slope_deg=15)\n"
+        "print(CACHE_LOCATION, r.reason[0])\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["env", "completed"]
+    files = list(tmp_path.rglob("*.nbi"))
+    assert files, "no cache index written"
+    stamps = list(tmp_path.rglob(jit._STAMP))
+    assert len(stamps) == 1 and stamps[0].read_text().strip() == jit._sources_hash()
+
+
+def test_stale_cache_is_purged(tmp_path, monkeypatch):
+    monkeypatch.setattr(jit, "_cache_dirs", lambda location: [tmp_path])
+    (tmp_path / "closure.radius-72.py311.nbi").write_text("old")
+    (tmp_path / "closure.radius-72.py311.1.nbc").write_text("old")
+    (tmp_path / "unrelated.txt").write_text("keep")
+    (tmp_path / jit._STAMP).write_text("not the hash of the sources\n")
+    jit._purge_stale_cache("package")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([jit._STAMP, "unrelated.txt"])
+    assert (tmp_path / jit._STAMP).read_text().strip() == jit._sources_hash()
+    # An up-to-date cache is left alone.
+    (tmp_path / "a.nbi").write_text("new")
+    jit._purge_stale_cache("package")
+    assert (tmp_path / "a.nbi").exists()
+
+
+@pytest.mark.parametrize("name", ["jit.py", "closure.py"])
+def test_sources_hash_changes_with_any_core_file(name, tmp_path, monkeypatch):
+    copy = tmp_path / "core"
+    copy.mkdir()
+    for f in jit._CORE_DIR.glob("*.py"):
+        (copy / f.name).write_bytes(f.read_bytes())
+    monkeypatch.setattr(jit, "_CORE_DIR", copy)
+    before = jit._sources_hash()
+    (copy / name).write_text((copy / name).read_text() + "\n# changed\n")
+    assert jit._sources_hash() != before
