@@ -10,8 +10,11 @@ What is measured (the paper's 15° run, Komissarov 2018, sec. "Moderately steep
 slope": tan α = tan 15°, μ = 0.04, K = 0.0325, β from 0.3π to 0.9π, a right
 turn, state (u = v², x, y, t)):
 
-1. one turn from v₀ = 0.57 with :func:`carving.core.turn.integrate_turn`
-   (compiled Dormand–Prince 5(4), ``store=False``) against
+1. one turn from v₀ = 0.57 with the compiled Dormand–Prince 5(4): through
+   :func:`carving.core.batch.run_one` (the scalar entry point the turn-to-turn
+   map of the analyses uses; the headline ratio) and through
+   :func:`carving.core.turn.integrate_turn` (``store=False``, which also returns
+   the end state and step statistics as arrays), against
    :func:`scipy.integrate.solve_ivp` with ``RK45`` (the same tableau) and
    ``DOP853``, on the same right-hand side, tolerances, largest step and
    terminal events;
@@ -58,6 +61,7 @@ import numba
 import scipy
 from scipy.integrate import solve_ivp
 
+from carving.core.batch import run_one
 from carving.core.events import LOWER_SPEED_LIMIT, N_MARGINS, NO_BALANCE, STOPPED, margins
 from carving.core.system import N_STATE, pack_parameters, rhs
 from carving.core.turn import integrate_turn
@@ -204,8 +208,22 @@ def bench_turn(quick: bool) -> dict[str, Any]:
     def reference(method: str) -> Callable[[], Any]:
         return lambda: reference_turn(f, events, V_INI, method, opts.rtol, opts.atol, opts.max_step)
 
+    one = (
+        p,
+        BETA_INI,
+        V_INI * V_INI,
+        BETA_FIN,
+        0.0,
+        1,
+        opts.rtol,
+        opts.atol,
+        opts.max_step,
+        opts.max_steps,
+    )
+    u_scalar = run_one(*one)[0]
     fns: dict[str, Callable[[], object]] = {
-        "compiled": lambda: integrate_turn(*args),
+        "compiled": lambda: run_one(*one),
+        "integrate_turn": lambda: integrate_turn(*args),
         "rk45": reference("RK45"),
         "dop853": reference("DOP853"),
     }
@@ -213,6 +231,7 @@ def bench_turn(quick: bool) -> dict[str, Any]:
     repeat, min_time = (3, 0.05) if quick else (7, 0.3)
     timing = measure(fns, repeat, min_time)
     t_compiled, t_compiled_median = timing["compiled"]
+    t_arrays, _ = timing["integrate_turn"]
 
     out: dict[str, Any] = {
         "warmup_seconds": warmup,
@@ -222,6 +241,8 @@ def bench_turn(quick: bool) -> dict[str, Any]:
         "turn_compiled_steps": int(compiled[3]),
         "turn_compiled_rhs_evals": int(compiled[8]),
         "turn_compiled_rejected": int(compiled[9]),
+        "turn_integrate_turn_seconds": t_arrays,
+        "turn_scalar_equals_integrate_turn": bool(u_scalar == float(compiled[2][0])),
     }
     u_compiled = float(compiled[2][0])
     for key, sol in solutions.items():
@@ -232,6 +253,7 @@ def bench_turn(quick: bool) -> dict[str, Any]:
         out[f"turn_{key}_steps"] = len(sol.t) - 1
         out[f"turn_{key}_rhs_evals"] = int(sol.nfev)
         out[f"turn_speedup_vs_{key}"] = t_ref / t_compiled
+        out[f"turn_speedup_vs_{key}_integrate_turn"] = t_ref / t_arrays
         # Same tableau, controller and tolerances: RK45 should agree to rounding.
         out[f"turn_end_speed_rel_diff_vs_{key}"] = abs(
             math.sqrt(u_compiled) / math.sqrt(float(sol.y[0, -1])) - 1.0
@@ -443,6 +465,12 @@ def table(r: dict[str, Any]) -> str:
             _seconds(r["turn_compiled_seconds"]),
             _seconds(r["turn_dop853_seconds"]),
             f"{r['turn_speedup_vs_dop853']:.1f}x",
+        ),
+        (
+            "one turn (integrate_turn, arrays) vs RK45",
+            _seconds(r["turn_integrate_turn_seconds"]),
+            _seconds(r["turn_rk45_seconds"]),
+            f"{r['turn_speedup_vs_rk45_integrate_turn']:.1f}x",
         ),
         (
             f"10k turns vs RK45 loop ({n_sub} turns x{scale})",

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from carving.core.jit import jit
-from carving.core.system import N_STATE, rhs
+from carving.core.system import N_STATE, rhs, rhs_trig
 
 # Nodes c_i and coupling coefficients a_ij.
 C2, C3, C4, C5 = 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0
@@ -59,8 +59,8 @@ def step(
     k: np.ndarray,
     ytmp: np.ndarray,
     ynew: np.ndarray,
-) -> None:
-    """One Dormand–Prince step of size h from (β, y).
+) -> float:
+    """One Dormand–Prince step of size h from (β, y); returns cos(β + h).
 
     ``k`` is a (7, n) work array whose row 0 must hold f(β, y) on entry; on
     return rows 1..6 hold the other stages, with row 6 = f(β + h, ynew) (FSAL).
@@ -83,12 +83,16 @@ def step(
         ytmp[i] = y[i] + h * (
             A61 * k[0, i] + A62 * k[1, i] + A63 * k[2, i] + A64 * k[3, i] + A65 * k[4, i]
         )
-    rhs(beta + h, ytmp, p, k[5])
+    # Stages 6 and 7 (FSAL) are both at β + h: one cos/sin for the two.
+    c_end = math.cos(beta + h)
+    s_end = math.sin(beta + h)
+    rhs_trig(c_end, s_end, ytmp, p, k[5])
     for i in range(n):
         ynew[i] = y[i] + h * (
             B1 * k[0, i] + B3 * k[2, i] + B4 * k[3, i] + B5 * k[4, i] + B6 * k[5, i]
         )
-    rhs(beta + h, ynew, p, k[6])
+    rhs_trig(c_end, s_end, ynew, p, k[6])
+    return c_end
 
 
 @jit

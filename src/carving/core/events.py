@@ -24,7 +24,7 @@ from carving.core.system import (
     P_SHEAR,
     P_TAN_PHI_MAX,
     P_U_STOP,
-    coefficients,
+    coefficients_cos,
 )
 
 # Termination codes.  The margins use the same numbers as indices (minus one).
@@ -44,7 +44,13 @@ N_MARGINS = 7  #: margins 0..6 end a turn with code margin + 1
 
 @jit
 def margins(beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
-    """Evaluate every margin at (β, u) into ``out`` (length :data:`N_MARGINS`).
+    """Evaluate every margin at (β, u) into ``out``; see :func:`margins_cos`."""
+    margins_cos(math.cos(beta), u, p, out)
+
+
+@jit
+def margins_cos(cos_beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
+    """Evaluate every margin at (β, u), given ``cos β``, into ``out`` (length :data:`N_MARGINS`).
 
     Disabled limits give the constant 1.0.  The margins, in code order:
 
@@ -59,7 +65,7 @@ def margins(beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
 
     Each is multiplied by R where needed so that it stays finite as R → 0.
     """
-    ap, bp, b = coefficients(beta, u, p)
+    ap, bp, b = coefficients_cos(cos_beta, u, p)
     R = radius(ap, bp)
     rtphi = u + b * R
     out[0] = ap + bp if p[P_PHYSICAL] != 0.0 else 1.0

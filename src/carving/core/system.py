@@ -148,7 +148,13 @@ def coefficients(beta: float, u: float, p: np.ndarray) -> tuple[float, float, fl
     ``b = −cos β tan α``; the law ``tan Ψ = η tan Φ + A + λ sec Ψ`` becomes
     ``sqrt(ξ² − 1) = a'ξ + b'`` with ``a' = η u + λ`` and ``b' = η b + A``.
     """
-    b = -math.cos(beta) * p[P_TAN_ALPHA]
+    return coefficients_cos(math.cos(beta), u, p)
+
+
+@jit
+def coefficients_cos(cos_beta: float, u: float, p: np.ndarray) -> tuple[float, float, float]:
+    """:func:`coefficients` given ``cos β``."""
+    b = -cos_beta * p[P_TAN_ALPHA]
     eta = p[P_ETA]
     return eta * u + p[P_LOAD], eta * b + p[P_OFFSET], b
 
@@ -165,10 +171,14 @@ def closure_at(beta: float, u: float, p: np.ndarray) -> tuple[float, float, floa
 @jit
 def rhs(beta: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     """Write dy/dβ of the system (and of the quadratures, if ``y`` has them) into ``dy``."""
+    rhs_trig(math.cos(beta), math.sin(beta), y, p, dy)
+
+
+@jit
+def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
+    """:func:`rhs` given ``cos β`` and ``sin β`` (the integrator reuses them across stages)."""
     u = y[S_U]
     ta = p[P_TAN_ALPHA]
-    cb = math.cos(beta)
-    sb = math.sin(beta)
     b = -cb * ta
     eta = p[P_ETA]
     R = radius(eta * u + p[P_LOAD], eta * b + p[P_OFFSET])

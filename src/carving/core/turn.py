@@ -35,6 +35,7 @@ from carving.core.events import (
     STEP_LIMIT,
     STEP_UNDERFLOW,
     margins,
+    margins_cos,
 )
 from carving.core.jit import jit
 from carving.core.system import P_PHYSICAL, S_U, coefficients, rhs
@@ -255,7 +256,7 @@ def integrate_turn(
         last = h >= remaining * (1.0 - 1e-12)
         if last:
             h = remaining
-        step(beta, y, h, p, k, ytmp, ynew)
+        cos_end = step(beta, y, h, p, k, ytmp, ynew)
         n_rhs += 6
         err = error_norm(y, ynew, k, h, rtol, atol)
         if not err <= 1.0:  # also catches NaN
@@ -273,7 +274,7 @@ def integrate_turn(
         # Accepted step: locate the earliest event inside it.  The continuous extension
         # is built only when something needs it (storage, an event, a counter crossing).
         beta_new = beta_end if last else beta + h
-        margins(beta_new, ynew[S_U], p, m_end)
+        margins_cos(cos_end, ynew[S_U], p, m_end)
         have_rc = store
         if have_rc:
             dense_coefficients(y, ynew, k, h, rc)
