@@ -126,7 +126,8 @@ class TurnSummary:
     R_min : float
         Smallest turn radius [R_sc]; ``beta_at_R_min_deg`` where [deg].
     psi_max_deg : float
-        Largest ski inclination Ψ [deg] (at R_min, since R = cos Ψ).
+        Largest ski inclination Ψ [deg]; ``beta_at_psi_max_deg`` where (the β of
+        R_min, since R = cos Ψ).
     phi_max_deg : float
         Largest inclination Φ [deg]; ``beta_at_phi_max_deg`` where.
     g_max : float
@@ -155,6 +156,7 @@ class TurnSummary:
     R_min: float
     beta_at_R_min_deg: float
     psi_max_deg: float
+    beta_at_psi_max_deg: float
     phi_max_deg: float
     beta_at_phi_max_deg: float
     g_max: float
@@ -189,6 +191,7 @@ class TurnSummary:
         if scales is not None:
             for key in ("v_start", "v_end", "mean_v", "time_mean_v"):
                 d[f"{key}_kmh"] = scales.speed_kmh(d[key])
+                d[f"{key}_ms"] = scales.speed_ms(d[key])
             for key in ("R_min", "path_length", "dx", "dy"):
                 d[f"{key}_m"] = scales.length_m(d[key])
             d["duration_s"] = scales.time_s(d["duration"])
@@ -296,6 +299,7 @@ class RunResult:
             cols["t_s"] = cols["t"] * s.carving_time
             cols["x_m"] = cols["x"] * s.sidecut_radius
             cols["y_m"] = cols["y"] * s.sidecut_radius
+            cols["v_ms"] = cols["v"] * s.carving_speed
             cols["v_kmh"] = cols["v"] * s.carving_speed_kmh
             cols["R_m"] = cols["R"] * s.sidecut_radius
         return cols

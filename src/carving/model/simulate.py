@@ -189,6 +189,7 @@ def _build_turn(
         R_min=float(r_min),
         beta_at_R_min_deg=math.degrees(b_r),
         psi_max_deg=math.degrees(math.acos(min(max(r_min, -1.0), 1.0))),
+        beta_at_psi_max_deg=math.degrees(b_r),
         phi_max_deg=math.degrees(math.atan(tphi_max)),
         beta_at_phi_max_deg=math.degrees(b_phi),
         g_max=float(g_max),
