@@ -17,7 +17,16 @@ Two critical slope angles, both properties of the asymptotic turn of
     the asymptotic turn (refined on the dense output); bracketing starts from
     the analytic estimate.  A slope with no asymptotic turn counts as above
     Φ_c.  The paper varied α "until Φ peaks within one percent of Φ_c"; here
-    Φ_max(α_c) equals Φ_c to about 1e-8°, and α_c is accurate to ``tol_deg``.
+    α_c is found to ``tol_deg`` (default 1e-6°), so Φ_max(α_c) equals Φ_c to
+    about 1e-6° (dΦ_max/dα is 2–4 near Φ_c = 70°).
+
+Accuracy.  Each asymptotic turn comes from end speeds integrated at rtol =
+1e-12 and a fixed point converged to 1e-14; the existence test scans 32 start
+speeds and refines the edges of the range of completed turns by bisection, so a
+fixed point is missed only if it lies in a window narrower than the grid
+spacing with no sign change at its ends (none was seen across 3°–30° and
+K, μ of the paper).  α_c,t and α_c then carry the bisection/Brent tolerances
+above; the truncation error of the integration is below 1e-9° in α.
 
 The analytic estimate (eq. cr-angle) combines ``v² ≈ sin Φ`` (ICE with small α)
 with ``dv/dβ = 0`` at the point where v peaks::

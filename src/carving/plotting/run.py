@@ -10,7 +10,7 @@ at 180° − β_fin (+ Δβ).
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -18,10 +18,18 @@ from matplotlib.colors import Colormap
 from matplotlib.figure import Figure, SubFigure
 
 from carving.io.files import atomic_save
-from carving.model.results import RunResult
+from carving.model.results import RunResult, Turn, TurnSamples
 
 #: Line styles used by :func:`plot_trajectories` for several runs (SL, GS, DH as in fig-tr-comb).
 RUN_STYLES = ("-", "--", "-.", ":")
+
+#: The four panels of the paper's run figures: key, axis label, and the samples' quantity.
+PANEL_QUANTITIES: tuple[tuple[str, str, Callable[[TurnSamples], np.ndarray]], ...] = (
+    ("R", r"$R$ [$R_{sc}$]", lambda s: s.R),
+    ("v", r"$v$ [$V_{sc}$]", lambda s: s.v),
+    ("phi", r"$\Phi$ [deg]", lambda s: s.phi_deg),
+    ("g", r"g-force $F_n$ [g]", lambda s: s.g_force),
+)
 
 
 def turn_colours(n: int, cmap: str | Colormap = "viridis") -> list[tuple[float, ...]]:
@@ -77,10 +85,59 @@ def plot_trajectory(
     if ends:
         ey, ex = zip(*ends, strict=True)
         ax.plot(ey, ex, linestyle="none", marker="o", markersize=2.5, color=kwargs["color"])
-    ax.set_xlabel(f"y, down the fall line [{unit}]")
-    ax.set_ylabel(f"x, across the slope [{unit}]")
+    tex_unit = r"$R_{sc}$" if unit == "R_sc" else unit
+    ax.set_xlabel(f"$y$, down the fall line [{tex_unit}]")
+    ax.set_ylabel(f"$x$, across the slope [{tex_unit}]")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(_title(result))
+    ax.set_title(run_title(result))
+    return fig
+
+
+def plot_trajectories(
+    results: Sequence[RunResult],
+    ax: Axes | None = None,
+    *,
+    labels: Sequence[str] | None = None,
+    styles: Sequence[str] = RUN_STYLES,
+    colours: Sequence[str] | None = None,
+    turns: Sequence[int] | None = None,
+    dimensional: bool = False,
+) -> Figure:
+    """Draw the trajectories of several runs on one slope, told apart by line style.
+
+    Parameters
+    ----------
+    results : sequence of RunResult
+        The runs (e.g. SL, GS and DH skis on the same slope, as in fig-tr-comb).
+    ax : Axes, optional
+        Where to draw; a new figure if omitted.
+    labels : sequence of str, optional
+        Legend label of each run; the runs' names if omitted.
+    styles : sequence of str
+        Line style of each run, in order (solid, dashed, dash-dotted, dotted).
+    colours : sequence of str, optional
+        Colour of each run; black if omitted.
+    turns : sequence of int, optional
+        Turn numbers to draw (from 1) in every run; all if omitted.
+    dimensional : bool
+        Axes in metres instead of units of R_sc (every run needs scales).
+    """
+    fig, ax = _figure_and_axes(ax, (10.0, 4.5))
+    names = list(labels) if labels is not None else [r.setup.name for r in results]
+    for i, (res, name) in enumerate(zip(results, names, strict=True)):
+        plot_trajectory(
+            res,
+            ax,
+            dimensional=dimensional,
+            turns=turns,
+            label=name,
+            linestyle=styles[i % len(styles)],
+            color=colours[i % len(colours)] if colours else "k",
+        )
+    if results:
+        p = results[0].setup.parameters
+        ax.set_title(f"α = {p.slope_deg:g}°, μ = {p.friction:g}")
+        ax.legend(loc="best", fontsize="small")
     return fig
 
 
@@ -110,38 +167,69 @@ def plot_turn_panels(
     label : str, optional
         Legend label for this run (put on the first curve).
     """
+    chosen = [t for t in result.turns if turns is None or t.index in turns]
+    fig = plot_turn_curves(chosen, axes, colours=colours, linestyle=linestyle, label=label)
+    if axes is None:
+        axes = fig.axes[:4]
+    container, _root = _containers(axes[0])
+    if chosen and len(chosen) > 1 and colours is None:
+        _turn_colourbar(container, axes, len(chosen))
+    elif label:
+        axes[0].legend(loc="best", fontsize="small")
+    container.suptitle(run_title(result))
+    return fig
+
+
+def plot_turn_curves(
+    turns: Sequence[Turn],
+    axes: Sequence[Axes] | None = None,
+    *,
+    colours: Sequence[tuple[float, ...] | str] | None = None,
+    linestyle: str = "-",
+    label: str | None = None,
+    linewidth: float = 1.0,
+) -> Figure:
+    """Draw R, v, Φ and g-force against β for the given turns, one curve each.
+
+    The building block of :func:`plot_turn_panels`, for turns that do not come
+    from one run (e.g. the asymptotic turns of several skis, as in fig-comb).
+    It draws no colour bar, legend or title.
+
+    Parameters
+    ----------
+    turns : sequence of Turn
+        The turns to draw.
+    axes : sequence of four Axes, optional
+        Panels for R [R_sc], v [V_sc], Φ [deg] and g-force [g]; a new 2×2
+        figure if omitted.
+    colours : sequence of colours, optional
+        One per turn; a sequential colour map (first turn darkest) if omitted.
+    linestyle : str
+        Line style of every curve.
+    label : str, optional
+        Legend label, put on the first curve.
+    linewidth : float
+        Line width [pt].
+    """
     if axes is None:
         fig = Figure(figsize=(9.0, 7.0), layout="constrained")
         axes = list(fig.subplots(2, 2).ravel())
-        container: Figure | SubFigure = fig
     else:
-        container, fig = _containers(axes[0])
-    chosen = [t for t in result.turns if turns is None or t.index in turns]
-    cols = list(colours) if colours is not None else turn_colours(len(chosen))
-    quantities = (
-        ("R", r"$R$ [$R_{sc}$]", lambda s: s.R),
-        ("v", r"$v$ [$V_{sc}$]", lambda s: s.v),
-        ("phi", r"$\Phi$ [deg]", lambda s: s.phi_deg),
-        ("g", "g-force [g]", lambda s: s.g_force),
-    )
-    for ax, (_key, ylabel, get) in zip(axes, quantities, strict=True):
-        for i, (t, c) in enumerate(zip(chosen, cols, strict=False)):
+        fig = _containers(axes[0])[1]
+    cols = list(colours) if colours is not None else turn_colours(len(turns))
+    for ax, (_key, ylabel, get) in zip(axes, PANEL_QUANTITIES, strict=True):
+        for i, (t, c) in enumerate(zip(turns, cols, strict=False)):
             ax.plot(
                 t.samples.beta_deg,
                 get(t.samples),
                 color=c,
                 linestyle=linestyle,
-                linewidth=1.0,
+                linewidth=linewidth,
                 label=label if (label and i == 0) else None,
             )
         ax.set_xlabel(r"$\beta$ [deg]")
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
-    if chosen and len(chosen) > 1 and colours is None:
-        _turn_colourbar(container, axes, len(chosen))
-    elif label:
-        axes[0].legend(loc="best", fontsize="small")
-    container.suptitle(_title(result))
     return fig
 
 
@@ -195,7 +283,8 @@ def _turn_colourbar(fig: Figure | SubFigure, axes: Sequence[Axes], n: int) -> No
     cb.set_ticks(ticks)
 
 
-def _title(result: RunResult) -> str:
+def run_title(result: RunResult) -> str:
+    """The run's parameters in one line: α, μ, K, and Δβ and the balance law when set."""
     st = result.setup
     p = st.parameters
     parts = [
