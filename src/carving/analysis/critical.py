@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from carving.analysis.cycle import TIGHT, asymptotic_turn
+from carving.analysis.cycle import TIGHT, AsymptoticTurn, asymptotic_turn
 from carving.analysis.roots import brentq
 from carving.model.balance import BalanceLaw, RootPolicy
 from carving.model.errors import ParameterError, check_range
@@ -75,8 +75,9 @@ class SlopeSearch:
     solver: SolverOptions = TIGHT
 
     def __post_init__(self) -> None:
-        check_range("sidecut_parameter", self.sidecut_parameter, 0.0)
-        check_range("friction", self.friction, 0.0)
+        K = check_range("sidecut_parameter", self.sidecut_parameter, 0.0)
+        object.__setattr__(self, "sidecut_parameter", K)
+        object.__setattr__(self, "friction", check_range("friction", self.friction, 0.0))
 
     def setup(self, slope_deg: float) -> RunSetup:
         """The run on a slope of ``slope_deg`` (its initial state is a placeholder
@@ -95,18 +96,27 @@ class SlopeSearch:
             name=f"search alpha = {slope_deg:.6g}",
         )
 
+    def asymptotic(
+        self, slope_deg: float, *, guess: float | None = None, with_turn: bool = True
+    ) -> AsymptoticTurn:
+        """The asymptotic turn on this slope (``guess``: a nearby fixed point to start from)."""
+        return asymptotic_turn(
+            self.setup(slope_deg),
+            solver=self.solver,
+            grid=32,
+            with_turn=with_turn,
+            count_turns=False,
+            guess=guess,
+        )
+
     def phi_max_deg(self, slope_deg: float) -> float | None:
         """Largest Φ over the asymptotic turn on this slope [deg]; None if it does not exist."""
-        a = asymptotic_turn(self.setup(slope_deg), solver=self.solver, grid=32)
-        if not a.exists or a.turn is None:
-            return None
-        return a.turn.summary.phi_max_deg
+        a = self.asymptotic(slope_deg)
+        return a.turn.summary.phi_max_deg if a.exists and a.turn is not None else None
 
     def exists(self, slope_deg: float) -> bool:
         """True when the run on this slope settles into an asymptotic turn."""
-        return asymptotic_turn(
-            self.setup(slope_deg), solver=self.solver, grid=32, with_turn=False
-        ).exists
+        return self.asymptotic(slope_deg, with_turn=False).exists
 
 
 def _inside_window(params: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
@@ -216,9 +226,20 @@ def critical_gradient(
         unit="deg",
     )
 
+    # Each slope's asymptotic turn starts from the last one found (continuation in α),
+    # and every Φ_max is kept: Brent's method evaluates its last point twice.
+    seen: dict[float, float] = {}
+    last: list[float] = []
+
     def f(alpha: float) -> float:
-        p = search.phi_max_deg(alpha)
-        return math.inf if p is None else p - phic
+        if alpha not in seen:
+            a = search.asymptotic(alpha, guess=last[-1] if last else None)
+            if a.exists and a.turn is not None and a.v_end is not None:
+                last.append(a.v_end)
+                seen[alpha] = a.turn.summary.phi_max_deg - phic
+            else:
+                seen[alpha] = math.inf
+        return seen[alpha]
 
     guess = critical_gradient_analytic(search.sidecut_parameter, search.friction)
     a, fa = guess, f(guess)
@@ -251,8 +272,7 @@ def critical_gradient(
         else:
             b, fb = m, fm
     root = brentq(lambda x: _finite(f(x)), a, b, fa=fa, fb=fb, xtol=tol_deg)
-    p = search.phi_max_deg(root)
-    return root, p
+    return root, f(root) + phic
 
 
 def _finite(x: float) -> float:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from carving.analysis.roots import bisect_boundary, brentq
-from carving.core.batch import run_many, run_one
+from carving.core.batch import SERIAL_BELOW, run_many, run_many_serial, run_one
 from carving.core.events import COMPLETED
 from carving.model.balance import RootPolicy
 from carving.model.parameters import Scales
@@ -120,7 +120,8 @@ class TurnMap:
         v = np.asarray(v_fin, dtype=float).ravel()
         m = v.shape[0]
         s = self.solver
-        u, codes, beta, _done = run_many(
+        kernel = run_many_serial if m < SERIAL_BELOW else run_many
+        u, codes, beta, _done = kernel(
             np.tile(self.core_parameters, (m, 1)),
             np.full(m, self.beta_start),
             (v * math.cos(self.steering)) ** 2,
@@ -335,6 +336,8 @@ def asymptotic_turn(
     solver: SolverOptions | None = None,
     grid: int = 64,
     with_turn: bool = True,
+    count_turns: bool = True,
+    guess: float | None = None,
 ) -> AsymptoticTurn:
     """Find the asymptotic turn of ``setup``'s run directly, as a fixed point of the turn map.
 
@@ -352,6 +355,12 @@ def asymptotic_turn(
         Speeds in the initial scan, at least 8.
     with_turn : bool
         Also simulate the asymptotic turn with samples and summary.
+    count_turns : bool
+        Also count the turns the setup's run needs to converge.
+    guess : float, optional
+        An end speed near the fixed point [V_sc] (e.g. from a nearby slope): the
+        map is first bracketed within ±2 % of it, and the full scan is used only
+        if that finds no stable fixed point.
 
     Returns
     -------
@@ -371,15 +380,19 @@ def asymptotic_turn(
         )
     solver = solver or TIGHT
     tm = TurnMap.from_setup(setup, solver)
-    points, diag = fixed_points(tm, max(int(grid), 8))
+    points = _near(tm, guess) if guess is not None else []
     stable = [p for p in points if p.stable]
+    diag: dict[str, Any] = {}
+    if not stable:
+        points, diag = fixed_points(tm, max(int(grid), 8))
+        stable = [p for p in points if p.stable]
     if not stable:
         reason, where, message = _diagnose(setup, tm, points, diag)
         return AsymptoticTurn(
             False, None, None, None, None, tolerance, reason, where, message, tuple(points), None
         )
     best = stable[0]
-    n = turns_to_converge(setup, best.v_end, tolerance, solver)
+    n = turns_to_converge(setup, best.v_end, tolerance, solver) if count_turns else None
     turn = None
     if with_turn:
         turn = simulate_run(
@@ -392,10 +405,14 @@ def asymptotic_turn(
             solver,
         ).turns[0]
     conv = (
-        f"the run from v_ini = {setup.initial_speed:.4g} reaches it within "
-        f"{tolerance:g} after {n} turn(s)"
-        if n is not None
-        else "the run from the given initial state does not reach it"
+        "turns to converge not counted"
+        if not count_turns
+        else (
+            f"the run from v_ini = {setup.initial_speed:.4g} reaches it within "
+            f"{tolerance:g} after {n} turn(s)"
+            if n is not None
+            else "the run from the given initial state does not reach it"
+        )
     )
     message = (
         f"asymptotic turn: v_end = {best.v_end:.6g} V_sc, multiplier "
@@ -414,6 +431,21 @@ def asymptotic_turn(
         tuple(points),
         turn,
     )
+
+
+def _near(turn_map: TurnMap, guess: float, width: float = 0.02) -> list[FixedPoint]:
+    """A fixed point bracketed within ±``width`` (relative) of ``guess``, or none."""
+    lo, hi = guess * (1.0 - width), guess * (1.0 + width)
+    elo, ehi = turn_map.end_speed_range
+    if not (elo < lo and hi < ehi):
+        return []
+    ga, gb = turn_map(lo) - lo, turn_map(hi) - hi
+    if math.isnan(ga) or math.isnan(gb) or (ga > 0.0) == (gb > 0.0):
+        return []
+    x = brentq(lambda v: turn_map(v) - v, lo, hi, fa=ga, fb=gb, xtol=1e-14)
+    if math.isnan(turn_map(x)):
+        return []
+    return [FixedPoint(x, _multiplier(turn_map, x))]
 
 
 def _diagnose(

@@ -50,10 +50,12 @@ class Snow:
     citation: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
-        check_range(
+        s_c = check_range(
             "critical_shear_stress", self.critical_shear_stress, 0.0, low_open=True, unit="N/mm^2"
         )
-        check_range("hardness", self.hardness, 0.0, low_open=True, unit="N/mm^3")
+        object.__setattr__(self, "critical_shear_stress", s_c)
+        h = check_range("hardness", self.hardness, 0.0, low_open=True, unit="N/mm^3")
+        object.__setattr__(self, "hardness", h)
 
 
 def race_track() -> Snow:
@@ -149,12 +151,9 @@ def g_force(slope_deg: float, inclination_deg: float) -> float:
 
 def inclination_for_g_force(slope_deg: float, g: float) -> float:
     """Φ at which the g-force reaches ``g`` [deg]: cos Φ = cos α / g."""
-    c = math.cos(math.radians(slope_deg)) / check_range("g", g, 0.0, low_open=True, unit="g")
-    if c > 1.0:
-        raise ParameterError(
-            "g", f"must be at least cos(alpha) = {c * g:.4g} on this slope, got {g:g}"
-        )
-    return math.degrees(math.acos(c))
+    cos_alpha = math.cos(math.radians(slope_deg))
+    g = check_range("g", g, cos_alpha, unit="g")
+    return math.degrees(math.acos(cos_alpha / g))
 
 
 def sidecut_depth(sidecut_radius: float, ski_length: float) -> float:
@@ -178,11 +177,10 @@ def ski_inclination_for_radius(
     if not exact:
         return math.degrees(math.acos(min(R / rsc, 1.0)))
     l_half = 0.5 * lski
-    if l_half / math.pi > R or rsc < R:
+    if lski / math.pi > R or rsc < R:
         raise ParameterError(
             "radius",
-            f"must be in [{l_half / math.pi:.4g}, {rsc:g}] [m] for "
-            f"the exact ski geometry, got {R:g}",
+            f"must be in [{lski / math.pi:.4g}, {rsc:g}] [m] for the exact ski geometry, got {R:g}",
         )
     h = R * (1.0 - math.cos(l_half / R))
     return math.degrees(math.acos(min(sidecut_depth(rsc, lski) / h, 1.0)))
@@ -200,9 +198,16 @@ def ski_radius_for_inclination(
         return sidecut_radius * math.cos(psi)
     target = sidecut_depth(sidecut_radius, ski_length) / math.cos(psi)
     l_half = 0.5 * ski_length
-    lo = l_half / math.pi
-    if target > 2.0 * lo:
-        raise ParameterError("inclination_deg", "bends the ski beyond a half circle")
+    # At R = l_ski/π the edge is a half circle and h = l_ski/π, the largest depth the
+    # exact geometry describes (h grows monotonically as R shrinks down to there).
+    lo = ski_length / math.pi
+    if target > lo:
+        psi_max = math.degrees(math.acos(sidecut_depth(sidecut_radius, ski_length) / lo))
+        raise ParameterError(
+            "inclination_deg",
+            f"must be < {psi_max:.4g} [deg]: beyond it the ski would bend past a half circle, "
+            f"got {math.degrees(psi):.6g}",
+        )
 
     def f(R: float) -> float:
         return R * (1.0 - math.cos(l_half / R)) - target

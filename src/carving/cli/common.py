@@ -49,6 +49,19 @@ OPTION_NAMES = {
     "rtol": "--rtol",
     "atol": "--atol",
     "samples_per_turn": "--samples",
+    "fraction": "--inside-load",
+    "stance_width": "--stance-width",
+    "edge_to_cm": "--edge-to-cm",
+    "snow": "--snow",
+    "critical_shear_stress": "--critical-shear",
+    "hardness": "--hardness",
+    "speed": "--speed",
+    "a": "--a",
+    "b": "--b",
+    "g": "--max-g",
+    "traverse_deg": "--beta",
+    "critical_inclination_deg": "--phi-c",
+    "tolerance": "--tolerance",
 }
 
 
@@ -62,7 +75,12 @@ class UsageError(Exception):
 
 
 class Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line with exit code 2."""
+    """An ArgumentParser whose errors are one line with exit code 2.
+
+    Numeric options are parsed as text and converted by the model's own
+    validators, whose messages give the valid range (argparse's "invalid float
+    value" would not).
+    """
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -87,13 +105,11 @@ def add_slope_options(p: argparse.ArgumentParser, slope_default: str = "the pres
     g = p.add_argument_group("slope and snow")
     g.add_argument(
         "--slope",
-        type=float,
         metavar="DEG",
         help=f"slope angle α in degrees, in (0, 90) (default: {slope_default})",
     )
     g.add_argument(
         "--mu",
-        type=float,
         metavar="X",
         help="coefficient of dynamic friction μ, >= 0 (default: 0.04)",
     )
@@ -107,28 +123,22 @@ def add_skier_options(p: argparse.ArgumentParser) -> None:
         "Give --K alone (L_g of the preset, 400 m by default), or --sidecut-radius with "
         "--drag-length or with --mass/--drag-area/--air-density.",
     )
-    g.add_argument("--K", type=float, metavar="X", help="dynamic sidecut parameter K = R_sc/L_g")
-    g.add_argument("--sidecut-radius", type=float, metavar="M", help="ski sidecut radius R_sc [m]")
+    g.add_argument("--K", metavar="X", help="dynamic sidecut parameter K = R_sc/L_g")
+    g.add_argument("--sidecut-radius", metavar="M", help="ski sidecut radius R_sc [m]")
     g.add_argument(
         "--drag-length",
-        type=float,
         metavar="M",
         help="aerodynamic length L_g = m/κ [m] (default: 400, the paper's)",
     )
-    g.add_argument("--mass", type=float, metavar="KG", help="skier mass m [kg] (default: 70)")
+    g.add_argument("--mass", metavar="KG", help="skier mass m [kg] (default: 70)")
     g.add_argument(
         "--drag-area",
-        type=float,
         metavar="M2",
         help="drag area C_d·A [m²]; with --mass and --air-density gives L_g",
     )
-    g.add_argument(
-        "--air-density", type=float, metavar="KG/M3", help="air density ρ [kg/m³] (default: 1.2)"
-    )
-    g.add_argument("--ski-length", type=float, metavar="M", help="ski length l_ski [m]")
-    g.add_argument(
-        "--g", type=float, metavar="M/S2", help="gravitational acceleration [m/s²] (default: 9.81)"
-    )
+    g.add_argument("--air-density", metavar="KG/M3", help="air density ρ [kg/m³] (default: 1.2)")
+    g.add_argument("--ski-length", metavar="M", help="ski length l_ski [m]")
+    g.add_argument("--g", metavar="M/S2", help="gravitational acceleration [m/s²] (default: 9.81)")
 
 
 def check_preset_name(name: str | None) -> None:

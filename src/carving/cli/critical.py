@@ -38,21 +38,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--preset", metavar="NAME", help="skier+ski set giving K: SL, GS or DH")
-    p.add_argument(
-        "--K", type=float, metavar="X", help="dynamic sidecut parameter (default 0.0325)"
-    )
-    p.add_argument(
-        "--mu", type=float, nargs="+", metavar="X", help="friction coefficient(s) (default: 0.04)"
-    )
+    p.add_argument("--K", metavar="X", help="dynamic sidecut parameter (default 0.0325)")
+    p.add_argument("--mu", nargs="+", metavar="X", help="friction coefficient(s) (default: 0.04)")
     p.add_argument(
         "--phi-c",
-        type=float,
         metavar="DEG",
         help=f"critical inclination Phi_c (default: {DEFAULT_CRITICAL_INCLINATION_DEG:g})",
     )
-    p.add_argument("--beta-end", type=float, metavar="DEG", help="turn end angle (default 162)")
-    p.add_argument("--steering", type=float, metavar="DEG", help="steering angle (default 0)")
-    p.add_argument("--eta", type=float, metavar="X", help="angulation ratio (default 1)")
+    p.add_argument("--beta-end", metavar="DEG", help="turn end angle (default 162)")
+    p.add_argument("--steering", metavar="DEG", help="steering angle (default 0)")
+    p.add_argument("--eta", metavar="X", help="angulation ratio (default 1)")
     p.add_argument("--root", choices=[r.value for r in RootPolicy], help="root policy")
     p.add_argument(
         "--no-pure-carving", action="store_true", help="skip alpha_ct (faster for tables)"
@@ -83,16 +78,20 @@ def main(args: argparse.Namespace) -> int:
             "--phi-c", args.phi_c, 0.0, 90.0, low_open=True, high_open=True, unit="deg"
         )
     )
-    beta_end = 162.0 if args.beta_end is None else args.beta_end
+    beta_end = (
+        162.0
+        if args.beta_end is None
+        else check_range(
+            "turn_end_deg", args.beta_end, 90.0, 180.0, low_open=True, high_open=True, unit="deg"
+        )
+    )
     transition = Transition(0.0 if args.steering is None else args.steering)
     if transition.restart_deg(beta_end) >= beta_end:
         raise UsageError(
             "--steering", f"must be < {2 * beta_end - 180:g} [deg] for --beta-end {beta_end:g}"
         )
     search_kw: dict[str, Any] = {
-        "turn_end_deg": check_range(
-            "turn_end_deg", beta_end, 90.0, 180.0, low_open=True, high_open=True, unit="deg"
-        ),
+        "turn_end_deg": beta_end,
         "transition": transition,
         "balance": BalanceLaw(1.0 if args.eta is None else args.eta),
         "root_policy": RootPolicy.parse(args.root or "physical"),

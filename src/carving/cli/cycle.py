@@ -32,14 +32,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     out = p.add_argument_group("output")
     out.add_argument(
         "--tolerance",
-        type=float,
         metavar="X",
         help=f"relative distance of the end speed from v* that counts as converged "
         f"(default: {CONVERGENCE_TOLERANCE:g})",
     )
     out.add_argument("--json", metavar="FILE", help="write the result as JSON ('-': stdout)")
-    out.add_argument("--samples", type=int, metavar="N", help="samples of the asymptotic turn")
-    out.add_argument("--rtol", type=float, metavar="X", help="relative tolerance (default 1e-10)")
+    out.add_argument("--samples", metavar="N", help="samples of the asymptotic turn")
+    out.add_argument("--rtol", metavar="X", help="relative tolerance (default 1e-10)")
     p.set_defaults(handler=main, command_name="cycle")
 
 

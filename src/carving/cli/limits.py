@@ -57,24 +57,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--preset", metavar="NAME", help="skier+ski set: SL (default), GS or DH")
     add_slope_options(p, "15")
     add_skier_options(p)
-    p.add_argument("--eta", type=float, metavar="X", help="angulation ratio η (default 1)")
+    p.add_argument("--eta", metavar="X", help="angulation ratio η (default 1)")
     v = p.add_mutually_exclusive_group()
     v.add_argument(
         "--speed",
-        type=float,
         metavar="X",
         help="a speed above V_sc [V_sc]: where balance is lost (eq. cc2da)",
     )
-    v.add_argument("--speed-kmh", type=float, metavar="X", help="the same in km/h")
+    v.add_argument("--speed-kmh", metavar="X", help="the same in km/h")
     p.add_argument(
         "--beta",
-        type=float,
         metavar="DEG",
         help="traverse angle for the Upper-C speed (default: 54)",
     )
-    p.add_argument("--a", type=float, metavar="X", help="a = v²/(g R_sc cos α) for the roots")
-    p.add_argument("--b", type=float, metavar="X", help="b = −cos β tan α for the roots")
-    p.add_argument("--max-g", type=float, metavar="X", help="g-force limit (default: 3)")
+    p.add_argument("--a", metavar="X", help="a = v²/(g R_sc cos α) for the roots")
+    p.add_argument("--b", metavar="X", help="b = −cos β tan α for the roots")
+    p.add_argument("--max-g", metavar="X", help="g-force limit (default: 3)")
     p.add_argument("--snow", metavar="NAME", help="race-track (default) or sledge")
     p.add_argument("--json", metavar="FILE", help="write the limits as JSON ('-': stdout)")
     p.set_defaults(handler=main, command_name="limits")
@@ -112,7 +110,7 @@ def main(args: argparse.Namespace) -> int:
         if scales is None:
             raise UsageError("--speed-kmh", "needs the dimensional scales")
         speed = (
-            check_range("--speed-kmh", args.speed_kmh, 0.0, low_open=True)
+            check_range("--speed-kmh", args.speed_kmh, 0.0, low_open=True, unit="km/h")
             / KMH_PER_MS
             / scales.carving_speed
         )

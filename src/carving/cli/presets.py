@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from carving.cli.common import check_outputs
 from carving.io.files import write_json
 from carving.model.presets import RUN_PRESETS, SKIER_PRESETS
 
@@ -22,6 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Print or write the presets."""
+    check_outputs(args, {"json": (".json",)})
     skiers = []
     for name, build in SKIER_PRESETS.items():
         s = build()

@@ -47,8 +47,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     out.add_argument("--trajectory-plot", metavar="FILE", help="write the trajectory alone")
     out.add_argument("--panels-plot", metavar="FILE", help="write the four panels alone")
-    out.add_argument("--samples", type=int, metavar="N", help="samples per turn (default: 201)")
-    out.add_argument("--rtol", type=float, metavar="X", help="relative tolerance (default: 1e-10)")
+    out.add_argument("--samples", metavar="N", help="samples per turn (default: 201)")
+    out.add_argument("--rtol", metavar="X", help="relative tolerance (default: 1e-10)")
     out.add_argument("--quiet", action="store_true", help="print no table")
     p.set_defaults(handler=main, command_name="run")
 

@@ -42,57 +42,47 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     add_skier_options(p)
     r = p.add_argument_group("the run")
     v = r.add_mutually_exclusive_group()
-    v.add_argument("--v0", type=float, metavar="X", help="initial speed v_ini [V_sc] (> 0)")
-    v.add_argument("--v0-kmh", type=float, metavar="X", help="initial speed v_ini [km/h] (> 0)")
+    v.add_argument("--v0", metavar="X", help="initial speed v_ini [V_sc] (> 0)")
+    v.add_argument("--v0-kmh", metavar="X", help="initial speed v_ini [km/h] (> 0)")
     r.add_argument(
         "--beta0",
-        type=float,
         metavar="DEG",
         help="initial traverse angle β_ini in (0, 180) (default: 54)",
     )
     r.add_argument(
         "--beta-end",
-        type=float,
         metavar="DEG",
         help="traverse angle β_fin at which each turn ends (default: 162); "
         "in (β_ini, 180) for linked turns, up to β_ini + 360 for one turn",
     )
-    r.add_argument(
-        "--turns", type=int, metavar="N", help="number of turns, 1 to 10000 (default: 20)"
-    )
+    r.add_argument("--turns", metavar="N", help="number of turns, 1 to 10000 (default: 20)")
     r.add_argument(
         "--steering",
-        type=float,
         metavar="DEG",
         help="steering angle Δβ of the transitions, in [0, 90) (default: 0, ideal)",
     )
     r.add_argument(
         "--eta",
-        type=float,
         metavar="X",
         help="angulation ratio η = tan Ψ / tan Φ >= 1 (eq. ang-1; default: 1)",
     )
     r.add_argument(
         "--angulation-offset",
-        type=float,
         metavar="DEG",
         help="angulation offset Θ(0) in [0, 90): tan Ψ = tan Θ(0) + tan Φ (eq. ang-2)",
     )
     r.add_argument(
         "--inside-load",
-        type=float,
         metavar="A",
         help="fraction of the load on the inside ski, in [0, 1] (appendix LIS)",
     )
     r.add_argument(
         "--stance-width",
-        type=float,
         metavar="M",
         help="distance between the skis' inside edges [m] (default: 0.25)",
     )
     r.add_argument(
         "--edge-to-cm",
-        type=float,
         metavar="M",
         help="distance from the outside ski's edge to the CM [m] (default: 1.0)",
     )
@@ -103,13 +93,10 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
         "35-degree and steered runs need squared)",
     )
     lim = p.add_argument_group("limits (a turn ends when one is reached)")
-    lim.add_argument(
-        "--max-inclination", type=float, metavar="DEG", help="largest inclination |Φ| in (0, 90)"
-    )
-    lim.add_argument("--max-g", type=float, metavar="X", help="largest g-force (> 0)")
+    lim.add_argument("--max-inclination", metavar="DEG", help="largest inclination |Φ| in (0, 90)")
+    lim.add_argument("--max-g", metavar="X", help="largest g-force (> 0)")
     lim.add_argument(
         "--min-radius",
-        type=float,
         metavar="X",
         help="smallest turn radius R in (0, 1) [R_sc] (ski bending)",
     )
@@ -125,11 +112,10 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     )
     lim.add_argument(
         "--critical-shear",
-        type=float,
         metavar="N/MM2",
         help="snow critical shear stress S_c, with --hardness, instead of --snow",
     )
-    lim.add_argument("--hardness", type=float, metavar="N/MM3", help="snow hardness H")
+    lim.add_argument("--hardness", metavar="N/MM3", help="snow hardness H")
 
 
 def build_setup(args: argparse.Namespace) -> tuple[RunSetup, SolverOptions]:

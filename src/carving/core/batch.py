@@ -57,6 +57,47 @@ def run_one(
     return y[S_U], status, beta, done
 
 
+#: Below this many runs :func:`run_many_serial` is faster than the parallel loop: each
+#: parallel call waits for its slowest thread, which on a shared machine costs more than
+#: a few dozen turns.
+SERIAL_BELOW = 256
+
+
+@jit
+def run_many_serial(
+    params: np.ndarray,
+    beta_ini: np.ndarray,
+    u_ini: np.ndarray,
+    beta_fin: np.ndarray,
+    steering: np.ndarray,
+    turns: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`run_many` on one thread, for small batches."""
+    m = params.shape[0]
+    u_end = np.empty(m)
+    status = np.empty(m, dtype=np.int64)
+    beta_end = np.empty(m)
+    done = np.empty(m, dtype=np.int64)
+    for i in range(m):
+        u_end[i], status[i], beta_end[i], done[i] = run_one(
+            params[i],
+            beta_ini[i],
+            u_ini[i],
+            beta_fin[i],
+            steering[i],
+            turns,
+            rtol,
+            atol,
+            h_max,
+            max_steps,
+        )
+    return u_end, status, beta_end, done
+
+
 @jit_parallel
 def run_many(
     params: np.ndarray,

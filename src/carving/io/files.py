@@ -28,14 +28,12 @@ from carving.model.results import RunResult
 STDOUT = "-"
 
 
-def _umask() -> int:
+def file_mode() -> int:
+    """Permissions for a new file: what ``open()`` would give under the current umask
+    (temporary files are created 0600 and changed to this before the rename)."""
     mask = os.umask(0)
     os.umask(mask)
-    return mask
-
-
-#: Permissions of written files: what ``open()`` would give (temporary files are 0600).
-FILE_MODE = 0o666 & ~_umask()
+    return 0o666 & ~mask
 
 
 class OutputError(ValueError):
@@ -79,7 +77,7 @@ def atomic_write(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[A
             yield f
             f.flush()
             os.fsync(f.fileno())
-        os.chmod(tmp, FILE_MODE)
+        os.chmod(tmp, file_mode())
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -95,7 +93,7 @@ def atomic_save(path: str | os.PathLike[str], save: Callable[[str], None]) -> No
     os.close(fd)
     try:
         save(tmp)
-        os.chmod(tmp, FILE_MODE)
+        os.chmod(tmp, file_mode())
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(OSError):

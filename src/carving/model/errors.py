@@ -94,6 +94,14 @@ def check_range(
     raise ParameterError(name, f"must be {interval}{u}, got {_fmt(x)}")
 
 
+def check_whole(name: str, value: object, low: int, high: int) -> int:
+    """Validate a whole number in [low, high]; return it as an int (no silent rounding)."""
+    x = check_range(name, value, low, high)
+    if x != int(x):
+        raise ParameterError(name, f"must be a whole number in [{low}, {high}], got {_fmt(x)}")
+    return int(x)
+
+
 def check_choice(name: str, value: str, choices: Iterable[str]) -> str:
     """Validate a name against a set of choices (case-insensitive); return the canonical one."""
     options = list(choices)

@@ -11,7 +11,7 @@ from carving.core import events as core_events
 from carving.core.events import margins
 from carving.core.system import pack_parameters
 from carving.model.balance import BalanceLaw, RootPolicy
-from carving.model.errors import InitialStateError, ParameterError, check_range
+from carving.model.errors import InitialStateError, ParameterError, check_range, check_whole
 from carving.model.limits import Limits
 from carving.model.parameters import ModelParameters, SkierSki
 from carving.model.transitions import Transition
@@ -53,12 +53,12 @@ class SolverOptions:
             check_range("max_step_deg", self.max_step_deg, 0.0, 45.0, low_open=True, unit="deg"),
         )
         object.__setattr__(
-            self, "max_steps", int(check_range("max_steps", self.max_steps, 10, 10_000_000))
+            self, "max_steps", check_whole("max_steps", self.max_steps, 10, 10_000_000)
         )
         object.__setattr__(
             self,
             "samples_per_turn",
-            int(check_range("samples_per_turn", self.samples_per_turn, 2, 1_000_000)),
+            check_whole("samples_per_turn", self.samples_per_turn, 2, 1_000_000),
         )
 
     @property
@@ -119,10 +119,7 @@ class RunSetup:
     def __post_init__(self) -> None:
         if not isinstance(self.parameters, ModelParameters):
             raise ParameterError("parameters", "must be a ModelParameters")
-        turns = check_range("turns", self.turns, 1, MAX_TURNS)
-        if turns != int(turns):
-            raise ParameterError("turns", f"must be a whole number, got {self.turns}")
-        object.__setattr__(self, "turns", int(turns))
+        object.__setattr__(self, "turns", check_whole("turns", self.turns, 1, MAX_TURNS))
         b0 = check_range(
             "initial_traverse_deg",
             self.initial_traverse_deg,

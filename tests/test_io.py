@@ -1,0 +1,362 @@
+"""Atomic file writers (:mod:`carving.io.files`) and the run figures
+(:mod:`carving.plotting.run`).
+
+A write either leaves the complete new file or, when interrupted at any point (an
+exception or KeyboardInterrupt inside the writer), the previous file untouched and no
+temporary file behind.  JSON is standard (no NaN or Infinity tokens).  Written files get
+the permissions ``open()`` would give under the umask.  The figures are smoke-tested:
+labelled axes, one curve per turn, and files in the format of their suffix.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import stat
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+import carving
+from carving.analysis.cycle import asymptotic_turn
+from carving.io.files import (
+    OutputError,
+    atomic_save,
+    atomic_write,
+    check_output_path,
+    dumps_json,
+    finite_or_none,
+    write_csv,
+    write_json,
+    write_parquet,
+    write_run_csv,
+    write_run_json,
+    write_run_parquet,
+)
+from carving.plotting.run import plot_run, plot_trajectory, plot_turn_panels, save_figure
+
+OLD = "the previous content\n"
+
+
+def _no_constant(name: str) -> None:
+    raise AssertionError(f"JSON contains {name}")
+
+
+@pytest.fixture
+def target(tmp_path):
+    """A file with previous content in an otherwise empty directory."""
+    p = tmp_path / "result.json"
+    p.write_text(OLD, encoding="utf-8")
+    return p
+
+
+@pytest.fixture(scope="module")
+def short_run() -> carving.RunResult:
+    setup = carving.run_preset("15deg").with_changes(turns=3)
+    return carving.simulate_run(setup, carving.SolverOptions(samples_per_turn=41))
+
+
+# --- complete writes --------------------------------------------------------------------------
+
+
+def test_write_json_round_trip(target):
+    data = {"a": 1, "b": [1.5, 2.5], "c": {"d": "text", "e": None}, "f": True}
+    write_json(data, target)
+    assert json.loads(target.read_text(encoding="utf-8")) == data
+    assert target.read_text(encoding="utf-8").endswith("}\n")
+    assert os.listdir(target.parent) == [target.name]
+
+
+def test_write_csv_round_trip(tmp_path):
+    """Header row, one row per element, floats written exactly (repr), NaN as empty."""
+    cols = {
+        "turn": np.array([1, 1, 2]),
+        "direction": np.array(["right", "right", "left"]),
+        "v": np.array([0.1, 1.0 / 3.0, math.nan]),
+    }
+    p = tmp_path / "s.csv"
+    write_csv(cols, p)
+    with p.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["turn", "direction", "v"]
+    assert rows[1:] == [["1", "right", "0.1"], ["1", "right", repr(1.0 / 3.0)], ["2", "left", ""]]
+    assert float(rows[2][2]) == 1.0 / 3.0
+
+
+def test_write_parquet_round_trip(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    cols = {"turn": np.array([1, 2, 3]), "v": np.array([0.5, 0.25, 0.125])}
+    p = tmp_path / "s.parquet"
+    write_parquet(cols, p)
+    table = pq.read_table(p)
+    assert table.column_names == ["turn", "v"]
+    assert table.column("v").to_pylist() == [0.5, 0.25, 0.125]
+    assert os.listdir(tmp_path) == ["s.parquet"]
+
+
+def test_run_writers(short_run, tmp_path):
+    """The run's JSON (status, parameters, turns), CSV and Parquet (every sample)."""
+    pq = pytest.importorskip("pyarrow.parquet")
+    write_run_json(short_run, tmp_path / "r.json")
+    write_run_csv(short_run, tmp_path / "r.csv")
+    write_run_parquet(short_run, tmp_path / "r.parquet")
+    d = json.loads((tmp_path / "r.json").read_text(encoding="utf-8"), parse_constant=_no_constant)
+    assert d["status"] == "completed" and len(d["turns"]) == 3
+    with (tmp_path / "r.csv").open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == list(short_run.columns())
+    assert len(rows) == 1 + 3 * 41
+    table = pq.read_table(tmp_path / "r.parquet")
+    np.testing.assert_array_equal(table.column("v").to_numpy(), short_run.columns()["v"])
+    assert sorted(os.listdir(tmp_path)) == ["r.csv", "r.json", "r.parquet"]
+
+
+# --- interrupted writes -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("error", [RuntimeError("disk full"), KeyboardInterrupt()])
+def test_interrupted_atomic_write_keeps_previous_file(target, error):
+    """An exception half-way through the writer leaves the old content, and no temporary
+    file, behind; the exception propagates."""
+    with pytest.raises(type(error)), atomic_write(target) as f:
+        f.write('{"half": ')
+        f.flush()
+        assert len(os.listdir(target.parent)) == 2  # the temporary file exists meanwhile
+        raise error
+    assert target.read_text(encoding="utf-8") == OLD
+    assert os.listdir(target.parent) == [target.name]
+
+
+@pytest.mark.parametrize("error", [ValueError("bad figure"), KeyboardInterrupt()])
+def test_interrupted_atomic_save_keeps_previous_file(target, error):
+    """atomic_save (figures, Parquet): a saver that writes half the file and then fails."""
+
+    def save(tmp: str) -> None:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write("half of a new file")
+        raise error
+
+    with pytest.raises(type(error)):
+        atomic_save(target, save)
+    assert target.read_text(encoding="utf-8") == OLD
+    assert os.listdir(target.parent) == [target.name]
+
+
+def test_interrupted_parquet_write_keeps_previous_file(tmp_path, monkeypatch):
+    pq = pytest.importorskip("pyarrow.parquet")
+    p = tmp_path / "s.parquet"
+    p.write_bytes(b"old")
+
+    def broken(table, where, **kwargs):
+        with open(where, "wb") as f:
+            f.write(b"PAR1 half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pq, "write_table", broken)
+    with pytest.raises(KeyboardInterrupt):
+        write_parquet({"v": np.arange(3.0)}, p)
+    assert p.read_bytes() == b"old"
+    assert os.listdir(tmp_path) == ["s.parquet"]
+
+
+def test_csv_with_unequal_columns_writes_nothing(target):
+    with pytest.raises(ValueError):
+        write_csv({"a": np.arange(3.0), "b": np.arange(2.0)}, target)
+    assert target.read_text(encoding="utf-8") == OLD
+    assert os.listdir(target.parent) == [target.name]
+
+
+def test_successful_write_replaces_the_file(target):
+    with atomic_write(target) as f:
+        f.write("new\n")
+    assert target.read_text(encoding="utf-8") == "new\n"
+    assert os.listdir(target.parent) == [target.name]
+
+
+# --- standard JSON ----------------------------------------------------------------------------
+
+
+def test_json_never_contains_nan_or_infinity(tmp_path):
+    data = {
+        "nan": math.nan,
+        "inf": [math.inf, -math.inf, 1.0],
+        "np": np.float64(math.nan),
+        "array": np.array([1.0, np.inf, np.nan]),
+        "nested": ({"x": np.float32(np.inf)},),
+        "int": np.int64(7),
+        "bool": np.bool_(True),
+    }
+    text = dumps_json(data)
+    for token in ("NaN", "Infinity"):
+        assert token not in text
+    d = json.loads(text, parse_constant=_no_constant)
+    assert d == {
+        "nan": None,
+        "inf": [None, None, 1.0],
+        "np": None,
+        "array": [1.0, None, None],
+        "nested": [{"x": None}],
+        "int": 7,
+        "bool": True,
+    }
+    write_json(data, tmp_path / "d.json")
+    assert json.loads((tmp_path / "d.json").read_text(encoding="utf-8")) == d
+
+
+def test_finite_or_none_types():
+    out = finite_or_none({1: np.int32(3), "f": np.float64(2.5), "t": (np.bool_(False),)})
+    assert out == {"1": 3, "f": 2.5, "t": [False]}
+    assert type(out["1"]) is int and type(out["f"]) is float and type(out["t"][0]) is bool
+
+
+def test_json_of_a_result_with_infinite_values(tmp_path):
+    """Without drag (K = 0) the friction-to-drag ratio of the force budget is infinite:
+    the asymptotic turn's JSON carries null there."""
+    setup = carving.RunSetup(parameters=carving.ModelParameters(5.0, 0.04, 0.0), turns=2)
+    a = asymptotic_turn(setup)
+    assert a.exists and math.isinf(a.to_dict()["force_budget"]["friction_to_drag"])
+    write_json(a.to_dict(), tmp_path / "c.json")
+    d = json.loads((tmp_path / "c.json").read_text(encoding="utf-8"), parse_constant=_no_constant)
+    assert d["force_budget"]["friction_to_drag"] is None
+
+
+# --- permissions and paths --------------------------------------------------------------------
+
+
+def _mode(path) -> int:
+    return stat.S_IMODE(os.stat(path).st_mode)
+
+
+def test_permissions_follow_the_umask(tmp_path):
+    """Written files get what open() gives under the umask (not mkstemp's 0600)."""
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x", encoding="utf-8")
+    write_json({"a": 1}, tmp_path / "a.json")
+    write_csv({"a": np.arange(2)}, tmp_path / "a.csv")
+    atomic_save(tmp_path / "a.bin", lambda tmp: open(tmp, "wb").close())
+    for name in ("a.json", "a.csv", "a.bin"):
+        assert _mode(tmp_path / name) == _mode(plain), name
+    mask = os.umask(0)
+    os.umask(mask)
+    if mask & 0o044 == 0:
+        assert _mode(tmp_path / "a.json") != 0o600
+
+
+@pytest.mark.parametrize("mask", [0o022, 0o027, 0o077], ids=["022", "027", "077"])
+def test_permissions_follow_a_changed_umask(tmp_path, mask):
+    """The umask in force when the file is written counts, as for open()."""
+    old = os.umask(mask)
+    try:
+        write_json({"a": 1}, tmp_path / "a.json")
+        (tmp_path / "plain.txt").write_text("x", encoding="utf-8")
+    finally:
+        os.umask(old)
+    assert _mode(tmp_path / "a.json") == _mode(tmp_path / "plain.txt") == 0o666 & ~mask
+
+
+def test_check_output_path(tmp_path):
+    ok = check_output_path("--json", tmp_path / "x.JSON", (".json",))
+    assert ok == tmp_path / "x.JSON"
+    assert check_output_path("--plot", tmp_path / "x.svg", (".png", ".pdf", ".svg"))
+    with pytest.raises(OutputError, match=r"^--json must be in an existing directory"):
+        check_output_path("--json", tmp_path / "missing" / "x.json", (".json",))
+    with pytest.raises(OutputError, match=r"^--csv must end in \.csv"):
+        check_output_path("--csv", tmp_path / "x.txt", (".csv",))
+    (tmp_path / "dir.json").mkdir()
+    with pytest.raises(OutputError, match="not a directory"):
+        check_output_path("--json", tmp_path / "dir.json", (".json",))
+    assert issubclass(OutputError, ValueError)
+
+
+@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root may write")
+def test_check_output_path_unwritable_directory(tmp_path):
+    d = tmp_path / "ro"
+    d.mkdir()
+    d.chmod(0o500)
+    try:
+        with pytest.raises(OutputError, match="writable"):
+            check_output_path("--json", d / "x.json", (".json",))
+    finally:
+        d.chmod(0o700)
+
+
+# --- figures ----------------------------------------------------------------------------------
+
+
+def _curves(ax) -> list:
+    """Lines drawn with a line style (not marker-only)."""
+    return [ln for ln in ax.get_lines() if ln.get_linestyle() not in ("None", "none", "")]
+
+
+def _panels(fig: Figure) -> list:
+    return [ax for ax in fig.axes if ax.get_lines() and "beta" in ax.get_xlabel()]
+
+
+def test_plot_trajectory(short_run):
+    fig = plot_trajectory(short_run)
+    assert isinstance(fig, Figure)
+    (ax,) = fig.axes
+    assert ax.get_xlabel() and ax.get_ylabel()
+    n = sum(len(t.samples) for t in short_run.turns)
+    assert sum(len(ln.get_xdata()) for ln in _curves(ax)) == n
+    y = np.concatenate([np.asarray(ln.get_xdata(), dtype=float) for ln in _curves(ax)])
+    assert y.max() == pytest.approx(short_run.turns[-1].samples.y[-1])
+    fig_m = plot_trajectory(short_run, dimensional=True)
+    xm = np.concatenate([np.asarray(ln.get_xdata(), dtype=float) for ln in _curves(fig_m.axes[0])])
+    assert xm.max() == pytest.approx(13.0 * y.max())
+    assert "m" in fig_m.axes[0].get_xlabel()
+
+
+def test_plot_trajectory_dimensional_needs_scales():
+    result = carving.simulate_run(
+        carving.RunSetup(parameters=carving.ModelParameters(15.0, 0.04, 0.0), turns=2)
+    )
+    with pytest.raises(ValueError, match="skier"):
+        plot_trajectory(result, dimensional=True)
+
+
+def test_plot_turn_panels(short_run):
+    """Four panels (R, v, Φ, g-force against β), labelled, one curve per turn."""
+    fig = plot_turn_panels(short_run)
+    panels = _panels(fig)
+    assert len(panels) == 4
+    for ax in panels:
+        assert ax.get_xlabel() and ax.get_ylabel()
+        curves = _curves(ax)
+        assert len(curves) == len(short_run.turns)
+        for ln, turn in zip(curves, short_run.turns, strict=True):
+            np.testing.assert_allclose(ln.get_xdata(), turn.samples.beta_deg)
+    ylabels = " ".join(ax.get_ylabel() for ax in panels)
+    assert "R" in ylabels and "Phi" in ylabels and "g" in ylabels
+    by_label = {ax.get_ylabel(): ax for ax in panels}
+    v_ax = next(ax for label, ax in by_label.items() if "v" in label and "R" not in label)
+    np.testing.assert_allclose(_curves(v_ax)[1].get_ydata(), short_run.turns[1].samples.v)
+    one = plot_turn_panels(short_run, turns=[2])
+    assert all(len(_curves(ax)) == 1 for ax in _panels(one))
+
+
+def test_plot_run(short_run):
+    """The trajectory above the four panels: every axis labelled."""
+    fig = plot_run(short_run)
+    panels = _panels(fig)
+    assert len(panels) == 4
+    assert all(len(_curves(ax)) == len(short_run.turns) for ax in panels)
+    drawn = [ax for ax in fig.axes if ax.get_lines()]
+    assert len(drawn) == 5
+    for ax in drawn:
+        assert ax.get_xlabel() and ax.get_ylabel()
+
+
+@pytest.mark.parametrize(("suffix", "magic"), [(".png", b"\x89PNG\r\n\x1a\n"), (".pdf", b"%PDF-"),
+                                               (".svg", b"<?xml")])  # fmt: skip
+def test_save_figure(short_run, tmp_path, suffix, magic):
+    p = tmp_path / f"fig{suffix}"
+    save_figure(plot_turn_panels(short_run), p, dpi=50)
+    data = p.read_bytes()
+    assert data.startswith(magic)
+    if suffix == ".svg":
+        assert b"<svg" in data
+    assert os.listdir(tmp_path) == [p.name]
