@@ -66,6 +66,7 @@ from carving.analysis.critical import (
 from carving.analysis.cycle import (
     CONVERGENCE_TOLERANCE,
     MIN_START_SPEED,
+    AsymptoticTurn,
     TurnMap,
     asymptotic_turn,
     fixed_points,
@@ -485,14 +486,17 @@ def bench_reference(quick: bool, carving_alphas: list[float | None]) -> dict[str
 
 @dataclass(frozen=True)
 class CountingSearch(SlopeSearch):
-    """A :class:`SlopeSearch` that records every slope at which the search asks for Φ_max."""
+    """A :class:`SlopeSearch` that records every slope at which the search asks for the
+    asymptotic turn (each gives one Φ_max)."""
 
     asked: list[float] = field(default_factory=list, compare=False, hash=False)
 
-    def phi_max_deg(self, slope_deg: float) -> float | None:
+    def asymptotic(
+        self, slope_deg: float, *, guess: float | None = None, with_turn: bool = True
+    ) -> AsymptoticTurn:
         """Record the slope, then evaluate as the search would."""
         self.asked.append(slope_deg)
-        return super().phi_max_deg(slope_deg)
+        return super().asymptotic(slope_deg, guess=guess, with_turn=with_turn)
 
 
 def bench_breakdown(quick: bool, alpha_c: float | None) -> dict[str, Any]:
