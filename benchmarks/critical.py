@@ -72,12 +72,12 @@ from carving.analysis.cycle import (
     fixed_points,
     turns_to_converge,
 )
-from carving.core.events import LOWER_SPEED_LIMIT, N_MARGINS, NO_BALANCE, STOPPED, margins
-from carving.core.system import N_STATE, closure_at, pack_parameters, rhs
+from carving.core.events import N_MARGINS, margins
+from carving.core.system import closure_at, pack_parameters
 
 # The timing and report helpers of the core benchmark, so that both measure alike.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from core import _seconds, machine, measure, with_threads
+from core import _seconds, machine, measure, scipy_problem, with_threads
 
 # --- the table (fig-cgrad) ----------------------------------------------------------------------
 SIDECUTS = (0.0325, 0.125)
@@ -149,22 +149,7 @@ class ReferenceSearch:
         tan_alpha = math.tan(math.radians(slope_deg))
         p = pack_parameters(tan_alpha, self.mu, self.K)
         scratch = np.empty(N_MARGINS)
-
-        def fun(beta: float, y: np.ndarray) -> np.ndarray:
-            dy = np.empty(N_STATE)
-            rhs(beta, y, p, dy)
-            return dy
-
-        def event(index: int) -> Callable[[float, np.ndarray], float]:
-            def margin(beta: float, y: np.ndarray) -> float:
-                margins(beta, y[0], p, scratch)
-                return float(scratch[index])
-
-            margin.terminal = True  # type: ignore[attr-defined]
-            margin.direction = -1  # type: ignore[attr-defined]
-            return margin
-
-        events = [event(code - 1) for code in (LOWER_SPEED_LIMIT, NO_BALANCE, STOPPED)]
+        fun, events = scipy_problem(p)
         return Problem(tan_alpha, p, fun, events, scratch)
 
     def turn(self, problem: Problem, v_start: float, dense: bool = False) -> Any:

@@ -57,6 +57,12 @@ def run_one(
     return y[S_U], status, beta, done
 
 
+@jit
+def _outputs(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Arrays for m end states: v², termination code, β at the end, completed turns."""
+    return np.empty(m), np.empty(m, dtype=np.int64), np.empty(m), np.empty(m, dtype=np.int64)
+
+
 #: Below this many runs :func:`run_many_serial` is faster than the parallel loop: each
 #: parallel call waits for its slowest thread, which on a shared machine costs more than
 #: a few dozen turns.
@@ -77,12 +83,8 @@ def run_many_serial(
     max_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`run_many` on one thread, for small batches."""
-    m = params.shape[0]
-    u_end = np.empty(m)
-    status = np.empty(m, dtype=np.int64)
-    beta_end = np.empty(m)
-    done = np.empty(m, dtype=np.int64)
-    for i in range(m):
+    u_end, status, beta_end, done = _outputs(params.shape[0])
+    for i in range(params.shape[0]):
         u_end[i], status[i], beta_end[i], done[i] = run_one(
             params[i],
             beta_ini[i],
@@ -116,13 +118,9 @@ def run_many(
     Returns arrays of the squared end speed, the termination code, the
     traverse angle where the run ended [rad] and the number of completed turns.
     """
-    m = params.shape[0]
-    u_end = np.empty(m)
-    status = np.empty(m, dtype=np.int64)
-    beta_end = np.empty(m)
-    done = np.empty(m, dtype=np.int64)
-    for i in numba.prange(m):
-        ue, st, be, dn = run_one(
+    u_end, status, beta_end, done = _outputs(params.shape[0])
+    for i in numba.prange(params.shape[0]):
+        u_end[i], status[i], beta_end[i], done[i] = run_one(
             params[i],
             beta_ini[i],
             u_ini[i],
@@ -134,8 +132,4 @@ def run_many(
             h_max,
             max_steps,
         )
-        u_end[i] = ue
-        status[i] = st
-        beta_end[i] = be
-        done[i] = dn
     return u_end, status, beta_end, done
