@@ -7,13 +7,13 @@ import sys
 from collections.abc import Sequence
 
 from carving import __version__
-from carving.cli import critical, cycle, limits, presets, run
+from carving.cli import critical, cycle, figures, limits, presets, run
 from carving.cli.common import EXIT_USAGE, Parser, UsageError, fail, option_message
 from carving.io.files import OutputError
 from carving.model.errors import ParameterError
 
 #: Subcommand modules; each has ``add_parser(subparsers)``.
-COMMANDS = [run, cycle, critical, limits, presets]
+COMMANDS = [run, cycle, critical, limits, figures, presets]
 
 
 def build_parser() -> argparse.ArgumentParser:

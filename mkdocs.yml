@@ -1,0 +1,80 @@
+site_name: carving
+site_description: A fast, validated simulator of Komissarov's model of carving turns in alpine skiing
+docs_dir: docs
+site_dir: site
+strict: true
+
+theme:
+  name: material
+  font: false            # no web fonts: the site builds and reads offline
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+  palette:
+    primary: indigo
+
+# The validation page and the gallery are generated at build time from the code (docs/hooks.py).
+hooks:
+  - docs/hooks.py
+exclude_docs: |
+  hooks.py
+  griffe_sphinx_roles.py
+
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - The model:
+      - Equations: model.md
+      - Where the paper is ambiguous: ambiguities.md
+  - User guide:
+      - Command line: cli.md
+      - Python API: python-api.md
+  - Gallery of the paper's figures: gallery.md
+  - Validation report: validation.md
+  - API reference:
+      - Overview: reference/index.md
+      - Model: reference/model.md
+      - Analyses: reference/analysis.md
+      - Figures: reference/figures.md
+      - Plotting and files: reference/plotting-io.md
+      - Numerical core: reference/core.md
+
+markdown_extensions:
+  - toc:
+      permalink: true
+  - admonition
+  - attr_list
+  - md_in_html
+  - tables
+  - pymdownx.details
+  - pymdownx.superfences
+  - pymdownx.arithmatex:
+      generic: true
+
+extra_css:
+  - stylesheets/extra.css
+
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            extensions:
+              - docs/griffe_sphinx_roles.py:SphinxRoles
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            members_order: source
+            heading_level: 2
+            filters: ["!^_"]
+            show_signature_annotations: true
+            separate_signature: true

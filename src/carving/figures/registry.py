@@ -1,0 +1,309 @@
+"""Every result figure of the paper by its label, and writing them to files.
+
+:data:`FIGURES` maps the paper's ``\\label`` of each result figure to a
+:class:`~carving.figures.base.FigureSpec`: the paper's caption, the runs it is
+drawn from and the function that draws it.  :func:`write_figures` draws them
+and saves each as ``LABEL.png`` and ``LABEL.pdf`` (atomically), with
+``figures.json`` beside them: the captions, the files and the data behind each
+figure.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from carving.figures.angulation import fig_a
+from carving.figures.base import FigureSpec, PaperFigure
+from carving.figures.critical import fig_cgrad
+from carving.figures.ice import figure6, figure7
+from carving.figures.runs import (
+    fig_r1,
+    fig_r2,
+    fig_r3,
+    fig_r4,
+    fig_tr_a,
+    fig_tr_r1,
+    fig_tr_r2,
+    fig_tr_r3,
+    fig_tr_r4,
+)
+from carving.figures.sidecut import fig_comb, fig_tr_comb
+from carving.io.files import write_json
+from carving.model.errors import ParameterError
+from carving.plotting.run import save_figure
+
+_FIG_R1_CAPTION = (
+    "Evolution of R(β), v(β), Φ(β) and F_n for the flat-slope run (α = 5°) during the "
+    "first 20 turns. In each of these plots, there are 20 curves which show the evolution "
+    "of these variables during each turn. Each such curve (except the one corresponding to "
+    "the first turn which originates at β = 0.3π) originates at β = 0.1π (the turn "
+    "initiation point) and terminated at β = 0.9π (the turn completion point). The "
+    "transition between turns is a jump from the termination point of the previous turn to "
+    "the initiation point of the next turn. In the R-panel this transition is a jump to the "
+    "lower curve and in the v-, Φ- and F_n-panels to the upper curve."
+)
+
+#: The paper's result figures, in the paper's order, by label.
+FIGURES: dict[str, FigureSpec] = {
+    s.label: s
+    for s in (
+        FigureSpec(
+            "figure6",
+            "Finding roots of the ideal carving equation (ICE). The solid line shows "
+            "tan Φ(ξ) = sqrt(ξ² − 1) and the dashed lines tan Ψ(ξ) = aξ + b. The roots of ICE "
+            "are given by the intersection points of the curves. Left panel: the case a > 1. "
+            "Depending on the value of b, one can have none, one or two roots. Right panel: "
+            "the case 0 < a < 1. Now one can have either one root or none.",
+            "SL (Speed limits imposed by the Ideal Carving Equation)",
+            (),
+            figure6,
+            "a = 1.5 (left) and 0.5 (right); the names of the curves follow the caption, "
+            "which swaps Φ and Ψ relative to eqs. turn-r and turn-phi (the same at a root).",
+        ),
+        FigureSpec(
+            "figure7",
+            "The parameter space of carving turn. The regions where ICE has solutions are "
+            "shaded, in grey where the solution is unique and in cyan where there are two "
+            "solutions.",
+            "SL (Speed limits imposed by the Ideal Carving Equation)",
+            (),
+            figure7,
+            "Root counts from carving.analysis.speed_limits.root_count_map on a 400 × 400 grid.",
+        ),
+        FigureSpec(
+            "fig-tr-r1",
+            "The first few turns of the flat-slope run (α = 5°).",
+            "Flat slope",
+            ("5deg",),
+            fig_tr_r1,
+            "The first 6 turns; the fall line runs left to right.",
+        ),
+        FigureSpec("fig-r1", _FIG_R1_CAPTION, "Flat slope", ("5deg",), fig_r1),
+        FigureSpec(
+            "fig-tr-r2",
+            "The first few turns for the moderately steep slope (α = 15°).",
+            "mss (Moderately steep slope)",
+            ("15deg", "5deg"),
+            fig_tr_r2,
+            "The turns on the same section of slope as fig-tr-r1, as the text says.",
+        ),
+        FigureSpec(
+            "fig-r2",
+            "The same as in figure fig-r1 but for the moderately steep slope (α = 15°).",
+            "mss (Moderately steep slope)",
+            ("15deg",),
+            fig_r2,
+        ),
+        FigureSpec(
+            "fig-tr-r3",
+            "The trajectory of ideal carving run for the steep slope (α = 35°).",
+            "sslope (Steep slope)",
+            ("35deg",),
+            fig_tr_r3,
+            "Integrated under the squared root policy, as the paper does (SPEC.md sec. 2).",
+        ),
+        FigureSpec(
+            "fig-r3",
+            "The same as in figure fig-r1 but for the steep slope (α = 35°).",
+            "sslope (Steep slope)",
+            ("35deg",),
+            fig_r3,
+            "× marks where the second turn loses balance, in its Upper-C.",
+        ),
+        FigureSpec(
+            "fig-tr-comb",
+            "The trajectories of ideal carving runs on the α = 13° slope with SL (solid), "
+            "GS (dashed) and DH (dash-dotted) skis.",
+            "sidecut-effect (The approximate similarity of carving runs)",
+            ("13deg-SL", "13deg-GS", "13deg-DH"),
+            fig_tr_comb,
+            "In the asymptotic regime, as the text says: each run starts on its asymptotic "
+            "turn. GS uses K = 30/400 = 0.075 (the paper prints 0.0875).",
+        ),
+        FigureSpec(
+            "fig-comb",
+            "The asymptotic turn parameters for ideal carving runs on the α = 13° slope with "
+            "SL (solid), GS (dashed) and DH (dash-dotted) skis.",
+            "sidecut-effect (The approximate similarity of carving runs)",
+            ("13deg-SL", "13deg-GS", "13deg-DH"),
+            fig_comb,
+            "The asymptotic turns are the fixed points of the turn-to-turn map.",
+        ),
+        FigureSpec(
+            "fig-cgrad",
+            "The critical slope gradient as a function of the friction coefficient for "
+            "Φ_c = 70°. The solid lines show the analytic predictions based on equation "
+            "(cr-angle). The markers show the numerical data and the dashed lines their fit "
+            "by the approximations (cr-angle-SL, cr-angle-DH).",
+            "sec:gradient (The snow friction and the critical gradient)",
+            (),
+            fig_cgrad,
+            "SL (K = 0.0325) and DH (K = 0.125); μ = 0.04, 0.07, 0.10. The paper's fitted "
+            "coefficients are withheld in our copy: these are computed.",
+        ),
+        FigureSpec(
+            "fig-tr-a",
+            "The trajectory of ideal carving run for the steep slope (α = 20°) and steered "
+            "turn initiation with Δβ = 30°.",
+            "sec:angulation (The effect of angulation)",
+            ("20deg-steered-30",),
+            fig_tr_a,
+            "The first 6 turns, under the squared root policy.",
+        ),
+        FigureSpec(
+            "fig-a",
+            "The attempts at 360° turn with (solid lines) and without (dashed lines) angulation.",
+            "sec:angulation (The effect of angulation)",
+            ("360-angulated", "360-stacked"),
+            fig_a,
+            "Without angulation under the squared root policy, as the paper does; the "
+            "paper's peak '≈ 67° at β ≈ 130°' is the ski angle Ψ (Φ peaks lower).",
+        ),
+        FigureSpec(
+            "fig-tr-r4",
+            "The trajectory of ideal carving run for the steep slope (α = 20°) and steered "
+            "turn initiation with Δβ = 45°.",
+            "The effect of steering",
+            ("20deg-steered-45",),
+            fig_tr_r4,
+            "The first 8 turns, under the squared root policy.",
+        ),
+        FigureSpec(
+            "fig-r4",
+            "The same as in figure fig-r1 but for the steep slope (α = 20°) and steered turn "
+            "initiation with Δβ = 45°.",
+            "The effect of steering",
+            ("20deg-steered-45",),
+            fig_r4,
+        ),
+    )
+}
+
+#: File formats written by default.
+DEFAULT_FORMATS = ("png", "pdf")
+#: Formats :func:`write_figures` accepts.
+FORMATS = ("png", "pdf", "svg")
+#: Name of the manifest written beside the figures.
+MANIFEST = "figures.json"
+
+
+def figure_names() -> list[str]:
+    """The labels of the paper's result figures, in the paper's order."""
+    return list(FIGURES)
+
+
+def check_figure_names(names: Iterable[str]) -> list[str]:
+    """The labels in ``names``, or a ParameterError ``only`` listing the valid ones."""
+    out = []
+    for name in names:
+        if name not in FIGURES:
+            raise ParameterError("only", f"must be one of {', '.join(FIGURES)}, got {name!r}")
+        out.append(name)
+    return out
+
+
+def draw_figure(label: str) -> PaperFigure:
+    """Draw the figure called ``label`` (see :data:`FIGURES`)."""
+    return FIGURES[check_figure_names([label])[0]].draw()
+
+
+@dataclass(frozen=True)
+class WrittenFigure:
+    """A figure written by :func:`write_figures`.
+
+    Attributes
+    ----------
+    label : str
+        The paper's label.
+    paths : tuple of Path
+        The files written, one per format.
+    data : dict
+        The data behind the figure (:attr:`PaperFigure.data`).
+    seconds : float
+        Time taken to compute, draw and save it [s].
+    """
+
+    label: str
+    paths: tuple[Path, ...]
+    data: dict[str, Any]
+    seconds: float
+
+
+def write_figures(
+    out_dir: str | os.PathLike[str],
+    only: Sequence[str] | None = None,
+    formats: Sequence[str] = DEFAULT_FORMATS,
+    *,
+    dpi: int = 150,
+    manifest: bool = True,
+) -> list[WrittenFigure]:
+    """Draw the paper's result figures and save them in ``out_dir`` as ``LABEL.FORMAT``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Directory to write into; created (with its parents) if missing.
+    only : sequence of str, optional
+        Labels of the figures to make (default: all of :data:`FIGURES`).
+    formats : sequence of str
+        File formats, from :data:`FORMATS`.
+    dpi : int
+        Resolution of raster formats [dots per inch].
+    manifest : bool
+        Also write ``figures.json``: each figure's caption, files and data.
+
+    Returns
+    -------
+    list of WrittenFigure
+        In the paper's order.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown label (``only``) or format (``formats``), before
+        anything is drawn or written.
+    """
+    labels = figure_names() if only is None else check_figure_names(only)
+    for fmt in formats:
+        if fmt not in FORMATS:
+            raise ParameterError("formats", f"must be among {', '.join(FORMATS)}, got {fmt!r}")
+    if not 1 <= int(dpi) <= 2400:
+        raise ParameterError("dpi", f"must be in [1, 2400], got {dpi}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for label in labels:
+        t0 = time.perf_counter()
+        pf = FIGURES[label].draw()
+        paths = []
+        for fmt in formats:
+            path = out / f"{label}.{fmt}"
+            save_figure(pf.figure, path, dpi=int(dpi))
+            paths.append(path)
+        written.append(WrittenFigure(label, tuple(paths), pf.data, time.perf_counter() - t0))
+    if manifest:
+        write_json(
+            {
+                "paper": "Komissarov 2018, Modelling of carving turns in alpine skiing, "
+                "doi:10.31236/osf.io/u4ryc",
+                "figures": [
+                    {
+                        "label": w.label,
+                        "caption": FIGURES[w.label].caption,
+                        "section": FIGURES[w.label].section,
+                        "presets": list(FIGURES[w.label].presets),
+                        "note": FIGURES[w.label].note,
+                        "files": [p.name for p in w.paths],
+                        "data": w.data,
+                    }
+                    for w in written
+                ],
+            },
+            out / MANIFEST,
+        )
+    return written
