@@ -331,13 +331,19 @@ def test_half_circle_window_closes_at_45_degrees():
     assert speed_limits(carving.ModelParameters(45.1)).half_circle_window is None
     assert speed_limits(carving.ModelParameters(60.0)).half_circle_window is None
     eta = 1.5
-    closes = half_circle_closing_slope_deg(eta)
-    assert math.tan(math.radians(closes)) == pytest.approx(1.0 / eta)
     law = carving.angulation_ratio(eta)
+    closes = half_circle_closing_slope_deg(law)
+    assert math.tan(math.radians(closes)) == pytest.approx(1.0 / eta)
     assert speed_limits(carving.ModelParameters(closes - 0.1), law).half_circle_window
     assert speed_limits(carving.ModelParameters(closes + 0.1), law).half_circle_window is None
     d = speed_limits(carving.ModelParameters(15.0), law).to_dict()
     assert d["half_circle_closes_at_deg"] == pytest.approx(closes)
+    # With an offset A the lower limit falls by A/η and the window closes at tan α = (1 + A)/η.
+    law = carving.BalanceLaw(1.2, 0.3)
+    closes = half_circle_closing_slope_deg(law)
+    assert math.tan(math.radians(closes)) == pytest.approx(1.3 / 1.2)
+    assert speed_limits(carving.ModelParameters(closes - 0.1), law).half_circle_window
+    assert speed_limits(carving.ModelParameters(closes + 0.1), law).half_circle_window is None
 
 
 # --- the merge of the two roots and the critical traverse: eqs. b-dissapear, xi-dissapear, cc2da

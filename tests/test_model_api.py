@@ -127,7 +127,7 @@ BAD_INPUTS = [
         "steered restart >= beta_fin",
         lambda: setup_with(turn_end_deg=120.0, transition=carving.Transition(60.0), turns=2),
         "steering_deg",
-        "< 60 [deg]",
+        "in [0, 60) [deg]",
     ),
     ("turns 0", lambda: setup_with(turns=0), "turns", "[1, 10000]"),
     ("turns -3", lambda: setup_with(turns=-3), "turns", "[1, 10000]"),
@@ -337,7 +337,7 @@ BATCH_BAD = [
         "steered restart",
         {"initial_speed": 0.5, "turn_end_deg": [162, 120], "steering_deg": [0, 60], "turns": 2},
         "steering_deg[1]",
-        "< 2 turn_end_deg - 180 = 60",
+        "in [0, 60) [deg]",
     ),
     ("eta", {"initial_speed": 0.5, "eta": [1.0, 0.5]}, "eta[1]", ">= 1"),
     (

@@ -75,6 +75,7 @@ class SlopeSearch:
     solver: SolverOptions = TIGHT
 
     def __post_init__(self) -> None:
+        self.transition.check_turn_end(self.turn_end_deg)
         K = check_range("sidecut_parameter", self.sidecut_parameter, 0.0)
         object.__setattr__(self, "sidecut_parameter", K)
         object.__setattr__(self, "friction", check_range("friction", self.friction, 0.0))

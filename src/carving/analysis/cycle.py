@@ -31,6 +31,7 @@ from carving.analysis.roots import bisect_boundary, brentq
 from carving.core.batch import SERIAL_BELOW, run_many, run_many_serial, run_one
 from carving.core.events import COMPLETED
 from carving.model.balance import RootPolicy
+from carving.model.errors import ParameterError
 from carving.model.parameters import Scales
 from carving.model.reasons import Termination
 from carving.model.results import Turn
@@ -367,17 +368,14 @@ def asymptotic_turn(
     AsymptoticTurn
     """
     if not 0.0 < tolerance < 0.5:
-        from carving.model.errors import ParameterError
-
         raise ParameterError("tolerance", f"must be in (0, 0.5), got {tolerance:g}")
-    if setup.turns == 1 and setup.turn_end_deg >= 180.0:
-        from carving.model.errors import ParameterError
-
+    if setup.turn_end_deg >= 180.0:
         raise ParameterError(
             "turn_end_deg",
             "must be < 180 [deg]: an asymptotic turn needs "
             f"linked turns, got {setup.turn_end_deg:g}",
         )
+    setup.transition.check_turn_end(setup.turn_end_deg)
     solver = solver or TIGHT
     tm = TurnMap.from_setup(setup, solver)
     points = _near(tm, guess) if guess is not None else []
@@ -391,7 +389,7 @@ def asymptotic_turn(
         return AsymptoticTurn(
             False, None, None, None, None, tolerance, reason, where, message, tuple(points), None
         )
-    best = stable[0]
+    best = stable[0] if len(stable) == 1 else _reached(setup, tm, stable)
     n = turns_to_converge(setup, best.v_end, tolerance, solver) if count_turns else None
     turn = None
     if with_turn:
@@ -431,6 +429,33 @@ def asymptotic_turn(
         tuple(points),
         turn,
     )
+
+
+def _reached(setup: RunSetup, tm: TurnMap, stable: list[FixedPoint]) -> FixedPoint:
+    """Of several stable fixed points, the one the setup's run approaches (the lowest if
+    the run fails first)."""
+    s = tm.solver
+    u, code, _b, _n = run_one(
+        tm.core_parameters,
+        math.radians(setup.initial_traverse_deg),
+        setup.initial_speed**2,
+        tm.beta_end,
+        0.0,
+        1,
+        s.rtol,
+        s.atol,
+        s.max_step,
+        s.max_steps,
+    )
+    if code != COMPLETED:
+        return stable[0]
+    v = math.sqrt(u)
+    for _ in range(200):
+        nxt = tm(v)
+        if math.isnan(nxt):
+            return stable[0]
+        v = nxt
+    return min(stable, key=lambda p: abs(p.v_end - v))
 
 
 def _near(turn_map: TurnMap, guess: float, width: float = 0.02) -> list[FixedPoint]:
@@ -481,6 +506,13 @@ def _diagnose(
         )
     v, _f, codes, beta_end = diag["v"], diag["f"], diag["codes"], diag["beta_end"]
     ok = codes == COMPLETED
+    if diag["g_sign"] == 0:
+        return (
+            Termination.COMPLETED,
+            None,
+            "F(v) - v changes sign only across start speeds whose turns do not complete: the "
+            "turn map has no fixed point among completed turns",
+        )
     if diag["g_sign"] > 0:
         # Every turn speeds up: runs climb to the fastest completed turn and beyond.
         above = np.nonzero(~ok & (v > v[ok].max()))[0]

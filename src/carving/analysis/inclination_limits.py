@@ -110,6 +110,7 @@ def snow_shear_constant(
     """
     m = check_range("mass", mass, 0.0, low_open=True, unit="kg")
     lski = check_range("ski_length", ski_length, 0.0, low_open=True, unit="m")
+    gravity = check_range("gravity", gravity, 0.0, low_open=True, unit="m/s^2")
     a = math.radians(
         check_range("slope_deg", slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg")
     )
@@ -138,10 +139,15 @@ def penetration_mm(
     gravity: float = STANDARD_GRAVITY,
 ) -> float:
     """Penetration depth e = sqrt(2 m g cos α tan Ψ / (H l_ski)) [mm] (eqs. m8, hardness)."""
-    a = math.radians(slope_deg)
+    t = check_range("tan_psi", tan_psi, 0.0)
+    m = check_range("mass", mass, 0.0, low_open=True, unit="kg")
+    lski = check_range("ski_length", ski_length, 0.0, low_open=True, unit="m")
+    g = check_range("gravity", gravity, 0.0, low_open=True, unit="m/s^2")
+    a = math.radians(
+        check_range("slope_deg", slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg")
+    )
     h = snow.hardness / _MM**3
-    e = math.sqrt(2.0 * mass * gravity * math.cos(a) * max(tan_psi, 0.0) / (h * ski_length))
-    return e / _MM
+    return math.sqrt(2.0 * m * g * math.cos(a) * t / (h * lski)) / _MM
 
 
 def g_force(slope_deg: float, inclination_deg: float) -> float:

@@ -23,8 +23,9 @@ import numpy as np
 
 from carving.core.closure import squared_roots
 from carving.model.balance import BalanceLaw
-from carving.model.errors import check_range
+from carving.model.errors import ParameterError, check_range
 from carving.model.parameters import ModelParameters, Scales, SkierSki
+from carving.model.setup import lower_speed_limit, upper_speed_limit
 
 
 def ice_roots(a: float, b: float) -> tuple[float, ...]:
@@ -67,13 +68,26 @@ def root_count(a: float, b: float) -> int:
 
 
 def root_count_map(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """:func:`root_count` over a grid (``a`` and ``b`` broadcast together)."""
-    A, B = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    out = np.zeros(A.shape, dtype=int)
-    for idx in np.ndindex(A.shape):
-        if A[idx] > 0.0:
-            out[idx] = root_count(float(A[idx]), float(B[idx]))
-    return out
+    """:func:`root_count` over a grid (``a`` and ``b`` broadcast together).
+
+    The regions of figure 7 in closed form: for ``a < 1`` one root where
+    ``a + b ≥ 0``; for ``a > 1`` one where ``a + b < 0`` and two where
+    ``−a ≤ b < b_c``; none elsewhere.  Points within 1e-9 of a boundary are
+    counted by :func:`root_count` itself, so the two always agree.
+    """
+    aa, bb = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    bc = -np.sqrt(np.maximum(aa * aa - 1.0, 0.0))
+    low = aa + bb >= 0.0
+    out = np.where(aa < 1.0, low.astype(int), np.where(~low, 1, np.where(bb < bc, 2, 0)))
+    out = np.where(aa > 0.0, out, 0)
+    near = (aa > 0.0) & (
+        (np.abs(aa - 1.0) < 1e-9)
+        | (np.abs(aa + bb) < 1e-9)
+        | ((aa > 1.0) & (np.abs(bb - bc) < 1e-9))
+    )
+    for idx in zip(*np.nonzero(near), strict=True):
+        out[idx] = root_count(float(aa[idx]), float(bb[idx]))
+    return out.astype(int)
 
 
 def merge_point(a: float) -> tuple[float, float]:
@@ -107,71 +121,93 @@ class CriticalTraverse:
     xi_c: float
 
 
-def critical_traverse(parameters: ModelParameters, speed: float) -> CriticalTraverse:
-    """The critical traverse angle β_c and inclination Φ_c at a speed above V_sc (eq. cc2da)."""
-    v = check_range("speed", speed, 1.0, low_open=True, unit="V_sc")
-    q = math.sqrt(v**4 - 1.0)
-    c = q / parameters.tan_alpha
+def critical_traverse(
+    parameters: ModelParameters, speed: float, balance: BalanceLaw | None = None
+) -> CriticalTraverse:
+    """The critical traverse angle β_c and inclination Φ_c at a speed above the carving
+    limit (eq. cc2da; for an angulated skier with a' = ηv² + λ, b' = ηb + A).
+
+    For the stacked skier ``cos β_c = cot α sqrt(v⁴ − 1)`` and
+    ``tan Φ_c = (v⁴ − 1)^(−1/2)``.  In general the roots merge at
+    ``b' = −sqrt(a'² − 1)``, so ``cos β_c = (sqrt(a'² − 1) + A) / (η tan α)``, with
+    ``ξ_c = a'/sqrt(a'² − 1)`` and ``tan Φ_c = v² ξ_c − cos β_c tan α``.
+    """
+    law = balance or BalanceLaw()
+    v = check_range("speed", speed, 0.0, low_open=True, unit="V_sc")
+    limit = math.sqrt(max(1.0 - law.load, 0.0) / law.eta)
+    if not v > limit:
+        raise ParameterError(
+            "speed", f"must be > {limit:.6g} [V_sc], the carving limit V_sc(eta), got {v:.6g}"
+        )
+    ap = law.eta * v * v + law.load
+    b_c, xi_c = merge_point(ap)
+    q = math.sqrt(ap * ap - 1.0)
+    c = (q + law.offset) / (law.eta * parameters.tan_alpha)
+    tphi = v * v * xi_c - min(c, 1.0) * parameters.tan_alpha
     beta_c = math.degrees(math.acos(c)) if c <= 1.0 else None
-    b_c, xi_c = merge_point(v * v)
-    return CriticalTraverse(v, beta_c, math.degrees(math.atan(1.0 / q)), b_c, xi_c)
+    return CriticalTraverse(v, beta_c, math.degrees(math.atan(tphi)), b_c, xi_c)
 
 
 @dataclass(frozen=True)
 class SpeedLimits:
-    """The speed limits of carving on a slope (sec. "SL"), in units of V_sc.
+    """The speed limits of carving on a slope for a balance law (sec. "SL") [V_sc].
 
     Attributes
     ----------
     slope_deg : float
         α [deg].
-    eta : float
-        Angulation ratio η used for the upper limit.
+    balance : BalanceLaw
+        The law the limits are for (stacked: η = 1, A = λ = 0).
     carving_limit : float
-        Upper limit V_sc(η)/V_sc = 1/sqrt(η) (eqs. cc1d, upper-limit-ang);
-        with inside-ski loading λ, sqrt((1 − λ)/η).
+        Upper limit in the Lower-C, V_sc(η)/V_sc = sqrt((1 − λ)/η) (eqs. cc1d,
+        upper-limit-ang).
     fully_rounded : float
-        sqrt(g R_sc sin α)/V_sc = sqrt(tan α): above it turns can pass through
-        γ = 90° (eq. cc4d).
+        Least speed that carves at β = 0 (γ = 90°, eq. cc4d): sqrt(tan α − (A + λ)/η),
+        i.e. sqrt(g R_sc sin α)/V_sc for the stacked skier.
     half_circle_window : tuple of float or None
-        (sqrt(tan α), 1/sqrt(η)): the speeds allowing a half-circle turn from
-        β = 0 to π (eq. cc5d); None when it is closed (α ≥ 45° for η = 1).
+        ``(fully_rounded, carving_limit)``: the speeds allowing a half-circle turn
+        from β = 0 to π (eq. cc5d); None when it is closed.
     vsc_over_vg : float or None
         V_sc/V_g = sqrt(K/tan α) (eq. cc6d); None without drag (K = 0).
     """
 
     slope_deg: float
-    eta: float
+    balance: BalanceLaw
     carving_limit: float
     fully_rounded: float
     half_circle_window: tuple[float, float] | None
     vsc_over_vg: float | None
 
-    def upper_c_speed(self, beta_deg: float) -> float:
-        """Least speed that allows carving at traverse angle β (eqs. cc2d, cc3d) [V_sc].
+    @property
+    def eta(self) -> float:
+        """The angulation ratio η of the law."""
+        return self.balance.eta
 
-        ``v² ≥ cos β tan α``; zero in the Lower-C (β ≥ 90°).
-        """
-        c = math.cos(math.radians(beta_deg)) * math.tan(math.radians(self.slope_deg))
-        return math.sqrt(c) if c > 0.0 else 0.0
+    def upper_c_speed(self, beta_deg: float) -> float:
+        """Least speed that carves at traverse angle β (eqs. cc2d, cc3d) [V_sc]:
+        ``v² ≥ cos β tan α − (A + λ)/η``; zero where any speed will do."""
+        return lower_speed_limit(ModelParameters(self.slope_deg), self.balance, beta_deg)
 
     def max_fall_line_angle_deg(self, speed: float) -> float:
         """Largest γ = |β − 90°| carvable in the Upper-C at speed v [V_sc] (eq. cc3d) [deg]:
-        ``sin γ ≤ v² / tan α``."""
-        s = speed * speed / math.tan(math.radians(self.slope_deg))
+        ``sin γ ≤ (v² + (A + λ)/η) / tan α``."""
+        law = self.balance
+        u = speed * speed + (law.offset + law.load) / law.eta
+        s = u / math.tan(math.radians(self.slope_deg))
         return 90.0 if s >= 1.0 else math.degrees(math.asin(s))
 
     def to_dict(self, scales: Scales | None = None) -> dict[str, Any]:
         """For files, with km/h twins when ``scales`` is given."""
         d: dict[str, Any] = {
             "slope_deg": self.slope_deg,
-            "eta": self.eta,
+            "eta": self.balance.eta,
+            "balance": self.balance.as_dict(),
             "carving_limit": self.carving_limit,
             "fully_rounded": self.fully_rounded,
             "half_circle_window": None
             if self.half_circle_window is None
             else list(self.half_circle_window),
-            "half_circle_closes_at_deg": half_circle_closing_slope_deg(self.eta),
+            "half_circle_closes_at_deg": half_circle_closing_slope_deg(self.balance),
             "vsc_over_vg": self.vsc_over_vg,
             "upper_c_speed_at_54deg": self.upper_c_speed(54.0),
             "upper_c_speed_at_18deg": self.upper_c_speed(18.0),
@@ -190,27 +226,26 @@ class SpeedLimits:
         return d
 
 
-def half_circle_closing_slope_deg(eta: float = 1.0) -> float:
-    """Slope at which the half-circle window of eq. cc5d closes [deg]: tan α = 1/η
-    (45° for a stacked skier)."""
-    return math.degrees(math.atan(1.0 / eta))
+def half_circle_closing_slope_deg(balance: BalanceLaw | None = None) -> float:
+    """Slope at which the half-circle window of eq. cc5d closes [deg]:
+    ``tan α = (1 + A)/η`` (45° for a stacked skier; λ cancels)."""
+    law = balance or BalanceLaw()
+    return math.degrees(math.atan((1.0 + law.offset) / law.eta))
 
 
 def speed_limits(parameters: ModelParameters, balance: BalanceLaw | None = None) -> SpeedLimits:
-    """The speed limits for α, K of ``parameters`` and the balance law (default stacked)."""
+    """The speed limits for the slope of ``parameters`` and a balance law (default stacked)."""
     law = balance or BalanceLaw()
-    ta = parameters.tan_alpha
-    upper = math.sqrt(max(1.0 - law.load, 0.0) / law.eta)
-    rounded = math.sqrt(ta)
-    window = (rounded, upper) if rounded < upper else None
+    upper = upper_speed_limit(parameters, law, 180.0)
+    rounded = lower_speed_limit(parameters, law, 0.0)
     K = parameters.sidecut_parameter
     return SpeedLimits(
         slope_deg=parameters.slope_deg,
-        eta=law.eta,
+        balance=law,
         carving_limit=upper,
         fully_rounded=rounded,
-        half_circle_window=window,
-        vsc_over_vg=math.sqrt(K / ta) if K > 0.0 else None,
+        half_circle_window=(rounded, upper) if rounded < upper else None,
+        vsc_over_vg=math.sqrt(K / parameters.tan_alpha) if K > 0.0 else None,
     )
 
 

@@ -149,11 +149,6 @@ def _radius_at_start(name: str) -> float:
     return float(a.turn.samples.R[0])
 
 
-@functools.cache
-def _run_360_squared() -> RunResult:
-    return simulate_run(run_preset("360-stacked").with_changes(root_policy=RootPolicy.SQUARED))
-
-
 def _kmh(run_name: str, v: float) -> float:
     skier = run_preset(run_name).skier
     assert skier is not None

@@ -14,7 +14,7 @@ from typing import NoReturn
 
 from carving.io.files import OutputError, check_output_path
 from carving.model.errors import ParameterError, check_range
-from carving.model.parameters import ModelParameters, SkierSki
+from carving.model.parameters import DEFAULT_AIR_DENSITY, ModelParameters, SkierSki
 from carving.model.presets import SKIER_PRESETS, preset_names
 
 #: Exit code for bad input.
@@ -174,7 +174,7 @@ def build_skier(args: argparse.Namespace, base: SkierSki | None) -> SkierSki | N
             )
         if args.drag_area is None:
             raise UsageError("--drag-area", "is needed with --air-density to compute L_g")
-        rho = 1.2 if args.air_density is None else args.air_density
+        rho = DEFAULT_AIR_DENSITY if args.air_density is None else args.air_density
         L = SkierSki.from_drag(base.sidecut_radius, mass, args.drag_area, rho).drag_length
     if K is not None:
         K = check_range("sidecut_parameter", K, 0.0)

@@ -16,7 +16,7 @@ from carving.cli.common import UsageError, check_outputs
 from carving.io.files import write_json
 from carving.model.balance import BalanceLaw, RootPolicy
 from carving.model.errors import check_range
-from carving.model.presets import SKIER_PRESETS
+from carving.model.presets import SKIER_PRESETS, slalom
 from carving.model.transitions import Transition
 
 DESCRIPTION = """Critical slopes of pure carving for given K and friction mu:
@@ -69,7 +69,11 @@ def main(args: argparse.Namespace) -> int:
             )
         K = SKIER_PRESETS[names[args.preset.lower()]]().sidecut_parameter
     else:
-        K = 0.0325 if args.K is None else check_range("sidecut_parameter", args.K, 0.0)
+        K = (
+            slalom().sidecut_parameter
+            if args.K is None
+            else check_range("sidecut_parameter", args.K, 0.0)
+        )
     mus = [0.04] if args.mu is None else [check_range("friction", m, 0.0) for m in args.mu]
     phic = (
         DEFAULT_CRITICAL_INCLINATION_DEG
@@ -86,10 +90,7 @@ def main(args: argparse.Namespace) -> int:
         )
     )
     transition = Transition(0.0 if args.steering is None else args.steering)
-    if transition.restart_deg(beta_end) >= beta_end:
-        raise UsageError(
-            "--steering", f"must be < {2 * beta_end - 180:g} [deg] for --beta-end {beta_end:g}"
-        )
+    transition.check_turn_end(beta_end)
     search_kw: dict[str, Any] = {
         "turn_end_deg": beta_end,
         "transition": transition,

@@ -104,7 +104,7 @@ def main(args: argparse.Namespace) -> int:
         "min_speed": sl.upper_c_speed(beta),
         "min_speed_kmh": None if scales is None else scales.speed_kmh(sl.upper_c_speed(beta)),
     }
-    data["half_circle_closes_at_deg"] = half_circle_closing_slope_deg(law.eta)
+    data["half_circle_closes_at_deg"] = half_circle_closing_slope_deg(law)
     speed = args.speed
     if args.speed_kmh is not None:
         if scales is None:
@@ -115,7 +115,7 @@ def main(args: argparse.Namespace) -> int:
             / scales.carving_speed
         )
     if speed is not None:
-        ct = critical_traverse(params, speed)
+        ct = critical_traverse(params, speed, law)
         data["critical_traverse"] = {
             "speed": ct.speed,
             "beta_c_deg": ct.beta_c_deg,
@@ -126,19 +126,18 @@ def main(args: argparse.Namespace) -> int:
     if (args.a is None) != (args.b is None):
         raise UsageError("--a", "and --b must be given together")
     if args.a is not None:
-        roots = ice_roots(args.a, args.b)
+        a, b = check_range("a", args.a, 0.0, low_open=True), check_range("b", args.b)
+        roots = ice_roots(a, b)
         data["roots"] = {
-            "a": args.a,
-            "b": args.b,
+            "a": a,
+            "b": b,
             "count": len(roots),
             "xi": list(roots),
             "R": [1.0 / x for x in roots],
         }
     gmax = 3.0 if args.max_g is None else args.max_g
-    incl: dict[str, Any] = {
-        "max_g": gmax,
-        "phi_at_max_g_deg": inclination_for_g_force(params.slope_deg, gmax),
-    }
+    phi_g = inclination_for_g_force(params.slope_deg, gmax)
+    incl: dict[str, Any] = {"max_g": float(gmax), "phi_at_max_g_deg": phi_g}
     if skier is not None:
         bend = ski_bending_limit(skier.ski_length, skier.sidecut_radius)
         snow = snow_preset(args.snow or "race-track")

@@ -154,11 +154,12 @@ def build_setup(args: argparse.Namespace) -> tuple[RunSetup, SolverOptions]:
             offset = math.tan(math.radians(deg))
         load = balance.load
         if args.inside_load is not None:
-            load = inside_ski_loading(
-                args.inside_load,
-                0.25 if args.stance_width is None else args.stance_width,
-                1.0 if args.edge_to_cm is None else args.edge_to_cm,
-            ).load
+            options = {
+                k: v
+                for k, v in (("stance_width", args.stance_width), ("edge_to_cm", args.edge_to_cm))
+                if v is not None
+            }
+            load = inside_ski_loading(args.inside_load, **options).load
         elif args.stance_width is not None or args.edge_to_cm is not None:
             raise UsageError("--inside-load", "is needed with --stance-width/--edge-to-cm")
         balance = BalanceLaw(eta, offset, load)
@@ -243,8 +244,15 @@ def _unchanged(args: argparse.Namespace) -> bool:
         "max_inclination",
         "max_g",
         "min_radius",
+        "inside_load",
+        "stance_width",
+        "edge_to_cm",
+        "snow",
+        "critical_shear",
+        "hardness",
     )
-    return all(getattr(args, k) is None for k in keys) and not is_skier_preset(args.preset)
+    unchanged = all(getattr(args, k) is None for k in keys) and not args.ski_bending
+    return unchanged and not is_skier_preset(args.preset)
 
 
 def _snow(args: argparse.Namespace) -> Snow | None:

@@ -21,7 +21,10 @@ radius goes to zero.  It solves the unsquared equation only where
 
 * the lower margin ``a' + b' ≥ 0`` (lower speed limit, eqs. s3 and cc2d);
   below it the root belongs to the squared equation and has the skier
-  counter-inclined (``a'ξ + b' < 0``);
+  counter-inclined (``a'ξ + b' < 0``).  For ``a' < 1`` no other root exists
+  there; for ``a' > 1`` (reachable only on slopes steeper than 45°) the other
+  root of the quadratic is a genuine balance (sec. lover-c-limit), but a jump
+  away from this branch, and the model does not switch to it;
 * the upper margin ``1 − a'² + min(b', 0)² > 0`` (upper speed limit, eqs. cc1d,
   b-dissapear): it vanishes where the two roots of ``a' > 1`` merge
   (``b' = b_c = −sqrt(a'² − 1)``) and, for ``b' ≥ 0``, where ``a' → 1`` and
@@ -48,7 +51,7 @@ from carving.core.jit import CACHE_LOCATION, jit
 
 @jit
 def effective_coefficients(
-    u: float, beta: float, tan_alpha: float, eta: float, offset: float
+    u: float, beta: float, tan_alpha: float, eta: float, offset: float, load: float = 0.0
 ) -> tuple[float, float]:
     """The coefficients ``(a', b')`` of the balance law ``sqrt(ξ² − 1) = a'ξ + b'``.
 
@@ -64,9 +67,11 @@ def effective_coefficients(
         Angulation ratio η = tan Ψ / tan Φ (eq. ang-1) [-], 1 for a stacked skier.
     offset : float
         Angulation offset A = tan Θ(0) (eq. ang-2) [-], 0 for a stacked skier.
+    load : float
+        Inside-ski loading term λ (appendix LIS) [-], 0 when only the outside ski is loaded.
     """
     b = -math.cos(beta) * tan_alpha
-    return eta * u, eta * b + offset
+    return eta * u + load, eta * b + offset
 
 
 @jit
@@ -132,18 +137,6 @@ def squared_roots(ap: float, bp: float) -> tuple[float, float]:
     return followed, other
 
 
-@jit
-def inclination_tangents(u: float, beta: float, R: float, tan_alpha: float) -> tuple[float, float]:
-    """``(tan Ψ, tan Φ)`` at radius R: ski inclination and effective-gravity inclination.
-
-    ``tan Ψ = sqrt(1 − R²)/R`` (eq. turn-r) and ``tan Φ = v²/R − cos β tan α``
-    (eq. turn-phi).  R must be positive.
-    """
-    tpsi = math.sqrt(max(1.0 - R * R, 0.0)) / R
-    tphi = u / R - math.cos(beta) * tan_alpha
-    return tpsi, tphi
-
-
 # --- array versions (numpy ufuncs over the same scalar code, built on first use) ------------
 
 
@@ -162,12 +155,14 @@ def balance_radius(
     tan_alpha: float,
     eta: float = 1.0,
     offset: float = 0.0,
+    load: float = 0.0,
 ) -> np.ndarray:
-    """Turn radius R [R_sc] from speed v [V_sc] and traverse angle β [rad], elementwise.
+    """Turn radius R [R_sc] from speed v [V_sc] and traverse angle β [rad], elementwise,
+    for the balance law ``tan Ψ = η tan Φ + A + λ sec Ψ``.
 
     The value is the followed root (the closure of the model) where it exists
     and the continuous extension elsewhere; see the module docstring.
     """
     u = np.square(np.asarray(speed, dtype=float))
     b = -np.cos(np.asarray(traverse, dtype=float)) * tan_alpha
-    return np.asarray(_radius_ufunc()(eta * u, eta * b + offset))
+    return np.asarray(_radius_ufunc()(eta * u + load, eta * b + offset))

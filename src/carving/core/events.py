@@ -41,6 +41,10 @@ STEP_UNDERFLOW = 9  #: the solver gave up: the step size fell below resolution
 
 N_MARGINS = 7  #: margins 0..6 end a turn with code margin + 1
 
+#: A turn cannot start with a balance margin at or below this: on the upper limit the
+#: turn radius is zero (R ≈ sqrt(margin)) and the g-force unbounded.
+BALANCE_MARGIN_MIN = 1e-12
+
 
 @jit
 def margins(beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
@@ -61,7 +65,7 @@ def margins_cos(cos_beta: float, u: float, p: np.ndarray, out: np.ndarray) -> No
     5. g-force ``g_max · R − cos α · R/cos Φ`` (g = cos α / cos Φ, eq. g-force);
     6. ski bending ``R − R_min``;
     7. snow shear ``C R sqrt(1 − R²) − (R tan Φ)²`` (tan²Φ ≤ C tan Ψ, eq. Phi-cond
-       generalised to an angulated skier; see :mod:`carving.analysis.limits`).
+       generalised to an angulated skier; see :mod:`carving.analysis.inclination_limits`).
 
     Each is multiplied by R where needed so that it stays finite as R → 0.
     """

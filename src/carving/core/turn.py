@@ -3,10 +3,12 @@
 :func:`integrate_turn` advances the system of :mod:`carving.core.system` in the
 traverse angle β from the start of a turn to its end with the Dormand–Prince
 pair of :mod:`carving.core.dopri5` and adaptive steps.  After every accepted
-step it evaluates the margins of :mod:`carving.core.events`; where one has
-changed sign it finds the crossing with Brent's method on the step's
-continuous extension and ends the turn there.  The turn end β_fin itself is not
-searched for: the last step is cut to land on it exactly.
+step it evaluates the margins of :mod:`carving.core.events` at the step's end
+and, where a margin curves towards zero inside the step, at mid-step and at its
+interior minimum; where one has become negative it finds the first crossing
+with Brent's method on the step's continuous extension and ends the turn there.
+The turn end β_fin itself is not searched for: the last step is cut to land on
+it exactly.
 
 With the squared root policy it also measures, by the same root-finding, the
 β-length of the turn during which the skier is counter-inclined (lower margin
@@ -30,8 +32,10 @@ from carving.core.dopri5 import (
     truncate_dense,
 )
 from carving.core.events import (
+    BALANCE_MARGIN_MIN,
     COMPLETED,
     N_MARGINS,
+    NO_BALANCE,
     STEP_LIMIT,
     STEP_UNDERFLOW,
     margins,
@@ -134,6 +138,54 @@ def _locate(
 
 
 @jit
+def _dips(m_prev: float, m0: float, m1: float, h_prev: float, h: float) -> bool:
+    """Whether the parabola through a margin at the last three step ends (β − h_prev, β,
+    β + h) has its minimum inside the current step, below half the smaller end value."""
+    c2 = ((m1 - m0) / h + (m_prev - m0) / h_prev) / (h + h_prev)
+    if c2 <= 0.0:
+        return False
+    c1 = (m1 - m0) / h - c2 * h
+    xv = -0.5 * c1 / c2
+    if not 0.0 < xv < h:
+        return False
+    return m0 + xv * (c1 + c2 * xv) < 0.5 * min(m0, m1)
+
+
+@jit
+def _interior_minimum(
+    j: int,
+    beta: float,
+    h: float,
+    rc: np.ndarray,
+    p: np.ndarray,
+    guess: float,
+    scratch: np.ndarray,
+) -> tuple[float, float]:
+    """θ and value of the minimum of margin j inside a step, by golden-section search
+    on the continuous extension over ``guess ± 0.25``."""
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    lo = max(guess - 0.25, 0.0)
+    hi = min(guess + 0.25, 1.0)
+    x1 = hi - g * (hi - lo)
+    x2 = lo + g * (hi - lo)
+    f1 = _event_value(j, beta + x1 * h, dense_component(rc, S_U, x1), p, scratch)
+    f2 = _event_value(j, beta + x2 * h, dense_component(rc, S_U, x2), p, scratch)
+    for _ in range(60):
+        if f1 < 0.0 or f2 < 0.0 or hi - lo <= ROOT_XTOL:
+            break
+        if f1 <= f2:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - g * (hi - lo)
+            f1 = _event_value(j, beta + x1 * h, dense_component(rc, S_U, x1), p, scratch)
+        else:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + g * (hi - lo)
+            f2 = _event_value(j, beta + x2 * h, dense_component(rc, S_U, x2), p, scratch)
+    # Any point below zero will do: the crossing is then bracketed by [0, that point].
+    return (x1, f1) if f1 <= f2 else (x2, f2)
+
+
+@jit
 def _lower_crossing(
     beta: float, h: float, rc: np.ndarray, p: np.ndarray, tb: float, rising: bool
 ) -> float:
@@ -182,7 +234,7 @@ def integrate_turn(
     rtol, atol : float
         Relative and absolute tolerances of the local error.
     h_max : float
-        Largest step [rad]; bounds how much an event can hide inside one step.
+        Largest step [rad].
     max_steps : int
         Largest number of accepted steps.
     store : bool
@@ -214,9 +266,13 @@ def integrate_turn(
     rc = work[7:12]
     ytmp = work[12]
     ynew = work[13]
-    marg = np.empty((2, N_MARGINS))
+    marg = np.empty((5, N_MARGINS))
     m_end = marg[0]
     scratch = marg[1]
+    m_start = marg[2]
+    m_mid = marg[3]
+    m_prev = marg[4]
+    h_prev = 0.0  # no previous step yet: the first step is always screened
 
     cap = 64 if store else 0
     nodes_beta = np.empty(cap + 1)
@@ -232,10 +288,11 @@ def integrate_turn(
     counter = 0.0
     beta = beta0
 
-    # An event that holds already at the start ends the turn before it begins.
-    margins(beta, y[S_U], p, m_end)
+    # An event that holds already at the start ends the turn before it begins; on the
+    # upper limit itself (zero balance margin: R = 0 or a double root) there is no turn.
+    margins(beta, y[S_U], p, m_start)
     for j in range(N_MARGINS):
-        if m_end[j] < 0.0:
+        if m_start[j] < 0.0 or (j == NO_BALANCE - 1 and m_start[j] <= BALANCE_MARGIN_MIN):
             return (j + 1, beta, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0)
     low0 = raw_lower_margin(beta, y[S_U], p)
     track_counter = p[P_PHYSICAL] == 0.0
@@ -271,22 +328,48 @@ def integrate_turn(
                 break
             continue
 
-        # Accepted step: locate the earliest event inside it.  The continuous extension
-        # is built only when something needs it (storage, an event, a counter crossing).
+        # Accepted step: locate the earliest event inside it.  A margin that is
+        # negative at the step's end is bracketed at once.  One that dips below zero and
+        # recovers within the step (an interior peak of Φ or g, a trough of R) is caught
+        # by its value at mid-step, looked at where the parabola through the margin at
+        # the last three step ends has its vertex inside this step and dips towards zero
+        # (always on the first step); where the parabola through the three values of
+        # this step dips deep enough, a golden-section search finds the minimum.
         beta_new = beta_end if last else beta + h
         margins_cos(cos_end, ynew[S_U], p, m_end)
-        have_rc = store
-        if have_rc:
+        screen = h_prev == 0.0
+        if not screen:
+            for j in range(N_MARGINS):
+                if _dips(m_prev[j], m_start[j], m_end[j], h_prev, h):
+                    screen = True
+                    break
+        need_rc = store or screen
+        for j in range(N_MARGINS):
+            need_rc = need_rc or m_end[j] < 0.0
+        if need_rc:
             dense_coefficients(y, ynew, k, h, rc)
+        if screen:
+            margins(beta + 0.5 * h, dense_component(rc, S_U, 0.5), p, m_mid)
         theta_event = 2.0
         code = COMPLETED
         for j in range(N_MARGINS):
-            if m_end[j] < 0.0:
-                if not have_rc:
-                    dense_coefficients(y, ynew, k, h, rc)
-                    have_rc = True
-                f0 = _event_value(j, beta, y[S_U], p, scratch)
-                th = _locate(j, beta, h, rc, p, 0.0, 1.0, f0, m_end[j], scratch)
+            m0, mh, m1 = m_start[j], m_mid[j], m_end[j]
+            tb, fb = 2.0, 0.0
+            if screen and mh < 0.0:
+                tb, fb = 0.5, mh
+            elif m1 < 0.0:
+                tb, fb = 1.0, m1
+            elif screen:
+                c1 = 4.0 * mh - 3.0 * m0 - m1
+                c2 = 2.0 * (m0 + m1) - 4.0 * mh
+                if c2 > 0.0:
+                    tv = -0.5 * c1 / c2
+                    if 0.0 < tv < 1.0 and m0 + tv * (c1 + c2 * tv) < 0.25 * min(m0, m1):
+                        tmin, fmin = _interior_minimum(j, beta, h, rc, p, tv, scratch)
+                        if fmin < 0.0:
+                            tb, fb = tmin, fmin
+            if tb <= 1.0:
+                th = _locate(j, beta, h, rc, p, 0.0, tb, m0, fb, scratch)
                 if th < theta_event:
                     theta_event = th
                     code = j + 1
@@ -302,9 +385,9 @@ def integrate_turn(
             if low0 < 0.0 and low1 < 0.0:
                 counter += theta_stop * h
             elif (low0 < 0.0) != (low1 < 0.0):
-                if not have_rc:
+                if not need_rc:
                     dense_coefficients(y, ynew, k, h, rc)
-                    have_rc = True
+                    need_rc = True
                 th = _lower_crossing(beta, h, rc, p, theta_stop, low0 < 0.0)
                 counter += th * h if low0 < 0.0 else (theta_stop - th) * h
             low0 = low1
@@ -334,6 +417,9 @@ def integrate_turn(
         if code != COMPLETED or last:
             break
         k[0, :] = k[6, :]
+        m_prev[:] = m_start
+        m_start[:] = m_end
+        h_prev = h
         factor = SAFETY * err ** (-1.0 / (ERROR_ORDER + 1)) if err > 0.0 else MAX_FACTOR
         factor = min(MAX_FACTOR, max(MIN_FACTOR, factor))
         if previous_rejected:

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-from carving.model.errors import check_choice, check_range
+from carving.model.errors import ParameterError, check_choice, check_range
 
 
 @dataclass(frozen=True)
@@ -142,6 +142,12 @@ def inside_ski_loading(
     a = check_range("fraction", fraction, 0.0, 1.0)
     w = check_range("stance_width", stance_width, 0.0, low_open=True, unit="m")
     L = check_range("edge_to_cm", edge_to_cm, 0.0, low_open=True, unit="m")
+    if not a * w / L < 1.0:
+        raise ParameterError(
+            "stance_width",
+            f"must be < edge_to_cm / fraction = {L / a:.6g} [m] (the loading term "
+            f"fraction * stance_width / edge_to_cm must be < 1), got {w:.6g}",
+        )
     return BalanceLaw(1.0, 0.0, a * w / L)
 
 

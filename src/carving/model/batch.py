@@ -13,6 +13,7 @@ from carving.model.balance import RootPolicy
 from carving.model.errors import ParameterError, as_real
 from carving.model.reasons import Termination
 from carving.model.setup import MAX_TURNS, SolverOptions
+from carving.model.transitions import Transition
 
 ArrayLike = float | int | np.ndarray | list[float] | tuple[float, ...]
 
@@ -203,18 +204,22 @@ def simulate_turns(
     _check_array("eta", a["eta"], 1.0, None, False, False, "")
     _check_array("angulation_offset", a["angulation_offset"], 0.0, None, False, False, "")
     _check_array("inside_ski_load", a["inside_ski_load"], 0.0, 1.0, False, True, "")
-    for name, lo, hi, lo_open, hi_open, unit, off in (
-        ("max_inclination_deg", 0.0, 90.0, True, True, "deg", math.inf),
-        ("max_g_force", 0.0, None, True, False, "g", math.inf),
-        ("min_radius", 0.0, 1.0, True, True, "R_sc", 0.0),
-        ("snow_shear", 0.0, None, True, False, "", math.inf),
+    # A limit given (not None) is validated everywhere: 0 or inf is not a way to switch it
+    # off element by element, since Limits rejects them too.
+    given = {
+        "max_inclination_deg": max_inclination_deg,
+        "max_g_force": max_g_force,
+        "min_radius": min_radius,
+        "snow_shear": snow_shear,
+    }
+    for name, lo, hi, lo_open, hi_open, unit in (
+        ("max_inclination_deg", 0.0, 90.0, True, True, "deg"),
+        ("max_g_force", 0.0, None, True, False, "g"),
+        ("min_radius", 0.0, 1.0, True, True, "R_sc"),
+        ("snow_shear", 0.0, None, True, False, ""),
     ):
-        x = a[name]
-        on = x != off
-        if on.any():
-            _check_array(
-                name, np.where(on, x, 0.5 if hi == 1.0 else 1.0), lo, hi, lo_open, hi_open, unit
-            )
+        if given[name] is not None:
+            _check_array(name, a[name], lo, hi, lo_open, hi_open, unit)
     b0 = a["initial_traverse_deg"]
     b1 = a["turn_end_deg"]
     top = b0 + 360.0 if n_turns == 1 else np.full(shape, 180.0)
@@ -230,16 +235,14 @@ def simulate_turns(
             f"got {b1[i]:.6g} with initial_traverse_deg = {b0[i]:.6g}",
         )
     if n_turns > 1:
-        restart = 180.0 - b1 + a["steering_deg"]
-        bad = restart >= b1
+        bad = 180.0 - b1 + a["steering_deg"] >= b1
         if bad.any():
             i = tuple(int(j) for j in np.argwhere(bad)[0])
             where = f"[{', '.join(map(str, i))}]" if b1.ndim else ""
-            raise ParameterError(
-                f"steering_deg{where}",
-                f"must be < 2 turn_end_deg - 180 = {2 * b1[i] - 180:.6g} [deg], "
-                f"got {a['steering_deg'][i]:.6g}",
-            )
+            try:
+                Transition(float(a["steering_deg"][i])).check_turn_end(float(b1[i]))
+            except ParameterError as err:
+                raise ParameterError(f"{err.parameter}{where}", err.requirement) from None
 
     m = int(np.prod(shape)) if shape else 1
     flat = {k: np.ascontiguousarray(v, dtype=float).reshape(m) for k, v in a.items()}

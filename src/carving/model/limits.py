@@ -20,11 +20,11 @@ class Limits:
         Largest g-force cos α / cos Φ (eq. g-force) [g], > 0.
     min_radius : float or None
         Smallest turn radius R [R_sc], in (0, 1): how far the skis can bend
-        (see :func:`carving.analysis.limits.ski_bending_limit`).
+        (see :func:`carving.analysis.inclination_limits.ski_bending_limit`).
     snow_shear : float or None
         The constant C > 0 of the snow-shear condition tan²Φ ≤ C tan Ψ, which
         for a stacked skier is tan Φ ≤ C (eq. Phi-cond); see
-        :func:`carving.analysis.limits.snow_shear_constant`.
+        :func:`carving.analysis.inclination_limits.snow_shear_constant`.
     """
 
     max_inclination_deg: float | None = None

@@ -261,7 +261,7 @@ def skier_preset(name: str) -> SkierSki:
     for key, build in SKIER_PRESETS.items():
         if key.lower() == name.lower():
             return build()
-    raise ParameterError("preset", f"must be one of {', '.join(preset_names())}, got {name!r}")
+    raise ParameterError("preset", f"must be one of {', '.join(SKIER_PRESETS)}, got {name!r}")
 
 
 def preset_names() -> list[str]:

@@ -115,7 +115,8 @@ class TurnSummary:
     ⟨sin β⟩ tan α, ⟨μ / cos Φ⟩ (μ⟨1/R⟩ for a stacked skier) and K⟨v²⟩; their
     ``time_`` versions are time averages, for which
     ``time_geometric_term − time_friction_term − time_drag_term = (v_end − v_start) / duration``
-    holds exactly (eq. deq-speed integrated over the turn).
+    holds to the accuracy of the integration (eq. deq-speed integrated over the turn;
+    the quadratures share the steps of the state but not its error control).
 
     Attributes
     ----------

@@ -30,8 +30,9 @@ class SolverOptions:
         Relative and absolute tolerance of the local error per step, on
         (v², x, y, t).  ``rtol`` in [1e-14, 1e-3], ``atol`` in [1e-16, 1e-3].
     max_step_deg : float
-        Largest step in β [deg], in (0, 45]: bounds how long an event could
-        hide inside one step.
+        Largest step in β [deg], in (0, 45].  Events are found inside a step
+        too (the margins are looked at mid-step where they curve towards zero), so
+        this mainly bounds the step on very smooth turns.
     max_steps : int
         Largest number of steps per turn.
     samples_per_turn : int
@@ -152,14 +153,7 @@ class RunSetup:
         )
         object.__setattr__(self, "root_policy", RootPolicy.parse(self.root_policy))
         if self.turns > 1:
-            restart = self.transition.restart_deg(b1)
-            if restart >= b1:
-                raise ParameterError(
-                    "steering_deg",
-                    f"must be < {2.0 * b1 - 180.0:.6g} [deg] so that the next turn starts "
-                    f"before beta_fin: 180 - beta_fin + steering = {restart:.6g} >= "
-                    f"beta_fin = {b1:.6g}",
-                )
+            self.transition.check_turn_end(b1)
         if self.skier is not None:
             self.skier.check_consistent(self.parameters)
         check_initial_state(self)
@@ -227,18 +221,29 @@ def check_initial_state(setup: RunSetup) -> None:
     b0 = setup.initial_traverse_deg
     if out[core_events.LOWER_SPEED_LIMIT - 1] < 0.0:
         low = lower_speed_limit(setup.parameters, setup.balance, b0)
+        law = setup.balance
+        if law.eta * v * v + law.load > 1.0:
+            # a' > 1 and a' + b' < 0 (only on slopes steeper than 45°): a genuine balance
+            # exists on the other root of ICE (sec. lover-c-limit), a jump away from the
+            # branch the model follows continuously from the feasible region.
+            other = (
+                "; above V_sc a tighter balance exists on the other root of ICE (sec. "
+                "lover-c-limit), which the model does not switch to"
+            )
+        else:
+            other = ""
         raise InitialStateError(
             "initial_speed",
             f"= {v:.6g} V_sc is below the lower speed limit {low:.6g} V_sc at beta = {b0:g} deg "
-            f"(eq. cc2d): balance needs the skier counter-inclined; use root policy 'squared' "
-            f"(--root squared) to follow the squared equation as the paper does",
+            f"(eq. cc2d): the followed root has the skier counter-inclined{other}; use root "
+            f"policy 'squared' (--root squared) to follow the squared equation as the paper does",
         )
-    if out[core_events.NO_BALANCE - 1] < 0.0:
+    if out[core_events.NO_BALANCE - 1] <= core_events.BALANCE_MARGIN_MIN:
         high = upper_speed_limit(setup.parameters, setup.balance, b0)
         raise InitialStateError(
             "initial_speed",
-            f"= {v:.6g} V_sc is above the upper speed limit {high:.6g} V_sc at beta = {b0:g} deg "
-            f"(eqs. cc1d, cc2da): no balance exists",
+            f"= {v:.6g} V_sc is not below the upper speed limit {high:.6g} V_sc at beta = "
+            f"{b0:g} deg (eqs. cc1d, cc2da): no balance exists",
         )
     checks = (
         (core_events.INCLINATION_LIMIT, "max_inclination_deg", "the inclination"),

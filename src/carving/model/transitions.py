@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from carving.model.errors import check_range
+from carving.model.errors import ParameterError, check_range
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,28 @@ class Transition:
     def restart_deg(self, turn_end_deg: float) -> float:
         """β_ini of the next turn [deg] for a turn ending at β_fin = ``turn_end_deg``."""
         return 180.0 - turn_end_deg + self.steering_deg
+
+    def check_turn_end(self, turn_end_deg: float) -> None:
+        """Raise unless the next turn starts before β_fin: ``180° − β_fin + Δβ < β_fin``,
+        i.e. ``β_fin > 90° + Δβ/2`` (eq. str1).  The message blames β_fin when it is in
+        the Upper-C or the transition is ideal, and the steering angle otherwise."""
+        b1 = float(turn_end_deg)
+        if self.restart_deg(b1) < b1:
+            return
+        low = 90.0 + 0.5 * self.steering_deg
+        if self.is_ideal or b1 <= 90.0:
+            raise ParameterError(
+                "turn_end_deg",
+                f"must be in ({low:.6g}, 180) [deg] for linked turns with steering "
+                f"{self.steering_deg:g} deg (the next turn starts at 180 - beta_fin + "
+                f"steering, which must be below beta_fin), got {b1:.6g}",
+            )
+        raise ParameterError(
+            "steering_deg",
+            f"must be in [0, {2.0 * b1 - 180.0:.6g}) [deg] for beta_fin = {b1:g} deg (the next "
+            f"turn starts at 180 - beta_fin + steering, which must be below beta_fin), got "
+            f"{self.steering_deg:.6g}",
+        )
 
     def speed_factor(self) -> float:
         """v_ini / v_fin = cos Δβ [-]."""
