@@ -531,14 +531,16 @@ def table(r: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _json_safe(value: Any) -> Any:
-    """Non-finite floats become null so that the line is strict JSON."""
+def json_safe(value: Any) -> Any:
+    """Non-finite floats become null, through dicts and lists, so that the line is strict JSON."""
     if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
         return None
-    if isinstance(value, np.generic):
-        return _json_safe(value.item())
     return value
 
 
@@ -579,7 +581,7 @@ def main(argv: list[str] | None = None) -> int:
 
     if not args.json_only:
         print(table(results))
-    print(json.dumps(_json_safe(results), allow_nan=False))
+    print(json.dumps(json_safe(results), allow_nan=False))
     return 0
 
 

@@ -77,7 +77,7 @@ from carving.core.system import closure_at, pack_parameters
 
 # The timing and report helpers of the core benchmark, so that both measure alike.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from core import _seconds, machine, measure, scipy_problem, with_threads
+from core import _seconds, json_safe, machine, measure, scipy_problem, with_threads
 
 # --- the table (fig-cgrad) ----------------------------------------------------------------------
 SIDECUTS = (0.0325, 0.125)
@@ -538,19 +538,6 @@ def bench_breakdown(quick: bool, alpha_c: float | None) -> dict[str, Any]:
 
 
 # --- report -----------------------------------------------------------------------------------
-def json_safe(value: Any) -> Any:
-    """Non-finite floats become null, through dicts and lists, so that the line is strict JSON."""
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def _deg(x: float | None, digits: int = 6) -> str:
     return "n/a" if x is None else f"{x:.{digits}f}"
 
