@@ -20,7 +20,10 @@ class Limits:
         Largest g-force cos α / cos Φ (eq. g-force) [g], > 0.
     min_radius : float or None
         Smallest turn radius R [R_sc], in (0, 1): how far the skis can bend
-        (see :func:`carving.analysis.inclination_limits.ski_bending_limit`).
+        (see :func:`carving.analysis.inclination_limits.ski_bending_limit`).  The
+        limit is on the turn radius itself, e.g. R = l_ski/R_sc; the model's ski
+        angle there is arccos R (eq. turn-r), slightly above the Ψ of the exact
+        geometry of appendix RBS (82.7° against 82.6° for 1.65 m SL skis).
     snow_shear : float or None
         The constant C > 0 of the snow-shear condition tan²Φ ≤ C tan Ψ, which
         for a stacked skier is tan Φ ≤ C (eq. Phi-cond); see
