@@ -14,9 +14,26 @@ import numpy as np
 
 from carving.core.closure import lower_margin, radius, upper_margin
 from carving.model.balance import BalanceLaw
-from carving.model.errors import check_range
+from carving.model.errors import ParameterError, check_range
 from carving.model.parameters import ModelParameters
 from carving.model.results import Turn
+
+#: Largest speed [V_sc] and |β| [deg] taken: far beyond any balance (v ≤ 1 in the
+#: Lower-C) and a single turn (β_ini + 360°), and v² stays a representable double.
+MAX_SPEED = 1e6
+MAX_TRAVERSE_DEG = 720.0
+
+
+def _check_state(parameters: object, speed: object, traverse_deg: object) -> tuple[float, float]:
+    if not isinstance(parameters, ModelParameters):
+        raise ParameterError(
+            "parameters", f"must be a ModelParameters, got {type(parameters).__name__}"
+        )
+    v = check_range("speed", speed, 0.0, MAX_SPEED, low_open=True, unit="V_sc")
+    beta = check_range(
+        "traverse_deg", traverse_deg, -MAX_TRAVERSE_DEG, MAX_TRAVERSE_DEG, unit="deg"
+    )
+    return v, beta
 
 
 @dataclass(frozen=True)
@@ -59,10 +76,13 @@ def balance_state(
     traverse_deg: float,
     balance: BalanceLaw | None = None,
 ) -> BalanceState:
-    """The closure of the model at speed v [V_sc] and traverse angle β [deg]."""
+    """The closure of the model at speed v [V_sc] in (0, 1e6] and traverse angle β [deg]
+    in [−720, 720], for a balance law (default stacked)."""
+    if balance is not None and not isinstance(balance, BalanceLaw):
+        raise ParameterError("balance", f"must be a BalanceLaw, got {type(balance).__name__}")
     law = balance or BalanceLaw()
-    v = check_range("speed", speed, 0.0, low_open=True, unit="V_sc")
-    beta = math.radians(check_range("traverse_deg", traverse_deg, unit="deg"))
+    v, beta_deg = _check_state(parameters, speed, traverse_deg)
+    beta = math.radians(beta_deg)
     u = v * v
     b = -math.cos(beta) * parameters.tan_alpha
     ap = law.eta * u + law.load
@@ -87,15 +107,28 @@ def radius_angulation_sensitivity(
     ``dR/dη = −R² dξ/dη``.  The denominator is the paper's S(ξ), positive for
     ``ηa < 1``: more angulation, a tighter turn.  (The paper's eq. atr-1
     carries η twice, ``η(a'ξ + b')`` with ``a' = ηa``; this is the equation of
-    ang-1 it derives from.)
+    ang-1 it derives from.)  ``speed`` and ``traverse_deg`` as in :func:`balance_state`,
+    η in [1, 1e6]; the state must have a physical balance with ``S(ξ) ≠ 0``.
     """
     law = BalanceLaw(eta, 0.0)
+    speed, traverse_deg = _check_state(parameters, speed, traverse_deg)
     st = balance_state(parameters, speed, traverse_deg, law)
+    if not st.exists:
+        raise ParameterError(
+            "speed",
+            f"= {speed:.6g} V_sc has no physical balance at beta = {traverse_deg:g} deg "
+            "(outside the speed limits of eqs. cc2d, cc2da)",
+        )
     xi = 1.0 / st.R
     a = speed * speed
     b = -math.cos(math.radians(traverse_deg)) * parameters.tan_alpha
     s = math.sqrt(max(xi * xi - 1.0, 0.0))
-    dxi = (a * xi + b) * s / (xi - eta * a * s)
+    denominator = xi - law.eta * a * s
+    if denominator == 0.0:
+        raise ParameterError(
+            "speed", f"= {speed:.6g} V_sc makes S(xi) = 0 (eta a = 1): dR/deta is singular"
+        )
+    dxi = (a * xi + b) * s / denominator
     return -st.R * st.R * dxi
 
 
@@ -135,6 +168,8 @@ class LateralStability:
 
 def lateral_stability(turn: Turn) -> LateralStability:
     """Lateral stability of every sample of a turn (appendix "stability")."""
+    if not isinstance(turn, Turn):
+        raise ParameterError("turn", f"must be a Turn, got {type(turn).__name__}")
     s = turn.samples
     a = s.v**2
     ratio = a * np.sin(s.psi)

@@ -42,17 +42,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, fields
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from carving.analysis.cycle import TIGHT, AsymptoticTurn, asymptotic_turn
-from carving.analysis.roots import brentq
+from carving.analysis.cycle import (
+    CONVERGENCE_TOLERANCE,
+    TIGHT,
+    AsymptoticTurn,
+    asymptotic_turn,
+    no_start,
+)
+from carving.analysis.roots import ConvergenceError, brentq
 from carving.model.balance import BalanceLaw, RootPolicy
-from carving.model.errors import ParameterError, check_range
+from carving.model.errors import InitialStateError, ParameterError, check_range
 from carving.model.parameters import ModelParameters
-from carving.model.setup import RunSetup, SolverOptions
+from carving.model.setup import RunSetup, SolverOptions, lower_speed_limit, upper_speed_limit
 from carving.model.transitions import Transition
 
 #: Φ_c of sec. "sec:gradient": above it the g-force exceeds about 3 [deg].
@@ -60,11 +66,41 @@ DEFAULT_CRITICAL_INCLINATION_DEG = 70.0
 #: The paper's substitution in eq. cr-angle: β ≈ 2 rad, Ψ ≈ 66°.
 ANALYTIC_TRAVERSE = 2.0
 ANALYTIC_INCLINATION_DEG = 66.0
+#: Largest μ and K a search accepts [-]: far above snow's μ ≈ 0.04 and the K ≤ 0.125
+#: of the paper's skis, and small enough that the analytic start is a slope in (0°, 90°).
+MAX_FRICTION = 10.0
+MAX_SIDECUT_PARAMETER = 10.0
+#: The slopes searched [deg]: the bracket walks stay inside this range.
+MIN_SEARCH_SLOPE_DEG = 0.05
+MAX_SEARCH_SLOPE_DEG = 60.0
+_OPEN_DEG: dict[str, Any] = {"low_open": True, "high_open": True, "unit": "deg"}
+#: Step of the bracket walks in α [deg].
+SLOPE_STEP_DEG = 1.0
+#: Most bisection steps of the searches (enough for any tolerance down to 1e-12 deg).
+MAX_BISECTIONS = 100
 
 
 @dataclass(frozen=True)
 class SlopeSearch:
-    """What runs are searched over: everything but the slope angle."""
+    """What runs are searched over: everything but the slope angle.
+
+    Parameters
+    ----------
+    sidecut_parameter : float
+        K [-], in [0, 10].
+    friction : float
+        μ [-], in [0, 10].
+    turn_end_deg : float
+        β_fin [deg], in (90, 180) (linked turns; with steering, above 90° + Δβ/2).
+    transition : Transition
+        Ideal or steered.
+    balance : BalanceLaw
+        Stacked or angulated.
+    root_policy : RootPolicy
+        ``PHYSICAL`` or ``SQUARED`` (or their names).
+    solver : SolverOptions
+        Tolerances of the turn map.
+    """
 
     sidecut_parameter: float
     friction: float
@@ -75,14 +111,32 @@ class SlopeSearch:
     solver: SolverOptions = TIGHT
 
     def __post_init__(self) -> None:
-        self.transition.check_turn_end(self.turn_end_deg)
-        K = check_range("sidecut_parameter", self.sidecut_parameter, 0.0)
+        for name, kind in (
+            ("transition", Transition),
+            ("balance", BalanceLaw),
+            ("solver", SolverOptions),
+        ):
+            value = getattr(self, name)
+            if not isinstance(value, kind):
+                raise ParameterError(name, f"must be a {kind.__name__}, got {type(value).__name__}")
+        b1 = check_range("turn_end_deg", self.turn_end_deg, 90.0, 180.0, **_OPEN_DEG)
+        object.__setattr__(self, "turn_end_deg", b1)
+        self.transition.check_turn_end(b1)
+        K = check_range("sidecut_parameter", self.sidecut_parameter, 0.0, MAX_SIDECUT_PARAMETER)
         object.__setattr__(self, "sidecut_parameter", K)
-        object.__setattr__(self, "friction", check_range("friction", self.friction, 0.0))
+        mu = check_range("friction", self.friction, 0.0, MAX_FRICTION)
+        object.__setattr__(self, "friction", mu)
+        object.__setattr__(self, "root_policy", RootPolicy.parse(self.root_policy))
 
     def setup(self, slope_deg: float) -> RunSetup:
-        """The run on a slope of ``slope_deg`` (its initial state is a placeholder
-        inside the carving window at the restart angle)."""
+        """The run on a slope of ``slope_deg`` [deg], in (0, 90) (its initial state is a
+        placeholder inside the carving window at the restart angle).
+
+        Raises
+        ------
+        InitialStateError
+            When no turn can start at the restart angle on this slope.
+        """
         params = ModelParameters(slope_deg, self.friction, self.sidecut_parameter)
         start = self.transition.restart_deg(self.turn_end_deg)
         return RunSetup(
@@ -100,9 +154,15 @@ class SlopeSearch:
     def asymptotic(
         self, slope_deg: float, *, guess: float | None = None, with_turn: bool = True
     ) -> AsymptoticTurn:
-        """The asymptotic turn on this slope (``guess``: a nearby fixed point to start from)."""
+        """The asymptotic turn on this slope [deg], in (0, 90) (``guess``: a nearby fixed
+        point to start from [V_sc]); none when no turn can start there."""
+        try:
+            setup = self.setup(slope_deg)
+        except InitialStateError:
+            start = self.transition.restart_deg(self.turn_end_deg)
+            return AsymptoticTurn.missing(no_start(start), CONVERGENCE_TOLERANCE)
         return asymptotic_turn(
-            self.setup(slope_deg),
+            setup,
             solver=self.solver,
             grid=32,
             with_turn=with_turn,
@@ -120,11 +180,23 @@ class SlopeSearch:
         return self.asymptotic(slope_deg, with_turn=False).exists
 
 
-def _inside_window(params: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
-    from carving.model.setup import lower_speed_limit, upper_speed_limit
+def _check_search(search: object) -> SlopeSearch:
+    if not isinstance(search, SlopeSearch):
+        raise ParameterError("search", f"must be a SlopeSearch, got {type(search).__name__}")
+    return search
 
+
+def _inside_window(params: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
+    """A start speed inside the carving window at β [V_sc]: the middle of the lower and
+    upper speed limits, or the upper one where they cross (valid under the squared root
+    policy only)."""
     lo = lower_speed_limit(params, balance, beta_deg)
     hi = upper_speed_limit(params, balance, beta_deg)
+    if not hi > 0.0:
+        raise InitialStateError(
+            "slope_deg",
+            f"= {params.slope_deg:g} deg leaves no speed with a balance at beta = {beta_deg:g} deg",
+        )
     return 0.5 * (lo + hi) if hi > lo else hi
 
 
@@ -141,19 +213,25 @@ def critical_gradient_analytic(
     Parameters
     ----------
     sidecut_parameter : float
-        K [-].
+        K [-], in [0, 10].
     friction : float
-        μ [-].
+        μ [-], in [0, 10].
     inclination_deg : float
-        Φ where the speed peaks [deg]; the paper uses Ψ ≈ 66° (= Φ, stacked).
+        Φ where the speed peaks [deg], in [0, 90); the paper uses Ψ ≈ 66° (= Φ, stacked).
     traverse : float
-        β there [rad]; the paper uses 2.
+        β there [rad], in (0, π); the paper uses 2.  The denominator
+        ``sin β − K cos Φ cos β`` must be positive (always so for β ≥ π/2).
     drag_term : {"paper", "consistent"}
         ``"paper"``: the numerator ``μ/cos Φ + K`` as printed; ``"consistent"``:
         ``μ/cos Φ + K sin Φ``, which is what ``v² = sin Φ`` gives.
+
+    Returns
+    -------
+    float
+        α_c in [0, 90) [deg].
     """
-    K = check_range("sidecut_parameter", sidecut_parameter, 0.0)
-    mu = check_range("friction", friction, 0.0)
+    K = check_range("sidecut_parameter", sidecut_parameter, 0.0, MAX_SIDECUT_PARAMETER)
+    mu = check_range("friction", friction, 0.0, MAX_FRICTION)
     phi = math.radians(
         check_range("inclination_deg", inclination_deg, 0.0, 90.0, high_open=True, unit="deg")
     )
@@ -165,7 +243,28 @@ def critical_gradient_analytic(
     drag = K if drag_term == "paper" else K * math.sin(phi)
     num = mu / math.cos(phi) + drag
     den = math.sin(beta) - K * math.cos(phi) * math.cos(beta)
-    return math.degrees(math.atan(num / den))
+    if not den > 0.0:
+        raise ParameterError(
+            "traverse",
+            f"must make sin(beta) - K cos(Phi) cos(beta) > 0 (here {den:.6g}); any beta in "
+            f"[pi/2, pi) does, got {beta:.6g} [rad]",
+        )
+    return math.degrees(math.atan2(num, den))
+
+
+def _search_start(search: SlopeSearch, start_deg: float | None) -> float:
+    """Where a bracket walk starts [deg]: ``start_deg`` or the analytic α_c, kept in
+    [MIN_SEARCH_SLOPE_DEG, MAX_SEARCH_SLOPE_DEG]."""
+    if start_deg is None:
+        start_deg = critical_gradient_analytic(search.sidecut_parameter, search.friction)
+        return min(max(start_deg, 1.0), MAX_SEARCH_SLOPE_DEG)
+    return check_range(
+        "start_deg", start_deg, MIN_SEARCH_SLOPE_DEG, MAX_SEARCH_SLOPE_DEG, unit="deg"
+    )
+
+
+def _check_tol(tol_deg: object) -> float:
+    return check_range("tol_deg", tol_deg, 1e-12, 1.0, unit="deg")
 
 
 def critical_slope_pure_carving(
@@ -173,32 +272,49 @@ def critical_slope_pure_carving(
     *,
     start_deg: float | None = None,
     tol_deg: float = 1e-4,
-    max_deg: float = 60.0,
+    max_deg: float = MAX_SEARCH_SLOPE_DEG,
 ) -> float | None:
     """α_c,t [deg]: the steepest slope with an asymptotic turn of pure carving (eq. alpha-c).
 
     Steps α up by 1° from ``start_deg`` (default: the analytic α_c estimate,
     where the asymptotic turn exists) until it no longer exists, then bisects
-    to ``tol_deg``.  Returns None if it still exists at ``max_deg``.
+    to ``tol_deg``.
+
+    Parameters
+    ----------
+    search : SlopeSearch
+        Everything but the slope.
+    start_deg : float, optional
+        First slope tried [deg], in [0.05, 60].
+    tol_deg : float
+        Width of the final bracket [deg], in [1e-12, 1].
+    max_deg : float
+        Steepest slope tried [deg], in [0.05, 60].
+
+    Returns
+    -------
+    float or None
+        α_c,t; None if the asymptotic turn exists at ``max_deg`` or at no slope
+        stepped down to from the start (down to 1°).
     """
-    a = (
-        start_deg
-        if start_deg is not None
-        else critical_gradient_analytic(search.sidecut_parameter, search.friction)
-    )
-    if not search.exists(a):
-        # Step down to a slope where it does exist.
-        while a > 1.0 and not search.exists(a):
-            a -= 1.0
-        if not search.exists(a):
+    _check_search(search)
+    tol_deg = _check_tol(tol_deg)
+    max_deg = check_range("max_deg", max_deg, MIN_SEARCH_SLOPE_DEG, MAX_SEARCH_SLOPE_DEG)
+    a = min(_search_start(search, start_deg), max_deg)
+    # Step down to a slope where it does exist (bounded: at most 60 steps of 1°).
+    while not search.exists(a):
+        if a <= 1.0:
             return None
-    b = a + 1.0
-    while search.exists(b):
-        a, b = b, b + 1.0
-        if b > max_deg:
-            return None
-    while b - a > tol_deg:
+        a = max(a - SLOPE_STEP_DEG, 1.0)
+    b = a + SLOPE_STEP_DEG
+    while b <= max_deg and search.exists(b):
+        a, b = b, b + SLOPE_STEP_DEG
+    if b > max_deg:
+        return None
+    for _ in range(MAX_BISECTIONS):
         m = 0.5 * (a + b)
+        if b - a <= tol_deg or m in (a, b):
+            break
         if search.exists(m):
             a = m
         else:
@@ -206,77 +322,117 @@ def critical_slope_pure_carving(
     return 0.5 * (a + b)
 
 
+class CriticalGradient(NamedTuple):
+    """α_c and the largest inclination of the asymptotic turn there."""
+
+    alpha_c_deg: float | None
+    phi_max_deg: float | None
+
+
+class _PhiExcess:
+    """``Φ_max(α) − Φ_c`` [deg] (``inf`` without an asymptotic turn), memoised per slope.
+
+    Each slope's asymptotic turn starts from the last one found (continuation in α),
+    and every value is kept: Brent's method evaluates its last point twice.
+    """
+
+    def __init__(self, search: SlopeSearch, phic: float) -> None:
+        self.search, self.phic = search, phic
+        self.seen: dict[float, float] = {}
+        self.last: float | None = None
+
+    def __call__(self, alpha: float) -> float:
+        if alpha not in self.seen:
+            a = self.search.asymptotic(alpha, guess=self.last)
+            if a.exists and a.turn is not None and a.v_end is not None:
+                self.last = a.v_end
+                self.seen[alpha] = a.turn.summary.phi_max_deg - self.phic
+            else:
+                self.seen[alpha] = math.inf
+        return self.seen[alpha]
+
+
+def _bracket(f: _PhiExcess, guess: float) -> tuple[float, float, float, float] | None:
+    """``(a, f(a), b, f(b))`` with f(a) ≤ 0 < f(b) and b − a = 1°, walking down from
+    ``guess`` while above Φ_c (or without an asymptotic turn), up while below; None
+    when the walk leaves [MIN_SEARCH_SLOPE_DEG, MAX_SEARCH_SLOPE_DEG]."""
+    a, fa = guess, f(guess)
+    if fa > 0.0:
+        while fa > 0.0:
+            b, fb = a, fa
+            a -= SLOPE_STEP_DEG
+            if a <= MIN_SEARCH_SLOPE_DEG:
+                return None
+            fa = f(a)
+        return a, fa, b, fb
+    b, fb = a + SLOPE_STEP_DEG, f(a + SLOPE_STEP_DEG)
+    while fb < 0.0:
+        a, fa = b, fb
+        b += SLOPE_STEP_DEG
+        if b > MAX_SEARCH_SLOPE_DEG:
+            return None
+        fb = f(b)
+    return a, fa, b, fb
+
+
 def critical_gradient(
     search: SlopeSearch,
     critical_inclination_deg: float = DEFAULT_CRITICAL_INCLINATION_DEG,
     *,
     tol_deg: float = 1e-6,
-) -> tuple[float | None, float | None]:
+) -> CriticalGradient:
     """α_c [deg]: the steepest slope whose asymptotic turn keeps Φ ≤ Φ_c, and the Φ_max there.
 
-    Returns ``(None, None)`` when Φ_max stays below Φ_c up to the slope where the
-    asymptotic turn ceases to exist (then α_c,t is the binding limit).
+    Parameters
+    ----------
+    search : SlopeSearch
+        Everything but the slope.
+    critical_inclination_deg : float
+        Φ_c [deg], in (0, 90).
+    tol_deg : float
+        Tolerance on α_c [deg], in [1e-12, 1].
+
+    Returns
+    -------
+    CriticalGradient
+        ``(None, None)`` when Φ_max stays below Φ_c up to the slope where the
+        asymptotic turn ceases to exist (then α_c,t is the binding limit), or
+        the search leaves the slopes (0.05°, 60°].
     """
-    phic = check_range(
-        "critical_inclination_deg",
-        critical_inclination_deg,
-        0.0,
-        90.0,
-        low_open=True,
-        high_open=True,
-        unit="deg",
-    )
-
-    # Each slope's asymptotic turn starts from the last one found (continuation in α),
-    # and every Φ_max is kept: Brent's method evaluates its last point twice.
-    seen: dict[float, float] = {}
-    last: list[float] = []
-
-    def f(alpha: float) -> float:
-        if alpha not in seen:
-            a = search.asymptotic(alpha, guess=last[-1] if last else None)
-            if a.exists and a.turn is not None and a.v_end is not None:
-                last.append(a.v_end)
-                seen[alpha] = a.turn.summary.phi_max_deg - phic
-            else:
-                seen[alpha] = math.inf
-        return seen[alpha]
-
-    guess = critical_gradient_analytic(search.sidecut_parameter, search.friction)
-    a, fa = guess, f(guess)
-    step = 1.0
-    # Bracket: walk down while above Φ_c (or without an asymptotic turn), up while below.
-    if fa > 0.0:
-        b, fb = a, fa
-        while fa > 0.0:
-            b, fb = a, fa
-            a -= step
-            if a <= 0.05:
-                return None, None
-            fa = f(a)
-    else:
-        b, fb = a + step, f(a + step)
-        while fb < 0.0:
-            a, fa = b, fb
-            b += step
-            if b > 60.0:
-                return None, None
-            fb = f(b)
+    _check_search(search)
+    phic = check_range("critical_inclination_deg", critical_inclination_deg, 0.0, 90.0, **_OPEN_DEG)
+    tol_deg = _check_tol(tol_deg)
+    f = _PhiExcess(search, phic)
+    bracket = _bracket(f, _search_start(search, None))
+    if bracket is None:
+        return CriticalGradient(None, None)
+    a, fa, b, fb = bracket
     # Where the upper end has no asymptotic turn, bisect until it has one.
-    while math.isinf(fb):
+    for _ in range(MAX_BISECTIONS):
+        if not math.isinf(fb):
+            break
         m = 0.5 * (a + b)
-        if b - a < tol_deg:
-            return None, None
+        if b - a < tol_deg or m in (a, b):
+            return CriticalGradient(None, None)
         fm = f(m)
         if fm < 0.0:
             a, fa = m, fm
         else:
             b, fb = m, fm
-    root = brentq(lambda x: _finite(f(x)), a, b, fa=fa, fb=fb, xtol=tol_deg)
-    return root, f(root) + phic
+    else:
+        return CriticalGradient(None, None)
+    # A slope inside the bracket without an asymptotic turn counts as far above Φ_c.
+    root = brentq(lambda x: _finite(f(x)), a, b, fa=fa, fb=fb, xtol=tol_deg, name="alpha_c")
+    excess = f(root)
+    if math.isinf(excess):
+        raise ConvergenceError(
+            "alpha_c", f"was not found: the run at the root {root:.10g} deg has no asymptotic turn"
+        )
+    return CriticalGradient(root, excess + phic)
 
 
 def _finite(x: float) -> float:
+    """Φ_max − Φ_c with "no asymptotic turn" (inf) as 1000° above Φ_c, for Brent's method."""
     return 1e3 if math.isinf(x) else x
 
 
@@ -314,13 +470,23 @@ def critical_slopes(
     *,
     pure_carving: bool = True,
 ) -> CriticalSlopes:
-    """α_c,t, α_c (numerical and analytic) and Φ_max at α_c for one (K, μ)."""
+    """α_c,t, α_c (numerical and analytic) and Φ_max at α_c for one (K, μ).
+
+    Parameters
+    ----------
+    search : SlopeSearch
+        Everything but the slope.
+    critical_inclination_deg : float
+        Φ_c [deg], in (0, 90).
+    pure_carving : bool
+        Also find α_c,t (:func:`critical_slope_pure_carving`).
+    """
     alpha_c, phi = critical_gradient(search, critical_inclination_deg)
     act = critical_slope_pure_carving(search, start_deg=alpha_c) if pure_carving else None
     return CriticalSlopes(
         search.sidecut_parameter,
         search.friction,
-        critical_inclination_deg,
+        float(critical_inclination_deg),
         act,
         alpha_c,
         critical_gradient_analytic(search.sidecut_parameter, search.friction),
@@ -342,15 +508,48 @@ class LinearFit:
 
 
 def fit_tan_alpha(frictions: Sequence[float], alphas_deg: Sequence[float]) -> LinearFit:
-    """Fit ``tan α = p μ + q`` by least squares (at least two points)."""
-    mu = np.asarray(frictions, dtype=float)
-    t = np.tan(np.radians(np.asarray(alphas_deg, dtype=float)))
-    if mu.size < 2:
-        raise ParameterError("friction", f"needs at least two values for a fit, got {mu.size}")
+    """Fit ``tan α = p μ + q`` by least squares.
+
+    Parameters
+    ----------
+    frictions : sequence of float
+        μ [-], each in [0, 10], at least two distinct values and at most 10000.
+    alphas_deg : sequence of float
+        α [deg], each in (0, 90), one per μ.
+    """
+    mu = _numbers("frictions", frictions, 0.0, MAX_FRICTION)
+    alphas = _numbers("alphas_deg", alphas_deg, 0.0, 90.0, **_OPEN_DEG)
+    if mu.size != alphas.size:
+        raise ParameterError(
+            "alphas_deg", f"must have one value per friction ({mu.size}), got {alphas.size}"
+        )
+    if np.unique(mu).size < 2:
+        raise ParameterError(
+            "frictions", f"needs at least two distinct values for a fit, got {mu.size} value(s)"
+        )
+    t = np.tan(np.radians(alphas))
     A = np.vstack([mu, np.ones_like(mu)]).T
     (p, q), *_ = np.linalg.lstsq(A, t, rcond=None)
     res = t - (p * mu + q)
     return LinearFit(float(p), float(q), float(np.sqrt(np.mean(res**2))))
+
+
+#: Most values in a sequence argument (fits, tables).
+MAX_VALUES = 10_000
+
+
+def _numbers(
+    name: str, values: object, low: float, high: float, max_count: int = MAX_VALUES, **opts: Any
+) -> np.ndarray:
+    """``values`` as a 1-d float array, each checked against [low, high] like check_range."""
+    if isinstance(values, (str, bytes)) or not isinstance(values, Sequence | np.ndarray):
+        raise ParameterError(name, f"must be a sequence of numbers, got {type(values).__name__}")
+    if len(values) > max_count:
+        raise ParameterError(name, f"must have at most {max_count} values, got {len(values)}")
+    return np.array(
+        [check_range(f"{name}[{i}]", x, low, high, **opts) for i, x in enumerate(values)],
+        dtype=float,
+    )
 
 
 @dataclass(frozen=True)
@@ -372,6 +571,10 @@ class CriticalTable:
         }
 
 
+#: Most (K, μ) pairs of one table: each costs about a second.
+MAX_TABLE_PAIRS = 400
+
+
 def critical_table(
     sidecut_parameters: Sequence[float],
     frictions: Sequence[float],
@@ -380,20 +583,45 @@ def critical_table(
     pure_carving: bool = False,
     **search_options: Any,
 ) -> CriticalTable:
-    """α_c for every (K, μ) and the fit ``tan α_c = p μ + q`` per K (fig-cgrad)."""
+    """α_c for every (K, μ) and the fit ``tan α_c = p μ + q`` per K (fig-cgrad).
+
+    Parameters
+    ----------
+    sidecut_parameters : sequence of float
+        K [-], each in [0, 10].
+    frictions : sequence of float
+        μ [-], each in [0, 10]; at most 400 (K, μ) pairs in all.
+    critical_inclination_deg : float
+        Φ_c [deg], in (0, 90).
+    pure_carving : bool
+        Also find α_c,t for each pair.
+    **search_options
+        Further fields of :class:`SlopeSearch` (turn_end_deg, transition, ...).
+    """
+    Ks = _numbers("sidecut_parameters", sidecut_parameters, 0.0, MAX_SIDECUT_PARAMETER)
+    mus = _numbers("frictions", frictions, 0.0, MAX_FRICTION)
+    if Ks.size * mus.size > MAX_TABLE_PAIRS:
+        raise ParameterError(
+            "frictions",
+            f"times sidecut_parameters must be at most {MAX_TABLE_PAIRS} (K, mu) pairs, got "
+            f"{Ks.size} x {mus.size}",
+        )
+    allowed = {f.name for f in fields(SlopeSearch)} - {"sidecut_parameter", "friction"}
+    for key in search_options:
+        if key not in allowed:
+            raise ParameterError(
+                key, f"is not a search option; use one of {', '.join(sorted(allowed))}"
+            )
+    phic = check_range("critical_inclination_deg", critical_inclination_deg, 0.0, 90.0, **_OPEN_DEG)
     rows = []
     fits: dict[float, LinearFit] = {}
-    for K in sidecut_parameters:
-        ks = []
-        for mu in frictions:
-            r = critical_slopes(
-                SlopeSearch(K, mu, **search_options),
-                critical_inclination_deg,
-                pure_carving=pure_carving,
-            )
-            rows.append(r)
-            ks.append(r)
+    for K in Ks.tolist():
+        ks = [
+            critical_slopes(SlopeSearch(K, mu, **search_options), phic, pure_carving=pure_carving)
+            for mu in mus.tolist()
+        ]
+        rows.extend(ks)
         good = [r for r in ks if r.alpha_c_deg is not None]
-        if len(good) >= 2:
+        if len({r.friction for r in good}) >= 2:
             fits[K] = fit_tan_alpha([r.friction for r in good], [r.alpha_c_deg for r in good])  # type: ignore[misc]
-    return CriticalTable(critical_inclination_deg, tuple(rows), fits)
+    return CriticalTable(phic, tuple(rows), fits)

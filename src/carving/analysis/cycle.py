@@ -23,15 +23,15 @@ import itertools
 import math
 from collections import Counter
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from carving.analysis.roots import bisect_boundary, brentq
+from carving.analysis.roots import NoRootError, bisect_boundary, brentq
 from carving.core.batch import SERIAL_BELOW, run_many, run_many_serial, run_one
 from carving.core.events import COMPLETED
 from carving.model.balance import RootPolicy
-from carving.model.errors import ParameterError
+from carving.model.errors import ParameterError, check_range, check_whole
 from carving.model.parameters import Scales
 from carving.model.reasons import Termination
 from carving.model.results import Turn
@@ -51,6 +51,29 @@ CONVERGENCE_TOLERANCE = 1e-3
 TIGHT = SolverOptions(rtol=1e-12, atol=1e-14)
 #: Smallest start speed tried under the squared root policy [V_sc].
 MIN_START_SPEED = 1e-3
+#: Largest end speed the map is evaluated at [V_sc]: far above any carving limit
+#: (v ≤ V_sc/sqrt(η) ≤ 1 in the Lower-C), and its square is a representable double.
+MAX_MAP_SPEED = 1e6
+#: Range of the number of speeds in the scan of :func:`fixed_points`.
+MIN_GRID, MAX_GRID = 8, 4096
+#: Turns followed by :func:`_reached` to tell which of several stable fixed points a run nears.
+REACH_TURNS = 200
+
+
+class MapStep(NamedTuple):
+    """One application of the turn map."""
+
+    v_end: float
+    reason: Termination
+    beta_end_deg: float
+
+
+class MapSteps(NamedTuple):
+    """The turn map applied to an array of end speeds."""
+
+    v_end: np.ndarray
+    codes: np.ndarray
+    beta_end_deg: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -71,7 +94,8 @@ class TurnMap:
     @classmethod
     def from_setup(cls, setup: RunSetup, solver: SolverOptions | None = None) -> TurnMap:
         """The map of ``setup``'s linked turns (its initial state is not used)."""
-        solver = solver or TIGHT
+        _check_setup(setup)
+        solver = _solver(solver)
         start_deg = setup.transition.restart_deg(setup.turn_end_deg)
         hi = upper_speed_limit(setup.parameters, setup.balance, start_deg)
         if setup.root_policy is RootPolicy.PHYSICAL:
@@ -94,8 +118,10 @@ class TurnMap:
         lo, hi = self.start_speed_range
         return lo / c, hi / c
 
-    def evaluate(self, v_fin: float) -> tuple[float, Termination, float]:
-        """``(v_fin', reason, β_end [deg])`` of the turn after one ending at ``v_fin``."""
+    def evaluate(self, v_fin: float) -> MapStep:
+        """``(v_fin', reason, β_end [deg])`` of the turn after one ending at ``v_fin``
+        [V_sc], in [0, 1e6]."""
+        v_fin = check_range("v_fin", v_fin, 0.0, MAX_MAP_SPEED, unit="V_sc")
         s = self.solver
         u, code, beta, _n = run_one(
             self.core_parameters,
@@ -109,16 +135,22 @@ class TurnMap:
             s.max_step,
             s.max_steps,
         )
-        return math.sqrt(max(u, 0.0)), Termination.from_code(code), math.degrees(beta)
+        return MapStep(math.sqrt(max(u, 0.0)), Termination.from_code(code), math.degrees(beta))
 
     def __call__(self, v_fin: float) -> float:
         """The next end speed, NaN when the next turn does not complete."""
-        v, reason, _b = self.evaluate(v_fin)
-        return v if reason.completed else math.nan
+        step = self.evaluate(v_fin)
+        return step.v_end if step.reason.completed else math.nan
 
-    def many(self, v_fin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Arrays of next end speeds, termination codes and end angles [deg], in parallel."""
-        v = np.asarray(v_fin, dtype=float).ravel()
+    def many(self, v_fin: np.ndarray) -> MapSteps:
+        """Arrays of next end speeds, termination codes and end angles [deg], in parallel
+        (``v_fin``: end speeds in [0, 1e6] [V_sc], at most 1e6 of them)."""
+        try:
+            v = np.asarray(v_fin, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise ParameterError("v_fin", "must be an array of numbers") from None
+        if v.size > MAX_MAP_SPEED or not np.all((v >= 0.0) & (v <= MAX_MAP_SPEED)):
+            raise ParameterError("v_fin", "must hold at most 1e6 speeds, each in [0, 1e+06] [V_sc]")
         m = v.shape[0]
         s = self.solver
         kernel = run_many_serial if m < SERIAL_BELOW else run_many
@@ -134,7 +166,7 @@ class TurnMap:
             s.max_step,
             s.max_steps,
         )
-        return np.sqrt(np.maximum(u, 0.0)), codes, np.degrees(beta)
+        return MapSteps(np.sqrt(np.maximum(u, 0.0)), codes, np.degrees(beta))
 
 
 @dataclass(frozen=True)
@@ -193,6 +225,25 @@ class AsymptoticTurn:
     fixed_points: tuple[FixedPoint, ...]
     turn: Turn | None
 
+    @classmethod
+    def missing(
+        cls, why: NoAsymptoticTurn, tolerance: float, points: list[FixedPoint] | None = None
+    ) -> AsymptoticTurn:
+        """The result when there is no asymptotic turn, for the reason ``why``."""
+        return cls(
+            exists=False,
+            v_end=None,
+            v_start=None,
+            multiplier=None,
+            turns_to_converge=None,
+            tolerance=tolerance,
+            reason=why.reason,
+            where_deg=why.where_deg,
+            message=why.message,
+            fixed_points=tuple(points or ()),
+            turn=None,
+        )
+
     def to_dict(self, scales: Scales | None = None) -> dict[str, Any]:
         """For files: exists, v_end, multiplier, turns_to_converge, turn, ..."""
         d: dict[str, Any] = {
@@ -228,44 +279,118 @@ class AsymptoticTurn:
         return d
 
 
-def fixed_points(turn_map: TurnMap, grid: int = 64) -> tuple[list[FixedPoint], dict[str, Any]]:
+@dataclass(frozen=True, eq=False)
+class MapScan:
+    """The scan of the turn map over the speeds where a next turn can start.
+
+    Attributes
+    ----------
+    v : ndarray
+        End speeds scanned [V_sc] (empty when no turn can start).
+    f : ndarray
+        ``F(v)`` [V_sc] (meaningful where the turn completed).
+    codes : ndarray
+        Termination codes of the next turns.
+    beta_end : ndarray
+        Where those turns ended [deg].
+    g_sign : int
+        Sign of ``F(v) − v`` over the completed turns: +1 all faster, −1 all
+        slower, 0 mixed (or none completed).
+    """
+
+    v: np.ndarray
+    f: np.ndarray
+    codes: np.ndarray
+    beta_end: np.ndarray
+    g_sign: int = 0
+
+    @property
+    def completed(self) -> np.ndarray:
+        """True where the next turn completed."""
+        return self.codes == COMPLETED
+
+    @property
+    def completed_any(self) -> bool:
+        """True when at least one scanned turn completed."""
+        return bool(self.completed.any())
+
+
+class FixedPointSearch(NamedTuple):
+    """What :func:`fixed_points` found: the fixed points (ascending v*) and the scan."""
+
+    points: list[FixedPoint]
+    scan: MapScan
+
+
+def fixed_points(turn_map: TurnMap, grid: int = 64) -> FixedPointSearch:
     """All fixed points of ``turn_map`` over the speeds where a next turn can start.
 
-    Returns the fixed points (ascending v*) and a diagnosis of the scan used when
-    there are none: the sign of ``F(v) − v`` and the failures at both ends.
+    Parameters
+    ----------
+    turn_map : TurnMap
+        The map.
+    grid : int
+        Speeds in the scan, in [8, 4096].
+
+    Returns
+    -------
+    FixedPointSearch
+        The fixed points (ascending v*) and the scan, which says why there are
+        none: the sign of ``F(v) − v`` and the failures at both ends.
     """
+    if not isinstance(turn_map, TurnMap):
+        raise ParameterError("turn_map", f"must be a TurnMap, got {type(turn_map).__name__}")
+    grid = check_whole("grid", grid, MIN_GRID, MAX_GRID)
     lo, hi = turn_map.end_speed_range
-    diag: dict[str, Any] = {"completed_any": False}
     if not hi > lo:
-        diag["reasons"] = Counter()
-        return [], diag
+        empty = np.empty(0)
+        return FixedPointSearch([], MapScan(empty, empty, np.empty(0, dtype=int), empty))
     # Stay off the exact limits, where the next turn starts on a margin.
     v = np.linspace(lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo), grid)
     f, codes, beta_end = turn_map.many(v)
-    ok = codes == COMPLETED
-    diag.update(v=v, f=f, codes=codes, beta_end=beta_end, completed_any=bool(ok.any()))
-    if not ok.any():
-        return [], diag
+    scan = MapScan(v, f, codes, beta_end)
+    if not scan.completed_any:
+        return FixedPointSearch([], scan)
+    pts = _candidates(turn_map, scan)
+    found = _sign_changes(turn_map, pts)
+    g_values = np.array([q for _x, q in pts if not math.isnan(q)])
+    g_sign = int(np.sign(g_values).min() + np.sign(g_values).max()) // 2
+    points = [FixedPoint(x, _multiplier(turn_map, x)) for x in sorted(set(found))]
+    return FixedPointSearch(points, MapScan(v, f, codes, beta_end, g_sign))
+
+
+def _candidates(turn_map: TurnMap, scan: MapScan) -> list[tuple[float, float]]:
+    """``(v, F(v) − v)`` at the grid and at the refined edges of every run of completed
+    turns; NaN marks a gap of failed turns between two runs."""
+    v, f, ok = scan.v, scan.f, scan.completed
+    n = len(v)
+
+    def completes(x: float) -> bool:
+        return turn_map.evaluate(x).reason.completed
+
+    def edge(i: int, j: int) -> tuple[float, float]:
+        x = bisect_boundary(completes, float(v[i]), float(v[j]), name="completed-turn edge")
+        return x, turn_map(x) - x
+
+    pts: list[tuple[float, float]] = []
+    for i in range(n):
+        if ok[i]:
+            if i > 0 and not ok[i - 1]:
+                pts.append(edge(i, i - 1))
+            pts.append((float(v[i]), float(f[i] - v[i])))
+            if i < n - 1 and not ok[i + 1]:
+                pts.append(edge(i, i + 1))
+        elif pts and not math.isnan(pts[-1][1]):
+            pts.append((float(v[i]), math.nan))
+    return pts
+
+
+def _sign_changes(turn_map: TurnMap, pts: list[tuple[float, float]]) -> list[float]:
+    """The roots of ``F(v) − v`` between neighbouring candidates of opposite sign."""
 
     def g(x: float) -> float:
         return turn_map(x) - x
 
-    def completes(x: float) -> bool:
-        return turn_map.evaluate(x)[1].completed
-
-    # Candidate points: the grid plus the refined edges of every run of completed points.
-    pts: list[tuple[float, float]] = []
-    for i in range(grid):
-        if ok[i]:
-            if i > 0 and not ok[i - 1]:
-                edge, _ = bisect_boundary(completes, v[i], v[i - 1])
-                pts.append((edge, g(edge)))
-            pts.append((float(v[i]), float(f[i] - v[i])))
-            if i < grid - 1 and not ok[i + 1]:
-                edge, _ = bisect_boundary(completes, v[i], v[i + 1])
-                pts.append((edge, g(edge)))
-        elif pts and not math.isnan(pts[-1][1]):
-            pts.append((float(v[i]), math.nan))
     found: list[float] = []
     for (xa, ga), (xb, gb) in itertools.pairwise(pts):
         if math.isnan(ga) or math.isnan(gb):
@@ -273,19 +398,19 @@ def fixed_points(turn_map: TurnMap, grid: int = 64) -> tuple[list[FixedPoint], d
         if ga == 0.0:
             found.append(xa)
         elif (ga > 0.0) != (gb > 0.0):
-            found.append(brentq(g, xa, xb, fa=ga, fb=gb, xtol=1e-14))
-    g_values = np.array([q for _x, q in pts if not math.isnan(q)])
-    diag["g_sign"] = int(np.sign(g_values).min() + np.sign(g_values).max()) // 2
-    out = []
-    for x in sorted(set(found)):
-        out.append(FixedPoint(x, _multiplier(turn_map, x)))
-    return out, diag
+            try:
+                found.append(brentq(g, xa, xb, fa=ga, fb=gb, xtol=1e-14, name="v_end"))
+            except NoRootError:
+                # A turn inside the bracket fails: the sign change is across a gap of
+                # failed turns, not a fixed point among completed ones.
+                continue
+    return found
 
 
 def _multiplier(turn_map: TurnMap, v: float) -> float:
     """F'(v) by central differences (one-sided where a neighbour does not complete)."""
     h = 1e-6 * max(v, 1e-3)
-    fp, fm, f0 = turn_map(v + h), turn_map(v - h), turn_map(v)
+    fp, fm, f0 = turn_map(v + h), turn_map(max(v - h, 0.0)), turn_map(v)
     if not math.isnan(fp) and not math.isnan(fm):
         return (fp - fm) / (2.0 * h)
     if not math.isnan(fp):
@@ -295,6 +420,42 @@ def _multiplier(turn_map: TurnMap, v: float) -> float:
     return math.nan
 
 
+def _check_setup(setup: object) -> RunSetup:
+    if not isinstance(setup, RunSetup):
+        raise ParameterError("setup", f"must be a RunSetup, got {type(setup).__name__}")
+    return setup
+
+
+def _solver(solver: object) -> SolverOptions:
+    if solver is None:
+        return TIGHT
+    if not isinstance(solver, SolverOptions):
+        raise ParameterError("solver", f"must be a SolverOptions, got {type(solver).__name__}")
+    return solver
+
+
+def _check_tolerance(tolerance: object) -> float:
+    return check_range("tolerance", tolerance, 0.0, 0.5, low_open=True, high_open=True)
+
+
+def _first_end_speed(setup: RunSetup, turn_map: TurnMap) -> float | None:
+    """End speed of the run's first turn (from its initial state), None if it fails."""
+    s = turn_map.solver
+    u, code, _b, _n = run_one(
+        turn_map.core_parameters,
+        math.radians(setup.initial_traverse_deg),
+        setup.initial_speed**2,
+        turn_map.beta_end,
+        0.0,
+        1,
+        s.rtol,
+        s.atol,
+        s.max_step,
+        s.max_steps,
+    )
+    return math.sqrt(u) if code == COMPLETED else None
+
+
 def turns_to_converge(
     setup: RunSetup,
     v_star: float,
@@ -302,31 +463,22 @@ def turns_to_converge(
     solver: SolverOptions | None = None,
 ) -> int | None:
     """Turns the run of ``setup`` needs until a turn ends within ``tolerance``
-    (relative) of the asymptotic end speed ``v_star``; None if it fails first or
-    needs more than 10000 turns."""
-    solver = solver or TIGHT
+    (relative, in (0, 0.5)) of the asymptotic end speed ``v_star`` [V_sc], in (0, 1e6];
+    None if it fails first or needs more than 10000 turns (``MAX_TURNS``)."""
+    _check_setup(setup)
+    v_star = check_range("v_star", v_star, 0.0, MAX_MAP_SPEED, low_open=True, unit="V_sc")
+    tolerance = _check_tolerance(tolerance)
     m = TurnMap.from_setup(setup, solver)
-    u, code, _b, _n = run_one(
-        m.core_parameters,
-        math.radians(setup.initial_traverse_deg),
-        setup.initial_speed**2,
-        m.beta_end,
-        0.0,
-        1,
-        solver.rtol,
-        solver.atol,
-        solver.max_step,
-        solver.max_steps,
-    )
-    if code != COMPLETED:
+    v = _first_end_speed(setup, m)
+    if v is None:
         return None
-    v = math.sqrt(u)
     for k in range(1, MAX_TURNS + 1):
         if abs(v - v_star) <= tolerance * v_star:
             return k
-        v, reason, _b = m.evaluate(v)
-        if not reason.completed:
+        step = m.evaluate(min(v, MAX_MAP_SPEED))
+        if not step.reason.completed:
             return None
+        v = step.v_end
     return None
 
 
@@ -345,30 +497,62 @@ def asymptotic_turn(
     Parameters
     ----------
     setup : RunSetup
-        The run: slope, friction, K, β_fin, transition, balance law, root
-        policy and limits.  Its initial state is used only for
+        The run: slope, friction, K, β_fin (< 180°), transition, balance law,
+        root policy and limits.  Its initial state is used only for
         ``turns_to_converge``.
     tolerance : float
         Relative tolerance of ``turns_to_converge``, in (0, 0.5).
     solver : SolverOptions, optional
         Tolerances of the map (default rtol 1e-12).
     grid : int
-        Speeds in the initial scan, at least 8.
+        Speeds in the initial scan, in [8, 4096].
     with_turn : bool
         Also simulate the asymptotic turn with samples and summary.
     count_turns : bool
         Also count the turns the setup's run needs to converge.
     guess : float, optional
-        An end speed near the fixed point [V_sc] (e.g. from a nearby slope): the
-        map is first bracketed within ±2 % of it, and the full scan is used only
-        if that finds no stable fixed point.
+        An end speed near the fixed point [V_sc], in (0, 1e6] (e.g. from a nearby
+        slope): the map is first bracketed within ±2 % of it, and the full scan is
+        used only if that finds no stable fixed point.
 
     Returns
     -------
     AsymptoticTurn
     """
-    if not 0.0 < tolerance < 0.5:
-        raise ParameterError("tolerance", f"must be in (0, 0.5), got {tolerance:g}")
+    tm, tolerance = _prepare(setup, tolerance, solver)
+    grid = check_whole("grid", grid, MIN_GRID, MAX_GRID)
+    if guess is not None:
+        guess = check_range("guess", guess, 0.0, MAX_MAP_SPEED, low_open=True, unit="V_sc")
+    points = _near(tm, guess) if guess is not None else []
+    stable = [p for p in points if p.stable]
+    if not stable:
+        points, scan = fixed_points(tm, grid)
+        stable = [p for p in points if p.stable]
+        if not stable:
+            return AsymptoticTurn.missing(_diagnose(setup, tm, points, scan), tolerance, points)
+    best = stable[0] if len(stable) == 1 else _reached(setup, tm, stable)
+    n = turns_to_converge(setup, best.v_end, tolerance, tm.solver) if count_turns else None
+    return AsymptoticTurn(
+        exists=True,
+        v_end=best.v_end,
+        v_start=best.v_end * math.cos(tm.steering),
+        multiplier=best.multiplier,
+        turns_to_converge=n,
+        tolerance=tolerance,
+        reason=None,
+        where_deg=None,
+        message=_found_message(setup, best, n, tolerance, count_turns),
+        fixed_points=tuple(points),
+        turn=_the_turn(setup, tm, best) if with_turn else None,
+    )
+
+
+def _prepare(
+    setup: RunSetup, tolerance: object, solver: SolverOptions | None
+) -> tuple[TurnMap, float]:
+    """Validate the inputs of :func:`asymptotic_turn`; the turn map and the tolerance."""
+    _check_setup(setup)
+    tolerance = _check_tolerance(tolerance)
     if setup.turn_end_deg >= 180.0:
         raise ParameterError(
             "turn_end_deg",
@@ -376,82 +560,48 @@ def asymptotic_turn(
             f"linked turns, got {setup.turn_end_deg:g}",
         )
     setup.transition.check_turn_end(setup.turn_end_deg)
-    solver = solver or TIGHT
-    tm = TurnMap.from_setup(setup, solver)
-    points = _near(tm, guess) if guess is not None else []
-    stable = [p for p in points if p.stable]
-    diag: dict[str, Any] = {}
-    if not stable:
-        points, diag = fixed_points(tm, max(int(grid), 8))
-        stable = [p for p in points if p.stable]
-    if not stable:
-        reason, where, message = _diagnose(setup, tm, points, diag)
-        return AsymptoticTurn(
-            False, None, None, None, None, tolerance, reason, where, message, tuple(points), None
-        )
-    best = stable[0] if len(stable) == 1 else _reached(setup, tm, stable)
-    n = turns_to_converge(setup, best.v_end, tolerance, solver) if count_turns else None
-    turn = None
-    if with_turn:
-        turn = simulate_run(
-            setup.with_changes(
-                initial_traverse_deg=math.degrees(tm.beta_start),
-                initial_speed=best.v_end * math.cos(tm.steering),
-                turns=1,
-                name=f"{setup.name} (asymptotic turn)",
-            ),
-            solver,
-        ).turns[0]
-    conv = (
-        "turns to converge not counted"
-        if not count_turns
-        else (
+    return TurnMap.from_setup(setup, solver), tolerance
+
+
+def _the_turn(setup: RunSetup, tm: TurnMap, best: FixedPoint) -> Turn:
+    """The asymptotic turn itself, simulated from v* cos Δβ at the restart angle."""
+    return simulate_run(
+        setup.with_changes(
+            initial_traverse_deg=math.degrees(tm.beta_start),
+            initial_speed=best.v_end * math.cos(tm.steering),
+            turns=1,
+            name=f"{setup.name} (asymptotic turn)",
+        ),
+        tm.solver,
+    ).turns[0]
+
+
+def _found_message(
+    setup: RunSetup, best: FixedPoint, n: int | None, tolerance: float, counted: bool
+) -> str:
+    if not counted:
+        conv = "turns to converge not counted"
+    elif n is not None:
+        conv = (
             f"the run from v_ini = {setup.initial_speed:.4g} reaches it within "
             f"{tolerance:g} after {n} turn(s)"
-            if n is not None
-            else "the run from the given initial state does not reach it"
         )
-    )
-    message = (
+    else:
+        conv = "the run from the given initial state does not reach it"
+    return (
         f"asymptotic turn: v_end = {best.v_end:.6g} V_sc, multiplier "
         f"{best.multiplier:.4g} (stable); {conv}"
-    )
-    return AsymptoticTurn(
-        True,
-        best.v_end,
-        best.v_end * math.cos(tm.steering),
-        best.multiplier,
-        n,
-        tolerance,
-        None,
-        None,
-        message,
-        tuple(points),
-        turn,
     )
 
 
 def _reached(setup: RunSetup, tm: TurnMap, stable: list[FixedPoint]) -> FixedPoint:
     """Of several stable fixed points, the one the setup's run approaches (the lowest if
     the run fails first)."""
-    s = tm.solver
-    u, code, _b, _n = run_one(
-        tm.core_parameters,
-        math.radians(setup.initial_traverse_deg),
-        setup.initial_speed**2,
-        tm.beta_end,
-        0.0,
-        1,
-        s.rtol,
-        s.atol,
-        s.max_step,
-        s.max_steps,
-    )
-    if code != COMPLETED:
+    v = _first_end_speed(setup, tm)
+    if v is None:
         return stable[0]
-    v = math.sqrt(u)
-    for _ in range(200):
-        nxt = tm(v)
+    for _ in range(REACH_TURNS):
+        nxt = tm(min(v, MAX_MAP_SPEED))
         if math.isnan(nxt):
             return stable[0]
         v = nxt
@@ -467,82 +617,93 @@ def _near(turn_map: TurnMap, guess: float, width: float = 0.02) -> list[FixedPoi
     ga, gb = turn_map(lo) - lo, turn_map(hi) - hi
     if math.isnan(ga) or math.isnan(gb) or (ga > 0.0) == (gb > 0.0):
         return []
-    x = brentq(lambda v: turn_map(v) - v, lo, hi, fa=ga, fb=gb, xtol=1e-14)
+    try:
+        x = brentq(lambda v: turn_map(v) - v, lo, hi, fa=ga, fb=gb, xtol=1e-14, name="v_end")
+    except NoRootError:
+        return []
     if math.isnan(turn_map(x)):
         return []
     return [FixedPoint(x, _multiplier(turn_map, x))]
 
 
+class NoAsymptoticTurn(NamedTuple):
+    """Why a run has no asymptotic turn: what ends its runs, where, in a sentence."""
+
+    reason: Termination
+    where_deg: float | None
+    message: str
+
+
 def _diagnose(
-    setup: RunSetup, tm: TurnMap, points: list[FixedPoint], diag: dict[str, Any]
-) -> tuple[Termination, float | None, str]:
+    setup: RunSetup, tm: TurnMap, points: list[FixedPoint], scan: MapScan
+) -> NoAsymptoticTurn:
     """Why there is no stable fixed point: which limit ends the runs, and where."""
     start_deg = math.degrees(tm.beta_start)
     if points:
-        return (
+        return NoAsymptoticTurn(
             Termination.COMPLETED,
             None,
             "the turn map has only unstable fixed points ("
             + ", ".join(f"v = {p.v_end:.5g}, multiplier {p.multiplier:.3g}" for p in points)
             + "): runs move away from them",
         )
-    if not diag.get("completed_any"):
-        codes = diag.get("codes")
-        if codes is None or len(codes) == 0:
-            return (
-                Termination.NO_BALANCE,
-                start_deg,
-                f"no turn can start at beta = {start_deg:.4g} deg: the lower speed limit "
-                "is above the upper one",
-            )
-        common = Counter(int(c) for c in codes).most_common(1)[0][0]
-        reason = Termination.from_code(common)
-        where = float(np.median(diag["beta_end"][codes == common]))
-        return (
-            reason,
-            where,
-            f"no turn from beta = {start_deg:.4g} to {setup.turn_end_deg:g} "
-            f"deg completes at any start speed: {reason.message} (near beta = {where:.4g} deg)",
-        )
-    v, _f, codes, beta_end = diag["v"], diag["f"], diag["codes"], diag["beta_end"]
-    ok = codes == COMPLETED
-    if diag["g_sign"] == 0:
-        return (
+    if not scan.completed_any:
+        return _none_completes(setup, start_deg, scan)
+    if scan.g_sign == 0:
+        return NoAsymptoticTurn(
             Termination.COMPLETED,
             None,
             "F(v) - v changes sign only across start speeds whose turns do not complete: the "
             "turn map has no fixed point among completed turns",
         )
-    if diag["g_sign"] > 0:
+    v, codes, beta_end, ok = scan.v, scan.codes, scan.beta_end, scan.completed
+    if scan.g_sign > 0:
         # Every turn speeds up: runs climb to the fastest completed turn and beyond.
         above = np.nonzero(~ok & (v > v[ok].max()))[0]
         if above.size:
-            i = above[0]
-            reason = Termination.from_code(int(codes[i]))
-            where = float(beta_end[i])
+            reason, where = Termination.from_code(int(codes[above[0]])), float(beta_end[above[0]])
         else:
             reason, where = Termination.NO_BALANCE, start_deg
-        return (
-            reason,
-            where,
-            "every turn ends faster than it started, so the speed grows "
-            f"until {reason.message} (at beta = {where:.4g} deg)",
-        )
-    below = np.nonzero(~ok & (v < v[ok].min()))[0]
-    if below.size:
-        i = below[-1]
-        reason = Termination.from_code(int(codes[i]))
-        where = float(beta_end[i])
+        trend = "every turn ends faster than it started, so the speed grows"
     else:
-        reason = (
-            Termination.LOWER_SPEED_LIMIT
-            if setup.root_policy is RootPolicy.PHYSICAL
-            else Termination.STOPPED
-        )
-        where = start_deg
-    return (
+        below = np.nonzero(~ok & (v < v[ok].min()))[0]
+        if below.size:
+            reason, where = Termination.from_code(int(codes[below[-1]])), float(beta_end[below[-1]])
+        else:
+            reason = (
+                Termination.LOWER_SPEED_LIMIT
+                if setup.root_policy is RootPolicy.PHYSICAL
+                else Termination.STOPPED
+            )
+            where = start_deg
+        trend = "every turn ends slower than it started, so the speed falls"
+    return NoAsymptoticTurn(
+        reason, where, f"{trend} until {reason.message} (at beta = {where:.4g} deg)"
+    )
+
+
+def _none_completes(setup: RunSetup, start_deg: float, scan: MapScan) -> NoAsymptoticTurn:
+    """No turn of the scan completes, or no turn can start at all."""
+    codes = scan.codes
+    if len(codes) == 0:
+        return no_start(start_deg)
+    common = Counter(int(c) for c in codes).most_common(1)[0][0]
+    reason = Termination.from_code(common)
+    where = float(np.median(scan.beta_end[codes == common]))
+    return NoAsymptoticTurn(
         reason,
         where,
-        "every turn ends slower than it started, so the speed falls "
-        f"until {reason.message} (at beta = {where:.4g} deg)",
+        f"no turn from beta = {start_deg:.4g} to {setup.turn_end_deg:g} "
+        f"deg completes at any start speed: {reason.message} (near beta = {where:.4g} deg)",
+    )
+
+
+def no_start(start_deg: float) -> NoAsymptoticTurn:
+    """No turn can start at the restart angle β_ini = ``start_deg`` [deg]: the window
+    between the lower and upper speed limits there is empty."""
+    return NoAsymptoticTurn(
+        Termination.NO_BALANCE,
+        start_deg,
+        f"no turn can start at beta = {start_deg:.4g} deg: the lower speed limit "
+        "is above the upper one",
     )

@@ -26,6 +26,48 @@ from carving.model.parameters import STANDARD_GRAVITY
 
 #: Ratio of the paper's units for S_c [N/mm²] and H [N/mm³] to SI.
 _MM = 1e-3
+#: Ranges the limits accept (far beyond skiing, and every formula stays a finite double):
+#: S_c [N/mm²] and H [N/mm³]; mass m [kg]; ski length l_ski [m]; sidecut radius R_sc [m];
+#: gravity g [m/s²]; tan Ψ [-].
+STRENGTH_RANGE = (1e-6, 1e3)
+MASS_RANGE = (1.0, 1e3)
+SKI_LENGTH_RANGE = (0.01, 10.0)
+SIDECUT_RADIUS_RANGE = (0.01, 1e4)
+GRAVITY_RANGE = (1e-3, 1e3)
+MAX_TAN_PSI = 1e150
+_OPEN = {"low_open": True, "high_open": True}
+
+
+def _slope(slope_deg: object) -> float:
+    """α [rad] from α [deg] in (0, 90)."""
+    return math.radians(check_range("slope_deg", slope_deg, 0.0, 90.0, **_OPEN, unit="deg"))
+
+
+def _skier(mass: object, ski_length: object, gravity: object) -> tuple[float, float, float]:
+    m = check_range("mass", mass, *MASS_RANGE, unit="kg")
+    lski = check_range("ski_length", ski_length, *SKI_LENGTH_RANGE, unit="m")
+    g = check_range("gravity", gravity, *GRAVITY_RANGE, unit="m/s^2")
+    return m, lski, g
+
+
+def _snow(snow: object) -> Snow:
+    if not isinstance(snow, Snow):
+        raise ParameterError("snow", f"must be a Snow, got {type(snow).__name__}")
+    return snow
+
+
+def _ski(sidecut_radius: object, ski_length: object) -> tuple[float, float]:
+    """R_sc and l_ski [m], validated; the sidecut must be an arc of at most a half circle
+    over the ski (R_sc > l_ski/π), as the geometry of appendix RBS assumes."""
+    rsc = check_range("sidecut_radius", sidecut_radius, *SIDECUT_RADIUS_RANGE, unit="m")
+    lski = check_range("ski_length", ski_length, *SKI_LENGTH_RANGE, unit="m")
+    if not rsc > lski / math.pi:
+        raise ParameterError(
+            "sidecut_radius",
+            f"must be > ski_length/pi = {lski / math.pi:.6g} [m] (a sidecut arc of at most a "
+            f"half circle), got {rsc:.6g}",
+        )
+    return rsc, lski
 
 
 @dataclass(frozen=True)
@@ -35,9 +77,9 @@ class Snow:
     Parameters
     ----------
     critical_shear_stress : float
-        S_c [N/mm²], > 0.
+        S_c [N/mm²], in [1e-6, 1e3].
     hardness : float
-        H [N/mm³], > 0.
+        H [N/mm³], in [1e-6, 1e3].
     name : str
         Label.
     citation : str
@@ -51,10 +93,10 @@ class Snow:
 
     def __post_init__(self) -> None:
         s_c = check_range(
-            "critical_shear_stress", self.critical_shear_stress, 0.0, low_open=True, unit="N/mm^2"
+            "critical_shear_stress", self.critical_shear_stress, *STRENGTH_RANGE, unit="N/mm^2"
         )
         object.__setattr__(self, "critical_shear_stress", s_c)
-        h = check_range("hardness", self.hardness, 0.0, low_open=True, unit="N/mm^3")
+        h = check_range("hardness", self.hardness, *STRENGTH_RANGE, unit="N/mm^3")
         object.__setattr__(self, "hardness", h)
 
 
@@ -74,15 +116,16 @@ SNOW_PRESETS = {"race-track": race_track, "sledge": sledge_study}
 
 
 def snow_preset(name: str) -> Snow:
-    """The snow called ``name`` ("race-track" or "sledge")."""
+    """The snow called ``name`` ("race-track" or "sledge", any case)."""
     for key, build in SNOW_PRESETS.items():
-        if key == name.lower():
+        if isinstance(name, str) and key == name.lower():
             return build()
     raise ParameterError("snow", f"must be one of {', '.join(SNOW_PRESETS)}, got {name!r}")
 
 
 def penetration_limit_mm(snow: Snow) -> float:
     """Largest penetration that carves without fracturing the snow, 2 S_c / H [mm] (eq. e-cond)."""
+    snow = _snow(snow)
     return 2.0 * snow.critical_shear_stress / snow.hardness
 
 
@@ -100,20 +143,17 @@ def snow_shear_constant(
     snow : Snow
         S_c and H.
     mass : float
-        Skier mass m [kg].
+        Skier mass m [kg], in [1, 1000].
     ski_length : float
-        l_ski [m].
+        l_ski [m], in [0.01, 10].
     slope_deg : float
-        α [deg].
+        α [deg], in (0, 90).
     gravity : float
-        g [m/s²].
+        g [m/s²], in [1e-3, 1e3].
     """
-    m = check_range("mass", mass, 0.0, low_open=True, unit="kg")
-    lski = check_range("ski_length", ski_length, 0.0, low_open=True, unit="m")
-    gravity = check_range("gravity", gravity, 0.0, low_open=True, unit="m/s^2")
-    a = math.radians(
-        check_range("slope_deg", slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg")
-    )
+    snow = _snow(snow)
+    m, lski, gravity = _skier(mass, ski_length, gravity)
+    a = _slope(slope_deg)
     s_c = snow.critical_shear_stress / _MM**2  # N/m²
     h = snow.hardness / _MM**3  # N/m³
     return 2.0 * s_c**2 * lski / (m * gravity * h * math.cos(a))
@@ -126,7 +166,8 @@ def shear_inclination_limit_deg(
     slope_deg: float,
     gravity: float = STANDARD_GRAVITY,
 ) -> float:
-    """Largest Φ of a stacked skier before the snow fractures [deg] (eq. Phi-cond)."""
+    """Largest Φ of a stacked skier before the snow fractures [deg] (eq. Phi-cond); the
+    arguments of :func:`snow_shear_constant`."""
     return math.degrees(math.atan(snow_shear_constant(snow, mass, ski_length, slope_deg, gravity)))
 
 
@@ -138,32 +179,40 @@ def penetration_mm(
     slope_deg: float,
     gravity: float = STANDARD_GRAVITY,
 ) -> float:
-    """Penetration depth e = sqrt(2 m g cos α tan Ψ / (H l_ski)) [mm] (eqs. m8, hardness)."""
-    t = check_range("tan_psi", tan_psi, 0.0)
-    m = check_range("mass", mass, 0.0, low_open=True, unit="kg")
-    lski = check_range("ski_length", ski_length, 0.0, low_open=True, unit="m")
-    g = check_range("gravity", gravity, 0.0, low_open=True, unit="m/s^2")
-    a = math.radians(
-        check_range("slope_deg", slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg")
-    )
+    """Penetration depth e = sqrt(2 m g cos α tan Ψ / (H l_ski)) [mm] (eqs. m8, hardness).
+
+    ``tan_psi`` tan Ψ in [0, 1e150]; the other arguments as in :func:`snow_shear_constant`.
+    """
+    t = check_range("tan_psi", tan_psi, 0.0, MAX_TAN_PSI)
+    snow = _snow(snow)
+    m, lski, g = _skier(mass, ski_length, gravity)
+    a = _slope(slope_deg)
     h = snow.hardness / _MM**3
     return math.sqrt(2.0 * m * g * math.cos(a) * t / (h * lski)) / _MM
 
 
 def g_force(slope_deg: float, inclination_deg: float) -> float:
-    """g-force cos α / cos Φ [g] (eq. g-force)."""
+    """g-force cos α / cos Φ [g] (eq. g-force), α in (0, 90) and Φ in (−90, 90) [deg]."""
+    check_range("slope_deg", slope_deg, 0.0, 90.0, **_OPEN, unit="deg")
+    check_range("inclination_deg", inclination_deg, -90.0, 90.0, **_OPEN, unit="deg")
     return math.cos(math.radians(slope_deg)) / math.cos(math.radians(inclination_deg))
 
 
 def inclination_for_g_force(slope_deg: float, g: float) -> float:
-    """Φ at which the g-force reaches ``g`` [deg]: cos Φ = cos α / g."""
-    cos_alpha = math.cos(math.radians(slope_deg))
+    """Φ at which the g-force reaches ``g`` [deg]: cos Φ = cos α / g, for α in (0, 90)
+    [deg] and a finite ``g`` ≥ cos α (the g-force at Φ = 0) [g]."""
+    cos_alpha = math.cos(_slope(slope_deg))
     g = check_range("g", g, cos_alpha, unit="g")
     return math.degrees(math.acos(cos_alpha / g))
 
 
 def sidecut_depth(sidecut_radius: float, ski_length: float) -> float:
-    """h_sc = R_sc (1 − cos(l/R_sc)) with l = l_ski/2 [m] (eq. r1)."""
+    """h_sc = R_sc (1 − cos(l/R_sc)) with l = l_ski/2 [m] (eq. r1).
+
+    ``sidecut_radius`` R_sc in [0.01, 1e4] [m] and above l_ski/π; ``ski_length`` l_ski in
+    [0.01, 10] [m].
+    """
+    sidecut_radius, ski_length = _ski(sidecut_radius, ski_length)
     l_half = 0.5 * ski_length
     return sidecut_radius * (1.0 - math.cos(l_half / sidecut_radius))
 
@@ -175,11 +224,11 @@ def ski_inclination_for_radius(
 
     Exact: ``cos Ψ = h_sc / h`` with eqs. r1 and r2a; approximate: ``cos Ψ = R / R_sc``
     (eq. turn-rr).  R must be in ``[l_ski/π, R_sc]`` for the exact form, where the
-    bent edge is at most a half circle.
+    bent edge is at most a half circle; finite and > 0 for the approximate one.
+    ``sidecut_radius`` and ``ski_length`` as in :func:`sidecut_depth`.
     """
     R = check_range("radius", radius, 0.0, low_open=True, unit="m")
-    rsc = check_range("sidecut_radius", sidecut_radius, 0.0, low_open=True, unit="m")
-    lski = check_range("ski_length", ski_length, 0.0, low_open=True, unit="m")
+    rsc, lski = _ski(sidecut_radius, ski_length)
     if not exact:
         return math.degrees(math.acos(min(R / rsc, 1.0)))
     l_half = 0.5 * lski
@@ -195,11 +244,13 @@ def ski_inclination_for_radius(
 def ski_radius_for_inclination(
     inclination_deg: float, sidecut_radius: float, ski_length: float, *, exact: bool = True
 ) -> float:
-    """Turn radius R [m] of a ski on edge at Ψ (appendix RBS; the inverse of
-    :func:`ski_inclination_for_radius`)."""
+    """Turn radius R [m] of a ski on edge at Ψ = ``inclination_deg`` in [0, 90) [deg]
+    (appendix RBS; the inverse of :func:`ski_inclination_for_radius`).  ``sidecut_radius``
+    and ``ski_length`` as in :func:`sidecut_depth`."""
     psi = math.radians(
         check_range("inclination_deg", inclination_deg, 0.0, 90.0, high_open=True, unit="deg")
     )
+    sidecut_radius, ski_length = _ski(sidecut_radius, ski_length)
     if not exact:
         return sidecut_radius * math.cos(psi)
     target = sidecut_depth(sidecut_radius, ski_length) / math.cos(psi)
@@ -218,7 +269,7 @@ def ski_radius_for_inclination(
     def f(R: float) -> float:
         return R * (1.0 - math.cos(l_half / R)) - target
 
-    return brentq(f, lo, sidecut_radius, xtol=1e-13)
+    return brentq(f, lo, sidecut_radius, xtol=1e-13, name="radius")
 
 
 @dataclass(frozen=True)
@@ -241,8 +292,13 @@ def ski_bending_limit(
     ski_length: float, sidecut_radius: float, min_radius: float | None = None
 ) -> SkiBending:
     """Ψ at which the ski bends to ``min_radius`` [m] (default: its length), exact and
-    approximate (eqs. r1, r2a, turn-rr)."""
-    R = ski_length if min_radius is None else min_radius
+    approximate (eqs. r1, r2a, turn-rr).  ``min_radius`` in [l_ski/π, R_sc]; the others
+    as in :func:`sidecut_depth`."""
+    sidecut_radius, ski_length = _ski(sidecut_radius, ski_length)
+    if min_radius is None:
+        R = ski_length
+    else:
+        R = check_range("min_radius", min_radius, ski_length / math.pi, sidecut_radius, unit="m")
     return SkiBending(
         ski_length,
         sidecut_radius,

@@ -17,15 +17,37 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from carving.core.closure import squared_roots
 from carving.model.balance import BalanceLaw
 from carving.model.errors import ParameterError, check_range
-from carving.model.parameters import ModelParameters, Scales, SkierSki
+from carving.model.parameters import ModelParameters, Scales
 from carving.model.setup import lower_speed_limit, upper_speed_limit
+
+#: Largest |a| and |b| of the roots' functions: their squares stay representable doubles.
+MAX_COEFFICIENT = 1e150
+#: Largest speed the analyses take [V_sc]: far above the carving limit (v ≤ 1 in the
+#: Lower-C, v⁴ − 1 below ``tan² α`` in the Upper-C), and v⁴ η² stays representable.
+MAX_SPEED = 1e6
+
+
+def _law(balance: object) -> BalanceLaw:
+    if balance is None:
+        return BalanceLaw()
+    if not isinstance(balance, BalanceLaw):
+        raise ParameterError("balance", f"must be a BalanceLaw, got {type(balance).__name__}")
+    return balance
+
+
+def _params(parameters: object) -> ModelParameters:
+    if not isinstance(parameters, ModelParameters):
+        raise ParameterError(
+            "parameters", f"must be a ModelParameters, got {type(parameters).__name__}"
+        )
+    return parameters
 
 
 def ice_roots(a: float, b: float) -> tuple[float, ...]:
@@ -34,17 +56,17 @@ def ice_roots(a: float, b: float) -> tuple[float, ...]:
     Parameters
     ----------
     a : float
-        ``a = v²/(g R_sc cos α)`` [-], > 0 (or a' = ηa for an angulated skier).
+        ``a = v²/(g R_sc cos α)`` [-], in (0, 1e150] (or a' = ηa for an angulated skier).
     b : float
-        ``b = −cos β tan α`` [-] (or b').
+        ``b = −cos β tan α`` [-] (or b'), in [−1e150, 1e150].
 
     Returns
     -------
     tuple of float
         None, one or two roots; a double root (``b = b_c``) is returned once.
     """
-    a = check_range("a", a, 0.0, low_open=True)
-    b = check_range("b", b)
+    a = check_range("a", a, 0.0, MAX_COEFFICIENT, low_open=True)
+    b = check_range("b", b, -MAX_COEFFICIENT, MAX_COEFFICIENT)
     if a == 1.0:
         # The quadratic degenerates: ξ = −(1 + b²)/(2b).
         if b >= 0.0:
@@ -63,7 +85,8 @@ def ice_roots(a: float, b: float) -> tuple[float, ...]:
 
 
 def root_count(a: float, b: float) -> int:
-    """Number of roots of ICE at (a, b): 0, 1 or 2 (the map of figure 7)."""
+    """Number of roots of ICE at (a, b): 0, 1 or 2 (the map of figure 7); the ranges
+    of :func:`ice_roots`."""
     return len(ice_roots(a, b))
 
 
@@ -74,8 +97,13 @@ def root_count_map(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ``a + b ≥ 0``; for ``a > 1`` one where ``a + b < 0`` and two where
     ``−a ≤ b < b_c``; none elsewhere.  Points within 1e-9 of a boundary are
     counted by :func:`root_count` itself, so the two always agree.
+
+    Parameters
+    ----------
+    a, b : array_like
+        Finite values, |a|, |b| ≤ 1e150, broadcastable together, at most 1e7 points.
     """
-    aa, bb = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    aa, bb = _grid(a, b)
     bc = -np.sqrt(np.maximum(aa * aa - 1.0, 0.0))
     low = aa + bb >= 0.0
     out = np.where(aa < 1.0, low.astype(int), np.where(~low, 1, np.where(bb < bc, 2, 0)))
@@ -90,11 +118,39 @@ def root_count_map(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out.astype(int)
 
 
-def merge_point(a: float) -> tuple[float, float]:
-    """``(b_c, ξ_c)`` where the two roots of ``a > 1`` merge (eqs. b-dissapear, xi-dissapear)."""
-    a = check_range("a", a, 1.0, low_open=True)
+#: Most points of a :func:`root_count_map`.
+MAX_MAP_POINTS = 10_000_000
+
+
+def _grid(a: object, b: object) -> tuple[np.ndarray, np.ndarray]:
+    """``a`` and ``b`` as float arrays broadcast together, validated."""
+    try:
+        aa, bb = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    except (TypeError, ValueError) as err:
+        raise ParameterError(
+            "a", f"and b must be arrays of numbers that broadcast together ({err})"
+        ) from None
+    if aa.size > MAX_MAP_POINTS:
+        raise ParameterError("a", f"and b must give at most {MAX_MAP_POINTS} points, got {aa.size}")
+    for name, x in (("a", aa), ("b", bb)):
+        if not np.all(np.abs(x) <= MAX_COEFFICIENT):
+            raise ParameterError(name, "must hold finite numbers in [-1e+150, 1e+150]")
+    return aa, bb
+
+
+class MergePoint(NamedTuple):
+    """Where the two roots of ``a > 1`` merge: ``b_c`` and the double root ``ξ_c``."""
+
+    b_c: float
+    xi_c: float
+
+
+def merge_point(a: float) -> MergePoint:
+    """``(b_c, ξ_c)`` where the two roots of ``a > 1`` merge (eqs. b-dissapear,
+    xi-dissapear), for ``a`` in (1, 1e150]."""
+    a = check_range("a", a, 1.0, MAX_COEFFICIENT, low_open=True)
     s = math.sqrt(a * a - 1.0)
-    return -s, a / s
+    return MergePoint(-s, a / s)
 
 
 @dataclass(frozen=True)
@@ -131,9 +187,19 @@ def critical_traverse(
     ``tan Φ_c = (v⁴ − 1)^(−1/2)``.  In general the roots merge at
     ``b' = −sqrt(a'² − 1)``, so ``cos β_c = (sqrt(a'² − 1) + A) / (η tan α)``, with
     ``ξ_c = a'/sqrt(a'² − 1)`` and ``tan Φ_c = v² ξ_c − cos β_c tan α``.
+
+    Parameters
+    ----------
+    parameters : ModelParameters
+        The slope α (and μ, K, unused here).
+    speed : float
+        v [V_sc], above the carving limit V_sc(η)/V_sc = sqrt((1 − λ)/η) and ≤ 1e6.
+    balance : BalanceLaw, optional
+        Default stacked.
     """
-    law = balance or BalanceLaw()
-    v = check_range("speed", speed, 0.0, low_open=True, unit="V_sc")
+    parameters = _params(parameters)
+    law = _law(balance)
+    v = check_range("speed", speed, 0.0, MAX_SPEED, low_open=True, unit="V_sc")
     limit = math.sqrt(max(1.0 - law.load, 0.0) / law.eta)
     if not v > limit:
         raise ParameterError(
@@ -184,20 +250,24 @@ class SpeedLimits:
         return self.balance.eta
 
     def upper_c_speed(self, beta_deg: float) -> float:
-        """Least speed that carves at traverse angle β (eqs. cc2d, cc3d) [V_sc]:
-        ``v² ≥ cos β tan α − (A + λ)/η``; zero where any speed will do."""
+        """Least speed that carves at traverse angle β [deg] (eqs. cc2d, cc3d) [V_sc]:
+        ``v² ≥ cos β tan α − (A + λ)/η``; zero where any speed will do.  β in the
+        range of :func:`carving.lower_speed_limit`."""
         return lower_speed_limit(ModelParameters(self.slope_deg), self.balance, beta_deg)
 
     def max_fall_line_angle_deg(self, speed: float) -> float:
         """Largest γ = |β − 90°| carvable in the Upper-C at speed v [V_sc] (eq. cc3d) [deg]:
-        ``sin γ ≤ (v² + (A + λ)/η) / tan α``."""
+        ``sin γ ≤ (v² + (A + λ)/η) / tan α``; ``speed`` in [0, 1e6]."""
         law = self.balance
+        speed = check_range("speed", speed, 0.0, MAX_SPEED, unit="V_sc")
         u = speed * speed + (law.offset + law.load) / law.eta
         s = u / math.tan(math.radians(self.slope_deg))
         return 90.0 if s >= 1.0 else math.degrees(math.asin(s))
 
     def to_dict(self, scales: Scales | None = None) -> dict[str, Any]:
         """For files, with km/h twins when ``scales`` is given."""
+        if scales is not None and not isinstance(scales, Scales):
+            raise ParameterError("scales", f"must be a Scales, got {type(scales).__name__}")
         d: dict[str, Any] = {
             "slope_deg": self.slope_deg,
             "eta": self.balance.eta,
@@ -229,13 +299,14 @@ class SpeedLimits:
 def half_circle_closing_slope_deg(balance: BalanceLaw | None = None) -> float:
     """Slope at which the half-circle window of eq. cc5d closes [deg]:
     ``tan α = (1 + A)/η`` (45° for a stacked skier; λ cancels)."""
-    law = balance or BalanceLaw()
+    law = _law(balance)
     return math.degrees(math.atan((1.0 + law.offset) / law.eta))
 
 
 def speed_limits(parameters: ModelParameters, balance: BalanceLaw | None = None) -> SpeedLimits:
     """The speed limits for the slope of ``parameters`` and a balance law (default stacked)."""
-    law = balance or BalanceLaw()
+    parameters = _params(parameters)
+    law = _law(balance)
     upper = upper_speed_limit(parameters, law, 180.0)
     rounded = lower_speed_limit(parameters, law, 0.0)
     K = parameters.sidecut_parameter
@@ -252,10 +323,18 @@ def speed_limits(parameters: ModelParameters, balance: BalanceLaw | None = None)
 def vsc_over_vg_slalom(
     sidecut_radius: float = 13.0, drag_length: float = 400.0, slope_deg: float = 20.0
 ) -> float:
-    """V_sc/V_g = sqrt(R_sc/(L_g tan α)) (eq. cc6d), e.g. 0.3 for the SL values of eq. s4."""
-    return math.sqrt(sidecut_radius / (drag_length * math.tan(math.radians(slope_deg))))
+    """V_sc/V_g = sqrt(R_sc/(L_g tan α)) (eq. cc6d), e.g. 0.3 for the SL values of eq. s4.
 
-
-def dimensional_limits(skier: SkierSki, parameters: ModelParameters) -> dict[str, Any]:
-    """The limits of :func:`speed_limits` with the skier's scales, as a dict."""
-    return speed_limits(parameters).to_dict(skier.scales(parameters.slope_deg))
+    Parameters
+    ----------
+    sidecut_radius : float
+        R_sc [m], in [1e-3, 1e4].
+    drag_length : float
+        L_g [m], in [1e-3, 1e6].
+    slope_deg : float
+        α [deg], in [0.01, 89.99].
+    """
+    rsc = check_range("sidecut_radius", sidecut_radius, 1e-3, 1e4, unit="m")
+    lg = check_range("drag_length", drag_length, 1e-3, 1e6, unit="m")
+    alpha = check_range("slope_deg", slope_deg, 0.01, 89.99, unit="deg")
+    return math.sqrt(rsc / (lg * math.tan(math.radians(alpha))))

@@ -16,6 +16,14 @@ from enum import Enum
 
 from carving.model.errors import ParameterError, check_choice, check_range
 
+#: Largest angulation ratio η [-]: tan Ψ = 10⁶ tan Φ is Ψ = 89.99994° at Φ = 45°, far past
+#: any skier, and it keeps V_sc(η) = V_sc/sqrt(η) ≥ 10⁻³ V_sc, a speed the analyses resolve.
+MAX_ETA = 1e6
+#: Largest angulation offset A = tan Θ(0) [-] (Θ(0) = 89.99994°).
+MAX_OFFSET = 1e6
+#: Largest Θ(0) [deg], arctan of :data:`MAX_OFFSET`.
+MAX_OFFSET_DEG = math.degrees(math.atan(MAX_OFFSET))
+
 
 @dataclass(frozen=True)
 class BalanceLaw:
@@ -24,9 +32,10 @@ class BalanceLaw:
     Parameters
     ----------
     eta : float
-        Angulation ratio η = tan Ψ / tan Φ [-], ≥ 1 (eq. ang-1).
+        Angulation ratio η = tan Ψ / tan Φ [-], in [1, 1e6] (eq. ang-1).
     offset : float
-        Angulation offset A = tan Θ(0) [-], ≥ 0 (eq. ang-2), Θ the angulation angle.
+        Angulation offset A = tan Θ(0) [-], in [0, 1e6] (eq. ang-2), Θ the angulation
+        angle.
     load : float
         Inside-ski loading term λ = a w / L [-], in [0, 1) (appendix LIS; see
         :func:`inside_ski_loading`).  With ``sec Ψ = ξ`` it adds λ to ``a'``.
@@ -37,8 +46,10 @@ class BalanceLaw:
     load: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "eta", check_range("eta", self.eta, 1.0))
-        object.__setattr__(self, "offset", check_range("angulation_offset", self.offset, 0.0))
+        object.__setattr__(self, "eta", check_range("eta", self.eta, 1.0, MAX_ETA))
+        object.__setattr__(
+            self, "offset", check_range("angulation_offset", self.offset, 0.0, MAX_OFFSET)
+        )
         object.__setattr__(
             self, "load", check_range("inside_ski_load", self.load, 0.0, 1.0, high_open=True)
         )
@@ -100,12 +111,12 @@ def stacked() -> BalanceLaw:
 
 
 def angulation_ratio(eta: float) -> BalanceLaw:
-    """Angulation with constant ratio ``tan Ψ = η tan Φ``, η ≥ 1 (eq. ang-1)."""
+    """Angulation with constant ratio ``tan Ψ = η tan Φ``, η in [1, 1e6] (eq. ang-1)."""
     return BalanceLaw(eta, 0.0)
 
 
 def angulation_offset(offset: float) -> BalanceLaw:
-    """Angulation ``tan Ψ = A + tan Φ`` with A = tan Θ(0) ≥ 0 (eq. ang-2)."""
+    """Angulation ``tan Ψ = A + tan Φ`` with A = tan Θ(0) in [0, 1e6] (eq. ang-2)."""
     return BalanceLaw(1.0, offset)
 
 
@@ -152,8 +163,9 @@ def inside_ski_loading(
 
 
 def angulation_offset_from_angle(theta0_deg: float) -> BalanceLaw:
-    """The offset law with A = tan Θ(0) for an angulation Θ(0) in [0, 90) [deg]."""
-    t = check_range("angulation_offset_deg", theta0_deg, 0.0, 90.0, high_open=True, unit="deg")
+    """The offset law with A = tan Θ(0) for an angulation Θ(0) [deg] in [0, 89.99994]
+    (A ≤ 1e6, :data:`MAX_OFFSET`)."""
+    t = check_range("angulation_offset_deg", theta0_deg, 0.0, MAX_OFFSET_DEG, unit="deg")
     return BalanceLaw(1.0, math.tan(math.radians(t)))
 
 
@@ -162,8 +174,10 @@ class RootPolicy(Enum):
 
     ``PHYSICAL`` (default) ends a turn there and rejects an initial state there.
     ``SQUARED`` follows the root of the squared balance equation, which has the
-    skier counter-inclined; the paper's 35° and steered runs need it
-    (SPEC.md sec. 2), and results report the counter-inclined fraction.
+    skier counter-inclined; the paper's 35° and steered runs need it (they start
+    below the lower speed limit, secs. "sslope" and "The effect of steering", yet
+    the paper integrates them; see the docs' "Ambiguities" page, "The root policy"),
+    and results report the counter-inclined fraction.
     """
 
     PHYSICAL = "physical"

@@ -79,7 +79,9 @@ def downhill() -> SkierSki:
 
 def lind_sanders_downhill(sidecut_radius: float = 50.0) -> SkierSki:
     """The downhill skier of Lind & Sanders, *The Physics of Skiing* (2004):
-    C_d = 0.5, A = 0.4 m², m = 80 kg, ρ = 1.2 kg/m³, so L_g = 667 m ([K18] eq. i8)."""
+    C_d = 0.5, A = 0.4 m², m = 80 kg, ρ = 1.2 kg/m³, so L_g = 667 m ([K18] eq. i8).
+
+    ``sidecut_radius`` R_sc [m] takes the range of :class:`SkierSki`."""
     return SkierSki.from_drag(
         sidecut_radius,
         mass=80.0,
@@ -249,17 +251,17 @@ DEFAULT_RUN = "15deg"
 
 
 def run_preset(name: str) -> RunSetup:
-    """The setup of the paper's run called ``name`` (see :data:`RUN_PRESETS`)."""
+    """The setup of the paper's run called ``name`` (see :data:`RUN_PRESETS`; any case)."""
     for key, preset in RUN_PRESETS.items():
-        if key.lower() == name.lower():
+        if isinstance(name, str) and key.lower() == name.lower():
             return preset.setup()
     raise ParameterError("preset", f"must be one of {', '.join(preset_names())}, got {name!r}")
 
 
 def skier_preset(name: str) -> SkierSki:
-    """The skier+ski set called ``name``: SL, GS or DH."""
+    """The skier+ski set called ``name``: SL, GS or DH (any case)."""
     for key, build in SKIER_PRESETS.items():
-        if key.lower() == name.lower():
+        if isinstance(name, str) and key.lower() == name.lower():
             return build()
     raise ParameterError("preset", f"must be one of {', '.join(SKIER_PRESETS)}, got {name!r}")
 

@@ -188,12 +188,25 @@ class RunSetup:
         return replace(self, **changes)  # type: ignore[arg-type]
 
 
+def _check_limit_args(parameters: object, balance: object, beta_deg: object) -> float:
+    """Validate the arguments of the speed limits; β as a float [deg]."""
+    if not isinstance(parameters, ModelParameters):
+        raise ParameterError(
+            "parameters", f"must be a ModelParameters, got {type(parameters).__name__}"
+        )
+    if not isinstance(balance, BalanceLaw):
+        raise ParameterError("balance", f"must be a BalanceLaw, got {type(balance).__name__}")
+    return check_range("beta_deg", beta_deg, -720.0, 720.0, unit="deg")
+
+
 def lower_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
     """Least speed [V_sc] at traverse angle β for which balance needs no counter-inclination.
 
     From ``a' + b' ≥ 0``: ``v² ≥ cos β tan α − (A + λ)/η`` (eq. cc2d for the
-    stacked skier: ``v² ≥ cos β tan α``).  Zero where any speed will do.
+    stacked skier: ``v² ≥ cos β tan α``).  Zero where any speed will do.  β [deg]
+    in [-720, 720] (a single turn reaches β_ini + 360°).
     """
+    beta_deg = _check_limit_args(parameters, balance, beta_deg)
     u = math.cos(math.radians(beta_deg)) * parameters.tan_alpha
     u -= (balance.offset + balance.load) / balance.eta
     return math.sqrt(u) if u > 0.0 else 0.0
@@ -204,8 +217,9 @@ def upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg
 
     From the upper margin ``1 − a'² + min(b', 0)² ≥ 0`` with ``a' = η v² + λ``:
     ``η v² + λ ≤ sqrt(1 + min(b', 0)²)`` (``v ≤ V_sc(η)`` of eq. upper-limit-ang in
-    the Lower-C, eq. cc2da in the Upper-C).
+    the Lower-C, eq. cc2da in the Upper-C).  β [deg] in [-720, 720].
     """
+    beta_deg = _check_limit_args(parameters, balance, beta_deg)
     bp = -balance.eta * math.cos(math.radians(beta_deg)) * parameters.tan_alpha + balance.offset
     m = min(bp, 0.0)
     return math.sqrt(max(math.sqrt(1.0 + m * m) - balance.load, 0.0) / balance.eta)

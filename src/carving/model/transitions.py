@@ -43,8 +43,10 @@ class Transition:
         return self.steering_deg == 0.0
 
     def restart_deg(self, turn_end_deg: float) -> float:
-        """β_ini of the next turn [deg] for a turn ending at β_fin = ``turn_end_deg``."""
-        return 180.0 - turn_end_deg + self.steering_deg
+        """β_ini of the next turn [deg] for a turn ending at β_fin = ``turn_end_deg`` [deg],
+        in [0, 540] (a single turn ends by β_ini + 360°)."""
+        b1 = check_range("turn_end_deg", turn_end_deg, 0.0, 540.0, unit="deg")
+        return 180.0 - b1 + self.steering_deg
 
     def check_turn_end(self, turn_end_deg: float) -> None:
         """Raise unless the next turn starts before β_fin: ``180° − β_fin + Δβ < β_fin``,
