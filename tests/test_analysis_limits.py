@@ -198,9 +198,9 @@ def test_root_at_the_lower_limit_is_a_flat_ski():
 
 
 def test_ice_roots_validates_a():
-    with pytest.raises(carving.ParameterError, match=r"^a must be > 0"):
+    with pytest.raises(carving.ParameterError, match=r"^a must be in \(0, 1e\+150\]"):
         ice_roots(0.0, 0.1)
-    with pytest.raises(carving.ParameterError, match=r"^a must be > 1"):
+    with pytest.raises(carving.ParameterError, match=r"^a must be in \(1, 1e\+150\]"):
         merge_point(0.9)
 
 

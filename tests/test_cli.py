@@ -443,8 +443,8 @@ BAD_RUN_INPUTS = [
     ("turns 10001", ["--turns", "10001"], "--turns", "[1, 10000]"),
     ("steering < 0", ["--steering", "-1"], "--steering", "[0, 90)"),
     ("steering 90", ["--steering", "90"], "--steering", "[0, 90)"),
-    ("eta < 1", ["--eta", "0.9"], "--eta", ">= 1"),
-    ("eta nan", ["--eta", "nan"], "--eta", ">= 1"),
+    ("eta < 1", ["--eta", "0.9"], "--eta", "[1, 1e+06]"),
+    ("eta nan", ["--eta", "nan"], "--eta", "[1, 1e+06]"),
     ("offset < 0", ["--angulation-offset", "-5"], "--angulation-offset", "[0, 90)"),
     ("offset 90", ["--angulation-offset", "90"], "--angulation-offset", "[0, 90)"),
     ("max inclination 0", ["--max-inclination", "0"], "--max-inclination", "(0, 90)"),
@@ -524,14 +524,14 @@ BAD_OTHER_INPUTS = [
     ("critical phi_c", "critical", ["--phi-c", "95"], "--phi-c", "(0, 90)"),
     ("critical preset", "critical", ["--preset", "15deg"], "--preset", "SL, GS, DH"),
     ("critical beta_fin", "critical", ["--beta-end", "200"], "--beta-end", "(90, 180)"),
-    ("critical eta", "critical", ["--eta", "0.5"], "--eta", ">= 1"),
+    ("critical eta", "critical", ["--eta", "0.5"], "--eta", "[1, 1e+06]"),
     ("limits slope", "limits", ["--slope", "0"], "--slope", "(0, 90)"),
     ("limits beta", "limits", ["--beta", "200"], "--beta", "[0, 180]"),
     ("limits preset", "limits", ["--preset", "15deg"], "--preset", "SL, GS, DH"),
     ("limits speed", "limits", ["--speed", "0.5"], "--speed", "> 1"),
     ("limits a", "limits", ["--a", "-1", "--b", "0"], "--a", "> 0"),
     ("limits max g", "limits", ["--max-g", "0.5"], "--max-g", "0.9659"),
-    ("limits eta", "limits", ["--eta", "0.5"], "--eta", ">= 1"),
+    ("limits eta", "limits", ["--eta", "0.5"], "--eta", "[1, 1e+06]"),
 ]
 
 

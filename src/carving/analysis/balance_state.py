@@ -48,8 +48,9 @@ class BalanceState:
         Ski inclination Ψ and effective-gravity inclination Φ [deg].
     angulation_deg : float
         Θ = Ψ − Φ [deg].
-    g_force : float
-        cos α / cos Φ [g].
+    g_force : float or None
+        cos α / cos Φ [g]; None where the closure gives no turn (R ≤ 0, above
+        the upper speed limit), where Φ = Ψ = 90° would need an unbounded force.
     lower_margin, upper_margin : float
         ``a' + b'`` and ``1 − a'² + min(b', 0)²``: both ≥ 0 for a physical balance.
     exists : bool
@@ -60,7 +61,7 @@ class BalanceState:
     psi_deg: float
     phi_deg: float
     angulation_deg: float
-    g_force: float
+    g_force: float | None
     lower_margin: float
     upper_margin: float
 
@@ -90,7 +91,7 @@ def balance_state(
     R = radius(ap, bp)
     lm, um = lower_margin(ap, bp), upper_margin(ap, bp)
     if R <= 0.0:
-        return BalanceState(R, 90.0, 90.0, 0.0, math.inf, lm, um)
+        return BalanceState(R, 90.0, 90.0, 0.0, None, lm, um)
     psi = math.degrees(math.acos(min(R, 1.0)))
     phi = math.degrees(math.atan(u / R + b))
     g = math.cos(parameters.slope) / math.cos(math.radians(phi))

@@ -147,7 +147,7 @@ class TurnMap:
         (``v_fin``: end speeds in [0, 1e6] [V_sc], at most 1e6 of them)."""
         try:
             v = np.asarray(v_fin, dtype=float).ravel()
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ParameterError("v_fin", "must be an array of numbers") from None
         if v.size > MAX_MAP_SPEED or not np.all((v >= 0.0) & (v <= MAX_MAP_SPEED)):
             raise ParameterError("v_fin", "must hold at most 1e6 speeds, each in [0, 1e+06] [V_sc]")

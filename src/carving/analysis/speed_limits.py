@@ -126,7 +126,7 @@ def _grid(a: object, b: object) -> tuple[np.ndarray, np.ndarray]:
     """``a`` and ``b`` as float arrays broadcast together, validated."""
     try:
         aa, bb = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    except (TypeError, ValueError) as err:
+    except (TypeError, ValueError, OverflowError) as err:
         raise ParameterError(
             "a", f"and b must be arrays of numbers that broadcast together ({err})"
         ) from None

@@ -21,8 +21,8 @@ from carving.model.errors import ParameterError, check_choice, check_range
 MAX_ETA = 1e6
 #: Largest angulation offset A = tan Θ(0) [-] (Θ(0) = 89.99994°).
 MAX_OFFSET = 1e6
-#: Largest Θ(0) [deg], arctan of :data:`MAX_OFFSET`.
-MAX_OFFSET_DEG = math.degrees(math.atan(MAX_OFFSET))
+#: Largest Θ(0) [deg] (tan Θ(0) = 5.7e5, below :data:`MAX_OFFSET`).
+MAX_OFFSET_DEG = 89.9999
 
 
 @dataclass(frozen=True)
@@ -163,8 +163,7 @@ def inside_ski_loading(
 
 
 def angulation_offset_from_angle(theta0_deg: float) -> BalanceLaw:
-    """The offset law with A = tan Θ(0) for an angulation Θ(0) [deg] in [0, 89.99994]
-    (A ≤ 1e6, :data:`MAX_OFFSET`)."""
+    """The offset law with A = tan Θ(0) for an angulation Θ(0) [deg] in [0, 89.9999]."""
     t = check_range("angulation_offset_deg", theta0_deg, 0.0, MAX_OFFSET_DEG, unit="deg")
     return BalanceLaw(1.0, math.tan(math.radians(t)))
 

@@ -40,7 +40,7 @@ def as_real(name: str, value: object) -> float:
         raise ParameterError(name, f"must be a number, got {value!r}")
     try:
         x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(name, f"must be a number, got {_fmt(value)}") from None
     if not math.isfinite(x):
         raise ParameterError(name, f"must be finite, got {_fmt(value)}")
@@ -79,7 +79,7 @@ def check_range(
         raise ParameterError(name, f"must be {number}, got {value!r}")
     try:
         x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(name, f"must be {number}, got {_fmt(value)}") from None
     if not math.isfinite(x):
         finite = number.replace("a number", "a finite number", 1)

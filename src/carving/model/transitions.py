@@ -51,8 +51,9 @@ class Transition:
     def check_turn_end(self, turn_end_deg: float) -> None:
         """Raise unless the next turn starts before β_fin: ``180° − β_fin + Δβ < β_fin``,
         i.e. ``β_fin > 90° + Δβ/2`` (eq. str1).  The message blames β_fin when it is in
-        the Upper-C or the transition is ideal, and the steering angle otherwise."""
-        b1 = float(turn_end_deg)
+        the Upper-C or the transition is ideal, and the steering angle otherwise.
+        ``turn_end_deg`` must be a number in [0, 540] [deg]."""
+        b1 = check_range("turn_end_deg", turn_end_deg, 0.0, 540.0, unit="deg")
         if self.restart_deg(b1) < b1:
             return
         low = 90.0 + 0.5 * self.steering_deg
