@@ -25,7 +25,7 @@ from carving.analysis import speed_limits as sl
 from carving.model import balance, presets, setup, transitions
 
 FUZZ = settings(
-    max_examples=60,
+    max_examples=100,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
 )

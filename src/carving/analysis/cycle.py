@@ -11,7 +11,9 @@ run's end speeds converge to a stable fixed point ``v* = F(v*)``.
 grid of speeds over the whole range where the next turn can start (one
 parallel batch), brackets every sign change of ``F(v) − v`` — including those
 next to the edge of the speeds whose turns complete, which it locates by
-bisection — and refines each by Brent's method to about 1e-13.  The
+bisection — and refines each by Brent's method to about 1e-13 (scipy's
+``bisect`` and ``brentq`` through :mod:`carving.analysis.roots`, which raise
+instead of returning an unconverged guess).  The
 multiplier ``F'(v*)`` comes from a central difference at tight tolerance; the
 fixed point is stable when ``|F'(v*)| < 1``, and then the distance to it
 shrinks by that factor every turn.
