@@ -286,9 +286,9 @@ def test_eta_beyond_its_range_is_refused_by_name():
 def test_root_finders_raise_the_package_error():
     """The scipy wrappers: no sign change, a NaN inside the bracket and too few iterations
     each raise ConvergenceError (a ParameterError) naming the quantity, never a guess."""
-    with pytest.raises(roots.NoRootError, match="^x has no bracket"):
+    with pytest.raises(roots.NoRootError, match=r"^x has no bracket"):
         roots.brentq(lambda x: x * x + 1.0, -1.0, 1.0, name="x")
-    with pytest.raises(roots.NoRootError, match="^x cannot be found"):
+    with pytest.raises(roots.NoRootError, match=r"^x cannot be found"):
         roots.brentq(lambda x: math.nan if abs(x) < 0.5 else x, -1.0, 2.0, name="x")
     with pytest.raises(roots.ConvergenceError, match="did not converge in 2 iterations"):
         roots.brentq(lambda x: x**3 - 2.0, 0.0, 2.0, maxiter=2, name="x")
