@@ -321,3 +321,19 @@ def test_existence_flips_at_the_critical_slope_of_pure_carving(critical_sl):
     assert search.phi_max_deg(act + 1e-3) is None
     below = search.phi_max_deg(act - 1e-3)
     assert below is not None and below > 70.0
+
+
+def test_a_slope_where_no_turn_can_start_has_no_asymptotic_turn():
+    """Where the carving window at the restart angle closes (to rounding: η = 1e6 on an
+    89.9° slope, where the lower and upper speed limits of eqs. cc2d, cc2da meet), the
+    search reports no asymptotic turn, with no balance at the restart angle, instead of
+    failing to build the run."""
+    search = SlopeSearch(0.0325, 0.04, balance=carving.BalanceLaw(1e6))
+    a = search.asymptotic(89.9)
+    assert not a.exists and a.turn is None
+    assert a.reason is carving.Termination.NO_BALANCE
+    assert a.where_deg == pytest.approx(180.0 - 162.0)
+    assert "no turn can start" in a.message
+    # A few degrees lower the window is open, and every start fails for want of balance.
+    b = search.asymptotic(80.0)
+    assert not b.exists and "no turn can start" not in b.message

@@ -249,6 +249,22 @@ def test_valid_edges_are_accepted():
     assert carving.BalanceLaw(1.0, 0.0).is_stacked
     assert carving.angulation_offset_from_angle(0.0).offset == 0.0
     assert carving.RootPolicy.parse("SQUARED") is carving.RootPolicy.SQUARED
+    # The upper ends of the balance law's ranges are included; one ulp beyond is refused.
+    assert carving.BalanceLaw(1e6, 1e6).eta == 1e6
+    theta = carving.angulation_offset_from_angle(89.9999).offset_deg
+    assert theta == pytest.approx(89.9999, abs=1e-12)
+    for kwargs, name in (
+        ({"eta": math.nextafter(1e6, 2e6)}, "eta"),
+        ({"offset": math.nextafter(1e6, 2e6)}, "angulation_offset"),
+    ):
+        with pytest.raises(carving.ParameterError, match=f"^{name} must be in"):
+            carving.BalanceLaw(**kwargs)
+    # The speed limits take β over two full turns either way, and nothing beyond.
+    p, law = carving.ModelParameters(15.0), carving.BalanceLaw()
+    assert carving.lower_speed_limit(p, law, 720.0) == carving.lower_speed_limit(p, law, 0.0)
+    assert carving.upper_speed_limit(p, law, -720.0) == carving.upper_speed_limit(p, law, 0.0)
+    with pytest.raises(carving.ParameterError, match=r"^beta_deg must be in \[-720, 720\]"):
+        carving.upper_speed_limit(p, law, math.nextafter(720.0, 800.0))
 
 
 def test_initial_state_below_lower_speed_limit():

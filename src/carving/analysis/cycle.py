@@ -707,5 +707,5 @@ def no_start(start_deg: float) -> NoAsymptoticTurn:
         Termination.NO_BALANCE,
         start_deg,
         f"no turn can start at beta = {start_deg:.4g} deg: the lower speed limit "
-        "is above the upper one",
+        "is not below the upper one",
     )
