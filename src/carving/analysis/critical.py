@@ -28,6 +28,13 @@ spacing with no sign change at its ends (none was seen across 3°–30° and
 K, μ of the paper).  α_c,t and α_c then carry the bisection/Brent tolerances
 above; the truncation error of the integration is below 1e-9° in α.
 
+Bounds.  Every search is bounded: the bracket walks step 1° within the slopes
+(0.05°, 60°], the bisections take at most 100 steps, and Brent's method
+(:func:`scipy.optimize.brentq` via :mod:`carving.analysis.roots`) raises
+:class:`~carving.analysis.roots.ConvergenceError` rather than return an
+unconverged guess.  A slope where no turn can start counts as one without an
+asymptotic turn.
+
 The analytic estimate (eq. cr-angle) combines ``v² ≈ sin Φ`` (ICE with small α)
 with ``dv/dβ = 0`` at the point where v peaks::
 

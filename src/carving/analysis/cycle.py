@@ -146,7 +146,7 @@ class TurnMap:
 
     def many(self, v_fin: np.ndarray) -> MapSteps:
         """Arrays of next end speeds, termination codes and end angles [deg], in parallel
-        (``v_fin``: end speeds in [0, 1e6] [V_sc], at most 1e6 of them)."""
+        (``v_fin``: at most 1e6 end speeds [V_sc], each in [0, 1e6])."""
         try:
             v = np.asarray(v_fin, dtype=float).ravel()
         except (TypeError, ValueError, OverflowError):

@@ -209,8 +209,8 @@ def inclination_for_g_force(slope_deg: float, g: float) -> float:
 def sidecut_depth(sidecut_radius: float, ski_length: float) -> float:
     """h_sc = R_sc (1 − cos(l/R_sc)) with l = l_ski/2 [m] (eq. r1).
 
-    ``sidecut_radius`` R_sc in [0.01, 1e4] [m] and above l_ski/π; ``ski_length`` l_ski in
-    [0.01, 10] [m].
+    ``sidecut_radius`` R_sc [m], in [0.01, 1e4] and above l_ski/π; ``ski_length`` l_ski
+    [m], in [0.01, 10].
     """
     sidecut_radius, ski_length = _ski(sidecut_radius, ski_length)
     l_half = 0.5 * ski_length

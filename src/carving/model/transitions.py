@@ -52,7 +52,7 @@ class Transition:
         """Raise unless the next turn starts before β_fin: ``180° − β_fin + Δβ < β_fin``,
         i.e. ``β_fin > 90° + Δβ/2`` (eq. str1).  The message blames β_fin when it is in
         the Upper-C or the transition is ideal, and the steering angle otherwise.
-        ``turn_end_deg`` must be a number in [0, 540] [deg]."""
+        ``turn_end_deg`` [deg] must be a number in [0, 540]."""
         b1 = check_range("turn_end_deg", turn_end_deg, 0.0, 540.0, unit="deg")
         if self.restart_deg(b1) < b1:
             return
