@@ -357,8 +357,14 @@ def fixed_points(turn_map: TurnMap, grid: int = 64) -> FixedPointSearch:
     found = _sign_changes(turn_map, pts)
     g_values = np.array([q for _x, q in pts if not math.isnan(q)])
     g_sign = int(np.sign(g_values).min() + np.sign(g_values).max()) // 2
-    points = [FixedPoint(x, _multiplier(turn_map, x)) for x in sorted(set(found))]
+    # A fixed point whose neighbours' turns all fail has no multiplier: it cannot be
+    # reached by a run (nor classified), so it is not reported.
+    points = [FixedPoint(x, m) for x in sorted(set(found)) if _known(m := _multiplier(turn_map, x))]
     return FixedPointSearch(points, MapScan(v, f, codes, beta_end, g_sign))
+
+
+def _known(multiplier: float) -> bool:
+    return not math.isnan(multiplier)
 
 
 def _candidates(turn_map: TurnMap, scan: MapScan) -> list[tuple[float, float]]:
@@ -623,9 +629,10 @@ def _near(turn_map: TurnMap, guess: float, width: float = 0.02) -> list[FixedPoi
         x = brentq(lambda v: turn_map(v) - v, lo, hi, fa=ga, fb=gb, xtol=1e-14, name="v_end")
     except NoRootError:
         return []
-    if math.isnan(turn_map(x)):
+    m = _multiplier(turn_map, x)
+    if math.isnan(turn_map(x)) or not _known(m):
         return []
-    return [FixedPoint(x, _multiplier(turn_map, x))]
+    return [FixedPoint(x, m)]
 
 
 class NoAsymptoticTurn(NamedTuple):
