@@ -3,6 +3,9 @@ site_description: A fast, validated simulator of Komissarov's model of carving t
 docs_dir: docs
 site_dir: site
 strict: true
+# Pages as name.html with relative links, so that the built site (404 page included) also
+# works opened from disk (file://), with no server.
+use_directory_urls: false
 
 theme:
   name: material
@@ -27,6 +30,7 @@ nav:
   - The model:
       - Equations: model.md
       - Where the paper is ambiguous: ambiguities.md
+      - Published results: published-results.md
   - User guide:
       - Command line: cli.md
       - Python API: python-api.md
@@ -55,9 +59,11 @@ markdown_extensions:
 extra_css:
   - stylesheets/extra.css
 
+# MathJax is bundled into the site by docs/hooks.py (on_post_build) from the
+# django-static-mathjax package: no CDN, formulas render offline.
 extra_javascript:
   - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/mathjax/tex-chtml-full.js
 
 plugins:
   - search

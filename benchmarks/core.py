@@ -66,7 +66,7 @@ from carving.core.events import LOWER_SPEED_LIMIT, N_MARGINS, NO_BALANCE, STOPPE
 from carving.core.system import N_STATE, pack_parameters, rhs
 from carving.core.turn import integrate_turn
 
-# --- the paper's 15° run (SPEC.md sec. 6) ---------------------------------------------------
+# --- the paper's 15° run (sec. "mss", fig-r2; docs/published-results.md) -------------------
 SLOPE_DEG = 15.0
 MU = 0.04
 K = 0.0325

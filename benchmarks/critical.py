@@ -6,7 +6,7 @@ Run from the repository root::
     .venv/bin/python benchmarks/critical.py --quick      # smoke mode, about 10 s
     .venv/bin/python benchmarks/critical.py --json-only  # only the JSON line
 
-What is measured (Komissarov 2018, sec. "sec:gradient", fig-cgrad; SPEC.md sec. 5):
+What is measured (Komissarov 2018, sec. "sec:gradient", fig-cgrad; docs/model.md):
 :func:`carving.analysis.critical.critical_table` for K ∈ {0.0325, 0.125} ×
 μ ∈ {0.04, 0.07, 0.10} with Φ_c = 70°, i.e. six root-finds of
 ``Φ_max(α) − Φ_c`` over asymptotic turns (β_fin = 162°, ideal transition,

@@ -182,7 +182,7 @@ def test_ice_roots_match_brute_force_values(a, b):
 
 def test_ice_roots_rejects_the_counter_inclined_root():
     """Below the lower limit (a < 1, a + b < 0) the squared equation has a root with
-    aξ + b < 0 (counter-inclined, SPEC sec. 2); it is not a root of eq. s2."""
+    aξ + b < 0 (counter-inclined, eq. s3); it is not a root of eq. s2."""
     a, b = 0.5, -0.8
     squared = mp_squared_roots(a, b)
     assert any(x >= 1.0 and a * x + b < 0.0 for x in squared)

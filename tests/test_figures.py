@@ -24,7 +24,7 @@ from carving.figures import FIGURES, FORMATS, PaperFigure, figure_names, write_f
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT.parent / "shared" / "paper" / "modelling-carving-turns-komissarov-2018.tex"
 
-#: The paper's result figures (its \label names), SPEC.md sec. 6 and the issue.
+#: The paper's result figures (its \label names), docs/published-results.md.
 PAPER_LABELS = {
     "figure6",
     "figure7",

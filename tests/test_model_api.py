@@ -259,7 +259,7 @@ def test_initial_state_below_lower_speed_limit():
     assert err.parameter == "initial_speed"
     assert f"{limit:.6g}" in msg
     assert "squared" in msg
-    # The paper's own behaviour is available (sec. sslope, SPEC.md sec. 2).
+    # The paper's own behaviour is available (sec. sslope, docs/ambiguities.md).
     setup = carving.RunSetup(parameters=params, initial_speed=0.46, root_policy="squared")
     assert setup.root_policy is carving.RootPolicy.SQUARED
 

@@ -1,4 +1,4 @@
-"""Regression against every published result of the paper (SPEC.md sec. 6).
+"""Regression against every published result of the paper (docs/published-results.md).
 
 The numbers and claims live in :mod:`carving.analysis.validation`, one entry per
 published value with the paper's section; each becomes a test here, with the

@@ -10,7 +10,7 @@ itself is tested.  The regression tests (``tests/test_paper.py``) and the
 documentation's validation page are both generated from :data:`PUBLISHED`.
 
 Runs use μ = 0.04, K = 0.0325, β_ini = 0.3π, β_fin = 0.9π unless stated
-(SPEC.md sec. 6).  Withheld results (α_c,t for SL/GS/DH and the coefficients of
+(docs/published-results.md).  Withheld results (α_c,t for SL/GS/DH and the coefficients of
 eqs. cr-angle-SL, cr-angle-DH) are listed in :data:`WITHHELD` with what the
 code computes, and no paper value.
 """

@@ -9,7 +9,7 @@ roots, depending on b) and ``0 < a < 1`` (one or none); figure 7 shades the
 The labels follow the caption of figure 6, which calls the curve
 ``tan Φ(ξ) = sqrt(ξ² − 1)`` and the line ``tan Ψ(ξ) = aξ + b``.  Eqs. turn-r and
 turn-phi give the opposite names (``R = cos Ψ`` makes ``sqrt(ξ² − 1)`` the ski
-angle), which is what SPEC.md and the rest of the package use; for the stacked
+angle), which is what docs/model.md and the rest of the package use; for the stacked
 skier of ICE, Φ = Ψ at a root, so the figure is the same either way.
 """
 

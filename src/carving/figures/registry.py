@@ -105,7 +105,7 @@ FIGURES: dict[str, FigureSpec] = {
             "sslope (Steep slope)",
             ("35deg",),
             fig_tr_r3,
-            "Integrated under the squared root policy, as the paper does (SPEC.md sec. 2).",
+            "Integrated under the squared root policy, as the paper does (sec. sslope).",
         ),
         FigureSpec(
             "fig-r3",

@@ -169,7 +169,7 @@ def fig_r2() -> PaperFigure:
 def fig_tr_r3() -> PaperFigure:
     """fig-tr-r3: the trajectory of the steep-slope run (α = 35°), to where it ends.
 
-    Integrated as the paper does (the squared root policy of SPEC.md sec. 2):
+    Integrated as the paper does (the squared root policy, docs/ambiguities.md):
     the first turn completes, the second loses balance in its Upper-C.
     """
     return trajectory_figure("fig-tr-r3", simulate_run(run_preset("35deg")), None, (7.0, 4.0))

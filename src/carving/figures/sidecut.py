@@ -5,7 +5,7 @@ and fig-comb the R, v, Φ and g-force of their asymptotic turns, SL solid, GS
 dashed and DH dash-dotted, as in the paper's captions.  The asymptotic turns
 are found directly, as fixed points of the turn-to-turn map
 (:func:`carving.analysis.cycle.asymptotic_turn`); K = 13/400, 30/400 and 50/400
-(the GS value 0.075, not the 0.0875 the paper prints, see SPEC.md sec. 4).
+(the GS value 0.075, not the 0.0875 the paper prints, see docs/ambiguities.md).
 """
 
 from __future__ import annotations

@@ -163,7 +163,7 @@ class RootPolicy(Enum):
     ``PHYSICAL`` (default) ends a turn there and rejects an initial state there.
     ``SQUARED`` follows the root of the squared balance equation, which has the
     skier counter-inclined; the paper's 35° and steered runs need it
-    (SPEC.md sec. 2), and results report the counter-inclined fraction.
+    (sec. "sslope", docs/ambiguities.md), and results report the counter-inclined fraction.
     """
 
     PHYSICAL = "physical"
