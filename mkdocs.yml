@@ -52,6 +52,8 @@ markdown_extensions:
   - md_in_html
   - tables
   - pymdownx.details
+  - pymdownx.highlight:
+      pygments_lang_class: true   # code blocks carry their language (class="language-sh")
   - pymdownx.superfences
   - pymdownx.arithmatex:
       generic: true

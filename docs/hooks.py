@@ -203,8 +203,8 @@ def gallery_page() -> tuple[str, dict[str, bytes]]:
         "build. To make them yourself:",
         "",
         "```sh",
-        "carving figures --out figures-out              # all, as PNG and PDF",
-        "carving figures --only fig-r3 --out figures-out  # one",
+        ".venv/bin/carving figures --out figures-out              # all, as PNG and PDF",
+        ".venv/bin/carving figures --only fig-r3 --out figures-out  # one",
         "```",
         "",
         "Each figure is drawn by a short function of `carving.figures`, named after the "
@@ -314,3 +314,26 @@ def copy_mathjax(target: Any) -> None:
             (target / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, target / name)
     shutil.copy2(source / "LICENSE", target / "LICENSE")
+
+
+# --- the 404 page, opened from disk ----------------------------------------------------------
+
+
+def on_post_template(output: str, template_name: str, config: Any) -> str:
+    """Make the 404 page's links relative, so that it works opened from disk (file://).
+
+    MkDocs writes the error page's links root-relative (``/cli.html``) because a server may
+    show it at any depth; opened from disk those leave the site. The page is at the site's
+    root, so the same links without their leading ``/`` reach the same files.
+    """
+    if template_name != "404.html":
+        return output
+    return root_relative_to_relative(output)
+
+
+def root_relative_to_relative(page: str) -> str:
+    """``href="/x"``, ``src="/x"`` and the theme's ``"base": "/"`` of a root page, relative."""
+    import re
+
+    page = re.sub(r'((?:href|src)=")/(?!/)', r"\1", page)
+    return page.replace('"base": "/"', '"base": "."').replace('"search": "/', '"search": "')
