@@ -269,9 +269,12 @@ def test_command_runs_as_written(command, workdir, monkeypatch, capsys):
     monkeypatch.chdir(workdir)
     for part in plan(command.text):
         if part.action == "carving" and part.argv != main_job_part().argv:
-            rc = _exit_code(main, as_run(part.argv))
+            args = as_run(part.argv)
+            for name in promised_files((part.argv[0], *args)):  # left by an earlier command
+                (workdir / name).unlink(missing_ok=True)
+            rc = _exit_code(main, args)
             out, err = capsys.readouterr()
-            _check_ran(part.argv, rc, out, err, workdir)
+            _check_ran((part.argv[0], *args), rc, out, err, workdir)
         elif part.action == "skip":
             pytest.skip(part.reason)
 
@@ -363,9 +366,10 @@ def test_commands_of_generated_pages_run_as_written(site, tmp_path, monkeypatch,
                 found += 1
                 if part.argv in already_run:  # by test_command_runs_as_written
                     continue
-                rc = _exit_code(main, as_run(part.argv))
+                args = as_run(part.argv)
+                rc = _exit_code(main, args)
                 out, err = capsys.readouterr()
-                _check_ran(part.argv, rc, out, err, tmp_path)
+                _check_ran((part.argv[0], *args), rc, out, err, tmp_path)
     assert found >= 1
 
 
