@@ -1,4 +1,5 @@
 // MathJax for pymdownx.arithmatex (generic mode): \( \) inline and \[ \] display maths.
+// MathJax itself is bundled into the site by docs/hooks.py (no CDN); this is its configuration.
 window.MathJax = {
   tex: {
     inlineMath: [["\\(", "\\)"]],
