@@ -1,18 +1,31 @@
 """Every published number of the paper the project reproduces, beside what the code computes.
 
-Each :class:`PublishedValue` names the number, the paper's section, the value
-printed there, a function that computes it from the model now, and a
-tolerance that reflects how the paper states it ("≈ 0.75" read off a figure is
-not "0.737" from a formula).  Where the paper's own arithmetic differs from its
-equations, the entry says why in ``note`` and carries a ``check`` that
-reproduces the paper's number from the paper's arithmetic, so the explanation
-itself is tested.  The regression tests (``tests/test_paper.py``) and the
-documentation's validation page are both generated from :data:`PUBLISHED`.
+Each :class:`PublishedValue` names the number, the paper's section, the number
+exactly as the paper prints it, and a function that computes it from the model
+now.  Its **verdict** is one of three (:class:`Verdict`):
+
+reproduced
+    the computed value lies within the printed precision of the paper's number:
+    half a unit in its last printed digit (``0.737`` → ±0.0005, ``35`` → ±0.5,
+    ``80`` → ±0.5; every printed digit counts, trailing zeros too, because the
+    paper prints angles to the degree: 81°, 67°, 70°).
+explained discrepancy
+    it does not, but the model run with the paper's own (inconsistent) choice
+    reproduces the printed number to that precision: the entry's
+    ``explanation`` computes the number with the model, e.g. the model's mean
+    speed converted with the paper's mix of scales.
+not reproduced
+    neither; the note says what the model finds instead and why.
+
+Each entry also records the verdict it had when it was registered, so that
+``tests/test_paper.py`` fails when a verdict changes (a row that starts to be
+reproduced deserves a look as much as one that stops).  :data:`CLAIMS` holds
+the paper's statements without a number, with their evidence; :data:`WITHHELD`
+the results our copy of the paper withholds, with what the code computes.  The
+documentation's validation page is generated from the same registry.
 
 Runs use μ = 0.04, K = 0.0325, β_ini = 0.3π, β_fin = 0.9π unless stated
-(SPEC.md sec. 6).  Withheld results (α_c,t for SL/GS/DH and the coefficients of
-eqs. cr-angle-SL, cr-angle-DH) are listed in :data:`WITHHELD` with what the
-code computes, and no paper value.
+(section "Ideal carving solutions"; the presets of :data:`carving.RUN_PRESETS`).
 """
 
 from __future__ import annotations
@@ -21,6 +34,9 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
 
 from carving.analysis.critical import SlopeSearch, critical_gradient, critical_slope_pure_carving
 from carving.analysis.cycle import AsymptoticTurn, asymptotic_turn
@@ -32,18 +48,56 @@ from carving.analysis.inclination_limits import (
     ski_bending_limit,
     sledge_study,
 )
+from carving.analysis.roots import bisect_boundary
 from carving.analysis.speed_limits import vsc_over_vg_slalom
 from carving.model.balance import RootPolicy
 from carving.model.parameters import ModelParameters, SkierSki
 from carving.model.presets import lind_sanders_downhill, run_preset
-from carving.model.results import RunResult
+from carving.model.results import RunResult, Turn, TurnSummary
 from carving.model.simulate import simulate_run
 from carving.model.transitions import Transition
 
 
+class Verdict(Enum):
+    """How a published number or statement compares with the model."""
+
+    REPRODUCED = "reproduced"
+    EXPLAINED = "explained discrepancy"
+    NOT_REPRODUCED = "not reproduced"
+
+
+def printed_precision(printed: str) -> float:
+    """Half a unit in the last digit of a number as printed: ``"0.737"`` → 0.0005.
+
+    Every printed digit counts, including the trailing zeros of an integer
+    (``"80"`` → 0.5).
+    """
+    decimals = len(printed.partition(".")[2])
+    return 0.5 * 10.0**-decimals
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """A published value as the model computes it now.
+
+    Attributes
+    ----------
+    computed : float
+        The value the model computes.
+    explained : float or None
+        The value the entry's explanation computes (None: no explanation).
+    verdict : Verdict
+        Reproduced, explained discrepancy or not reproduced.
+    """
+
+    computed: float
+    explained: float | None
+    verdict: Verdict
+
+
 @dataclass(frozen=True)
 class PublishedValue:
-    """One published number and how the code reproduces it.
+    """One published number and how the model compares with it.
 
     Attributes
     ----------
@@ -53,52 +107,65 @@ class PublishedValue:
         The paper's section (its ``\\label``) or equation where the number appears.
     description : str
         What the number is.
-    paper : float
-        The value printed in the paper.
+    printed : str
+        The number exactly as the paper prints it (it sets the precision).
     compute : callable
         Computes the value from the model.
-    tolerance : float
-        Largest accepted difference.
-    relative : bool
-        Whether ``tolerance`` is relative to ``paper``.
+    verdict : Verdict
+        The verdict the entry had when it was registered (the tests check it).
     unit : str
         Unit of the value.
     note : str
-        How the paper states it, or why it differs.
-    check : callable or None
-        For a number the paper gets by its own arithmetic: reproduces the printed
-        value from that arithmetic (to the rounding of the print, 5 %).
+        How the paper states it and what the model finds; for an explained
+        discrepancy, what the explanation computes.
+    explanation : callable or None
+        Computes the paper's number with the model and the paper's own choice
+        (of scales, of averaging, of reading a criterion).
+    detail : callable or None
+        Further evidence computed by the model, as a sentence for the page.
     """
 
     key: str
     section: str
     description: str
-    paper: float
+    printed: str
     compute: Callable[[], float]
-    tolerance: float
-    relative: bool = False
+    verdict: Verdict
     unit: str = ""
     note: str = ""
-    check: Callable[[], float] | None = None
+    explanation: Callable[[], float] | None = None
+    detail: Callable[[], str] | None = None
+
+    @property
+    def paper(self) -> float:
+        """The value printed in the paper."""
+        return float(self.printed)
+
+    @property
+    def precision(self) -> float:
+        """Half a unit in the paper's last printed digit."""
+        return printed_precision(self.printed)
 
     def computed(self) -> float:
         """The value the code computes now."""
         return float(self.compute())
 
-    def difference(self) -> float:
-        """Computed minus paper (relative to paper when ``relative``)."""
-        d = self.computed() - self.paper
-        return d / abs(self.paper) if self.relative else d
-
-    def passes(self) -> bool:
-        """True when the computed value is within the tolerance of the paper's."""
-        return abs(self.difference()) <= self.tolerance
+    def assess(self) -> Assessment:
+        """Compute the value (and the explanation) and give the verdict."""
+        c = self.computed()
+        within = functools.partial(math.isclose, self.paper, rel_tol=0.0, abs_tol=self.precision)
+        e = None if self.explanation is None else float(self.explanation())
+        if math.isfinite(c) and within(c):
+            verdict = Verdict.REPRODUCED
+        elif e is not None and math.isfinite(e) and within(e):
+            verdict = Verdict.EXPLAINED
+        else:
+            verdict = Verdict.NOT_REPRODUCED
+        return Assessment(c, e, verdict)
 
     def tolerance_text(self) -> str:
-        """The tolerance as text, e.g. ``±0.02`` or ``±5 %``."""
-        if self.relative:
-            return f"±{100 * self.tolerance:g} %"
-        return f"±{self.tolerance:g}" + (f" {self.unit}" if self.unit else "")
+        """The printed precision as text, e.g. ``±0.0005`` or ``±0.5 km/h``."""
+        return f"±{self.precision:g}" + (f" {self.unit}" if self.unit else "")
 
 
 @dataclass(frozen=True)
@@ -114,12 +181,15 @@ class PublishedClaim:
     evaluate : callable
         Returns ``(holds, evidence)``: whether the model bears the statement out,
         and the numbers that show it.
+    verdict : Verdict
+        The verdict registered (reproduced when it holds, not reproduced when not).
     """
 
     key: str
     section: str
     statement: str
     evaluate: Callable[[], tuple[bool, str]]
+    verdict: Verdict = Verdict.REPRODUCED
 
 
 # --- the runs behind the numbers (computed once per process) ---------------------------------
@@ -137,16 +207,18 @@ def asymptotic(name: str) -> AsymptoticTurn:
     return asymptotic_turn(run_preset(name))
 
 
-def _summary(name: str):  # type: ignore[no-untyped-def]
+def _turn(name: str) -> Turn:
     a = asymptotic(name)
     assert a.turn is not None, f"no asymptotic turn for {name}"
-    return a.turn.summary
+    return a.turn
+
+
+def _summary(name: str) -> TurnSummary:
+    return _turn(name).summary
 
 
 def _radius_at_start(name: str) -> float:
-    a = asymptotic(name)
-    assert a.turn is not None
-    return float(a.turn.samples.R[0])
+    return float(_turn(name).samples.R[0])
 
 
 def _kmh(run_name: str, v: float) -> float:
@@ -165,11 +237,113 @@ def _p(slope: float) -> ModelParameters:
     return ModelParameters(slope, 0.04, 0.0325)
 
 
-def _sin_beta_paper() -> float:
-    # The paper's <sin β> = 0.796 is 2/(0.8π): the integral of sin β over [0, π], not over
-    # [0.1π, 0.9π] as written.
-    return 2.0 / (0.8 * math.pi)
+def _vsc_over_vg(slope: float) -> float:
+    """V_sc/V_g = sqrt(K/tan α) for the paper's K = 13/400 (eq. cc6d)."""
+    return 1.0 / _p(slope).speed_ratio
 
+
+def _vsc_over_vg_eq_s4(slope: float) -> float:
+    """V_sc/V_g from eq. s4 as printed: its rounded prefactor 0.3 at 20°, scaled to ``slope``
+    by the model's V_sc/V_g (the prefactor is the model's 0.2988 at 20°)."""
+    return 0.3 * _vsc_over_vg(slope) / _vsc_over_vg(20.0)
+
+
+def _v_kmh_paper_scales(name: str) -> float:
+    """⟨v⟩ of the model's asymptotic turn in km/h with the paper's scales ("Using
+    equations (i9, cc6d)", sec. "Flat slope"): V_sc/V_g for L_g = 400 m (K = 13/400)
+    times V_g of eq. i9 as printed (104 km/h at 15°), which is for L_g = 333 m."""
+    slope = run_preset(name).parameters.slope_deg
+    vg_eq_i9 = 104.0 * math.sqrt(math.sin(math.radians(slope)) / math.sin(math.radians(15.0)))
+    return _summary(name).mean_v * _vsc_over_vg(slope) * vg_eq_i9
+
+
+#: Smallest difference from the asymptotic turn visible on the paper's figure panels, as a
+#: fraction of the panel's range (about a line width on a panel a few centimetres tall).
+PLOT_RESOLUTION = 0.01
+
+
+def _curve_deviations(name: str) -> list[float]:
+    """For each turn of run ``name``: the largest difference of its R, v, Φ and g-force
+    curves (against β) from the asymptotic turn's, as a fraction of each panel's range
+    over the run's turns (how the paper's fig-r1 .. fig-r4 draw them)."""
+    turns = run(name).turns
+    ref = _turn(name).samples
+
+    def curves(s):  # type: ignore[no-untyped-def]
+        return (s.R, s.v, s.phi, s.g_force)
+
+    ranges = [
+        max(float(c.max()) for c in q) - min(float(c.min()) for c in q)
+        for q in zip(*(curves(t.samples) for t in turns), strict=True)
+    ]
+    out = []
+    for t in turns:
+        b = t.samples.beta
+        dev = 0.0
+        for mine, theirs, span in zip(curves(t.samples), curves(ref), ranges, strict=True):
+            d = np.abs(mine - np.interp(b, ref.beta, theirs)).max()
+            dev = max(dev, float(d) / span)
+        out.append(dev)
+    return out
+
+
+def _first_indistinguishable_turn(name: str) -> float:
+    """The first turn of run ``name`` whose curves all lie within :data:`PLOT_RESOLUTION`
+    of the asymptotic turn's (NaN if none does)."""
+    for i, d in enumerate(_curve_deviations(name)):
+        if d <= PLOT_RESOLUTION:
+            return float(i + 1)
+    return math.nan
+
+
+def _convergence_detail() -> str:
+    dev = _curve_deviations("15deg")
+    a = asymptotic("15deg")
+    return (
+        "largest curve difference from the asymptotic turn, per turn: "
+        + ", ".join(f"{d:.2g}" for d in dev[:5])
+        + f" of the panel range; end speeds within 0.1 % of v* = {a.v_end:.4f} after "
+        f"{a.turns_to_converge} turns"
+    )
+
+
+@functools.cache
+def smallest_steering_deg(settle: bool = False) -> float:
+    """Smallest steering angle Δβ [deg] with which the paper's 20° run completes its 20
+    turns (``settle``: has an asymptotic turn), by bisection between Δβ = 0 (pure
+    carving, which fails: sec. "The effect of steering") and the paper's 45°."""
+    setup = run_preset("20deg-steered-45")
+
+    def ok(d: float) -> bool:
+        changed = setup.with_changes(transition=Transition(d))
+        if settle:
+            return asymptotic_turn(changed, with_turn=False, count_turns=False).exists
+        return simulate_run(changed).completed
+
+    good, _bad = bisect_boundary(ok, 45.0, 0.0)
+    return good
+
+
+def _steering_detail() -> str:
+    a = asymptotic("20deg-steered-45")
+    s = _summary("20deg-steered-45")
+    just = asymptotic_turn(
+        run_preset("20deg-steered-45").with_changes(
+            transition=Transition(smallest_steering_deg() + 0.05)
+        ),
+        count_turns=False,
+    )
+    assert just.turn is not None
+    j = just.turn.summary
+    return (
+        f"the run settles into an asymptotic turn from Δβ = {smallest_steering_deg(True):.4f}°; "
+        f"just above it (Δβ + 0.05°) the asymptotic turn peaks at Φ = {j.phi_max_deg:.1f}°, "
+        f"g = {j.g_max:.1f}, R_min = {j.R_min:.3f}; at Δβ = 45° at Φ = {s.phi_max_deg:.1f}°, "
+        f"g = {s.g_max:.2f} (multiplier {a.multiplier:.3f})"
+    )
+
+
+R, E, N = Verdict.REPRODUCED, Verdict.EXPLAINED, Verdict.NOT_REPRODUCED
 
 PUBLISHED: tuple[PublishedValue, ...] = (
     # sec. "estimates" (fall-line gliding and scales)
@@ -177,328 +351,365 @@ PUBLISHED: tuple[PublishedValue, ...] = (
         "downhill-Lg",
         "flg, eq. i8",
         "L_g of the Lind & Sanders downhill skier",
-        0.667,
+        "0.667",
         lambda: lind_sanders_downhill().drag_length / 1000.0,
-        0.0005,
+        R,
         unit="km",
     ),
     PublishedValue(
         "downhill-Vg",
         "flg, eq. i8",
         "V_g at 15° (downhill skier)",
-        148.0,
+        "148",
         lambda: lind_sanders_downhill().scales(15.0).drag_speed_kmh,
-        0.5,
+        R,
         unit="km/h",
     ),
     PublishedValue(
         "downhill-Tg",
         "flg, eq. i8",
         "T_g at 15° (downhill skier)",
-        16.0,
+        "16",
         lambda: lind_sanders_downhill().scales(15.0).drag_time,
-        0.5,
+        R,
         unit="s",
-        note="printed to two digits (16.2 s)",
     ),
     PublishedValue(
         "slalom-Lg",
         "swt, eq. i9",
         "L_g of a slalom skier (m/κ half the downhill)",
-        0.333,
+        "0.333",
         lambda: _slalom_skier().drag_length / 1000.0,
-        0.0005,
+        R,
         unit="km",
     ),
     PublishedValue(
         "slalom-Vg",
         "swt, eq. i9",
         "V_g at 15° (slalom skier)",
-        104.0,
+        "104",
         lambda: _slalom_skier().scales(15.0).drag_speed_kmh,
-        1.0,
+        N,
         unit="km/h",
+        note="halving m/κ divides V_g by √2: 148.1/√2 = 104.7 km/h, which prints as 105; "
+        "the paper's 104 is truncated (its own 148/√2 = 104.65 rounds to 105 too)",
     ),
     PublishedValue(
         "slalom-Tg",
         "swt, eq. i9",
         "T_g at 15° (slalom skier)",
-        11.0,
+        "11",
         lambda: _slalom_skier().scales(15.0).drag_time,
-        0.5,
+        R,
         unit="s",
     ),
     PublishedValue(
         "alpha-min",
         "flg, eq. i7",
         "α_min = arctan μ for μ = 0.04",
-        2.3,
+        "2.3",
         lambda: _p(5.0).minimum_slope_deg,
-        0.05,
+        R,
         unit="deg",
     ),
     # sec. "top-angle"
     PublishedValue(
         "g-80deg",
-        "top-angle",
-        'g-force at α = 15°, Φ = 80° ("almost six")',
-        6.0,
+        "top-angle, eq. g-force",
+        'g-force at α = 15°, Φ = 80° ("almost as high as six")',
+        "6",
         lambda: g_force(15.0, 80.0),
-        0.5,
+        R,
         unit="g",
-        note="the formula gives 5.56",
     ),
     PublishedValue(
         "g-70deg",
-        "top-angle",
-        "g-force at α = 15°, Φ = 70°",
-        3.0,
+        "top-angle, eq. g-force",
+        'g-force at α = 15°, Φ = 70° ("about three")',
+        "3",
         lambda: g_force(15.0, 70.0),
-        0.2,
+        R,
         unit="g",
-        note="the formula gives 2.82",
     ),
     PublishedValue(
         "snow-penetration",
         "top-angle, eq. e-cond",
         "largest penetration, race track (S_c = 0.52, H = 0.21)",
-        5.0,
+        "5",
         lambda: penetration_limit_mm(race_track()),
-        0.1,
+        R,
         unit="mm",
     ),
     PublishedValue(
         "snow-phi-race",
         "top-angle, eq. Phi-cond",
         "largest Φ, race track, m = 70 kg, l_ski = 1.65 m, α = 15°",
-        81.0,
+        "81",
         lambda: shear_inclination_limit_deg(race_track(), 70.0, 1.65, 15.0),
-        0.5,
+        R,
         unit="deg",
     ),
     PublishedValue(
         "snow-phi-sledge",
         "mss, eq. Phi-cond",
         "critical Φ of the sledge study's snow (H = 0.01, S_c = 0.036)",
-        30.0,
+        "30",
         lambda: shear_inclination_limit_deg(sledge_study(), 70.0, 1.65, 15.0),
-        3.0,
+        N,
         unit="deg",
-        note='"≈30°"; the formula gives 32.8° with m = 70 kg, l_ski = 1.65 m, α = 15°',
+        note='"Φ_c ≈ 30°"; eq. Phi-cond with the race-track example\'s m = 70 kg, '
+        "l_ski = 1.65 m and the run's α = 15° gives 32.8°; the paper does not say which "
+        "skier (or sledge) it used",
     ),
     PublishedValue(
         "ski-bending",
         "top-angle, appendix RBS",
         "Ψ at which an SL ski (1.65 m, R_sc = 12.7 m) bends to its length",
-        80.0,
+        "80",
         lambda: ski_bending_limit(1.65, 12.7).psi_max_exact_deg,
-        3.0,
+        N,
         unit="deg",
-        note="the paper quotes ≈80°; its exact formulas (r1, r2a) give 82.4° "
-        "(and R = R_sc cos Ψ gives 82.5°)",
+        note="the exact eqs. r1, r2a give 82.4° (R = R_sc cos Ψ, eq. turn-rr, gives 82.5°, "
+        "and with the approximate eq. r2 for h_sc still 82.4°); no reading of "
+        "appendix RBS found gives 80°",
     ),
     # sec. "SL"
     PublishedValue(
         "vsc-vg-SL",
         "interpretation, eq. s4",
         "V_sc/V_g for R_sc = 13 m, L_g = 400 m, α = 20°",
-        0.3,
+        "0.3",
         lambda: vsc_over_vg_slalom(13.0, 400.0, 20.0),
-        0.005,
+        R,
     ),
     PublishedValue(
         "vsc-vg-DH",
         "interpretation, eq. s4a",
         "V_sc/V_g for R_sc = 50 m, L_g = 700 m, α = 15°",
-        0.52,
+        "0.52",
         lambda: vsc_over_vg_slalom(50.0, 700.0, 15.0),
-        0.005,
+        R,
     ),
     # sec. "Flat slope" (5°)
     PublishedValue(
         "5deg-saturation",
         "Flat slope, eq. saturation-speed",
         "fall-line saturation speed v_s/V_g at 5°",
-        0.737,
+        "0.737",
         lambda: _p(5.0).saturation_speed_over_vg or math.nan,
-        0.0005,
+        R,
     ),
     PublishedValue(
         "5deg-vsc-vg",
         "Flat slope, eq. s4",
         "V_sc/V_g at 5°",
-        0.612,
-        lambda: 1.0 / _p(5.0).speed_ratio,
-        0.01,
-        relative=True,
-        note="the paper scales eq. s4's rounded prefactor 0.3; sqrt(K/tan α) = 0.6095",
+        "0.612",
+        lambda: _vsc_over_vg(5.0),
+        E,
+        note="sqrt(K/tan α) (eq. cc6d) is 0.6095; the paper scales eq. s4, whose prefactor "
+        "0.3 is the model's 0.2988 rounded: explanation = 0.3 × the model's V_sc/V_g at 5° "
+        "over that at 20°",
+        explanation=lambda: _vsc_over_vg_eq_s4(5.0),
     ),
     PublishedValue(
         "5deg-mean-v",
         "Flat slope",
         "⟨v⟩ of the asymptotic turn at 5°",
-        0.75,
+        "0.75",
         lambda: _summary("5deg").mean_v,
-        0.01,
+        R,
         unit="V_sc",
     ),
     PublishedValue(
         "5deg-mean-inv-R",
         "Flat slope",
         "⟨1/R⟩ of the asymptotic turn at 5°",
-        1.2,
+        "1.2",
         lambda: _summary("5deg").mean_inv_R,
-        0.05,
+        R,
         unit="1/R_sc",
     ),
     PublishedValue(
         "5deg-dimensional-v",
-        "Flat slope",
+        "Flat slope, eqs. i9, cc6d",
         "⟨v⟩ at 5° in km/h",
-        27.0,
+        "27",
         lambda: _kmh("5deg", _summary("5deg").mean_v),
-        4.0,
+        E,
         unit="km/h",
-        note="V_sc = sqrt(g R_sc cos α) = 40.6 km/h for R_sc = 13 m, so ⟨v⟩ = 30 km/h; "
-        "the paper's 27 km/h takes V_g from eq. i9 (L_g = 333 m) with V_sc/V_g from "
-        "L_g = 400 m",
-        check=lambda: (
-            0.75
-            * 0.612
-            * 104.0
-            * math.sqrt(math.sin(math.radians(5.0)) / math.sin(math.radians(15.0)))
-        ),
+        note="V_sc = sqrt(g R_sc cos α) = 40.6 km/h for R_sc = 13 m, so ⟨v⟩ = 30.2 km/h. "
+        "Explanation: the model's ⟨v⟩ with the paper's scales, V_sc/V_g for L_g = 400 m "
+        "times V_g of eq. i9 (104 km/h at 15°), which is for L_g = 333 m",
+        explanation=lambda: _v_kmh_paper_scales("5deg"),
     ),
     # sec. "mss" (15°)
     PublishedValue(
         "15deg-saturation",
         "mss, eq. saturation-speed",
         "v_s/V_g at 15°",
-        0.922,
+        "0.922",
         lambda: _p(15.0).saturation_speed_over_vg or math.nan,
-        0.0005,
+        R,
     ),
     PublishedValue(
         "15deg-vsc-vg",
         "mss, eq. s4",
         "V_sc/V_g at 15°",
-        0.35,
-        lambda: 1.0 / _p(15.0).speed_ratio,
-        0.005,
+        "0.35",
+        lambda: _vsc_over_vg(15.0),
+        R,
     ),
     PublishedValue(
         "15deg-converged",
-        "mss",
-        "turns until the run is indistinguishable from the asymptotic turn",
-        4.0,
+        "mss, fig-r2",
+        'the turn from which the curves "become indistinguishable"',
+        "4",
         lambda: float(asymptotic("15deg").turns_to_converge or math.nan),
-        1.0,
+        E,
         unit="turns",
-        note='"from the fourth turn"; within 0.1 % of v* after 3',
+        note="computed: the turn whose end speed first lies within 0.1 % of the asymptotic "
+        "one (what `carving cycle` reports). Explanation: the paper counts curves, and the "
+        "turn after it is the first whose whole curve (it starts where that one ends) lies "
+        f"within {100 * PLOT_RESOLUTION:g} % of the panel range of the asymptotic turn",
+        explanation=lambda: _first_indistinguishable_turn("15deg"),
+        detail=_convergence_detail,
     ),
     PublishedValue(
         "15deg-R-start",
         "mss",
         "R at the initiation of the asymptotic turn",
-        0.6,
+        "0.6",
         lambda: _radius_at_start("15deg"),
-        0.05,
+        R,
         unit="R_sc",
     ),
     PublishedValue(
         "15deg-R-min",
         "mss",
         "R soon after the fall line (the minimum)",
-        0.12,
+        "0.12",
         lambda: _summary("15deg").R_min,
-        0.01,
+        R,
         unit="R_sc",
+    ),
+    PublishedValue(
+        "15deg-mean-v",
+        "mss",
+        "⟨v⟩ of the asymptotic turn",
+        "1",
+        lambda: _summary("15deg").mean_v,
+        R,
+        unit="V_sc",
     ),
     PublishedValue(
         "15deg-mean-inv-R",
         "mss",
         "⟨1/R⟩ of the asymptotic turn",
-        5.0,
+        "5",
         lambda: _summary("15deg").mean_inv_R,
-        0.15,
-        relative=True,
+        N,
         unit="1/R_sc",
-        note="read off fig-r2; the β-average is 5.55",
+        note="read off fig-r2; the β-average (the paper's ⟨⟩ of eq. s5) is 5.55 and the "
+        "time average, with which eq. s5 balances exactly, 3.82",
     ),
     PublishedValue(
         "15deg-phi-lower-c",
         "mss",
         "Φ in the Lower-C (its maximum)",
-        80.0,
+        "80",
         lambda: _summary("15deg").phi_max_deg,
-        4.0,
+        N,
         unit="deg",
-        note='"≈80°"; the maximum is 83.4°',
+        note='"Φ ≈ 80° in the lower-C", read off fig-r2; the model\'s Φ peaks at 83.4° '
+        "just after the fall line",
     ),
     PublishedValue(
         "15deg-geometric",
         "mss, eq. s5",
         "geometric term ⟨sin β⟩ tan α",
-        0.213,
+        "0.213",
         lambda: _summary("15deg").geometric_term,
-        0.06,
-        relative=True,
-        note="the β-average of sin β over [0.1π, 0.9π] is 0.757, so the term is "
-        "0.2028; the paper's ⟨sin β⟩ = 0.796 is 2/(0.8π), the integral over [0, π]",
-        check=lambda: _sin_beta_paper() * math.tan(math.radians(15.0)),
+        N,
+        note="the β-average of sin β over the turn, [0.1π, 0.9π], is 0.757, so the term is "
+        "0.2028; the paper's ⟨sin β⟩ = 0.796 is 2/(0.8π), the integral over [0, π]: a slip "
+        "in the paper's arithmetic, not in the model",
     ),
     PublishedValue(
         "15deg-friction",
         "mss, eq. s5",
         "friction term μ⟨1/R⟩",
-        0.2,
+        "0.2",
         lambda: _summary("15deg").friction_term,
-        0.03,
+        R,
     ),
     PublishedValue(
         "15deg-drag",
         "mss, eq. s5",
         "drag term K⟨v²⟩",
-        0.03,
+        "0.03",
         lambda: _summary("15deg").drag_term,
-        0.005,
+        R,
     ),
     PublishedValue(
         "15deg-dimensional-v",
         "mss",
         "⟨v⟩ at 15° in km/h",
-        35.0,
+        "35",
         lambda: _kmh("15deg", _summary("15deg").mean_v),
-        5.0,
+        N,
         unit="km/h",
-        note="V_sc = 40.0 km/h for R_sc = 13 m, so ⟨v⟩ = 39.4 km/h; the paper's 35 "
-        "km/h is ⟨v⟩ × 0.35 V_g with V_g = 104 km/h from eq. i9 (L_g = 333 m)",
-        check=lambda: 0.97 * 0.35 * 104.0,
+        note="V_sc = 40.0 km/h for R_sc = 13 m, so ⟨v⟩ = 39.4 km/h; the paper's scales "
+        "(V_sc/V_g for L_g = 400 m times V_g of eq. i9, for L_g = 333 m), which explain the "
+        "27 km/h at 5°, give 35.7 km/h here, still 0.7 km/h above the printed 35",
+        explanation=lambda: _v_kmh_paper_scales("15deg"),
     ),
     # sec. "sslope" (35°)
     PublishedValue(
-        "35deg-vsc-vg", "sslope", "V_sc/V_g at 35°", 0.2, lambda: 1.0 / _p(35.0).speed_ratio, 0.02
+        "35deg-vsc-vg",
+        "sslope",
+        "V_sc/V_g at 35°",
+        "0.2",
+        lambda: _vsc_over_vg(35.0),
+        R,
     ),
-    # sec. "The effect of steering" (20°, Δβ = 45°)
+    # sec. "The effect of steering" (20°)
+    PublishedValue(
+        "20deg-steering",
+        "The effect of steering",
+        'steering angle Δβ that "is just enough to avoid the singularity" at 20°: the '
+        "smallest with which the run completes its 20 turns",
+        "45",
+        smallest_steering_deg,
+        N,
+        unit="deg",
+        note="bisection on Δβ with simulate_run. Below this angle every turn ends faster than "
+        "it started until no balance exists (V_sc is exceeded); the paper itself runs this "
+        "slope with Δβ = 30° (fig-tr-a). Δβ = 45° rather brings the asymptotic turn near the "
+        "practical limits of sec. top-angle (g ≈ 3, Φ_c = 70°)",
+        detail=_steering_detail,
+    ),
     # sec. "sec:angulation" (360° turn)
     PublishedValue(
         "360-peak-angle",
         "sec:angulation",
-        'peak inclination of the angulated run ("≈67°")',
-        67.0,
-        lambda: run("360-angulated").turns[0].summary.psi_max_deg,
-        2.0,
+        'peak inclination Φ of the angulated run ("≈67°")',
+        "67",
+        lambda: run("360-angulated").turns[0].summary.phi_max_deg,
+        N,
         unit="deg",
-        note="this is the ski angle Ψ (66.0°); Φ peaks at 59.1°",
+        note="Φ peaks at 59.1°; the ski angle Ψ (the explanation: the paper's Φ panel "
+        "showing Ψ) peaks at 66.0°, still 1° short",
+        explanation=lambda: run("360-angulated").turns[0].summary.psi_max_deg,
     ),
     PublishedValue(
         "360-peak-beta",
         "sec:angulation",
-        'β of that peak ("β ≈ 130°")',
-        130.0,
+        'β of that peak ("when β ≈ 130°")',
+        "130",
         lambda: run("360-angulated").turns[0].summary.beta_at_R_min_deg,
-        5.0,
+        N,
         unit="deg",
+        note="Ψ and Φ peak (and R is least) at β = 131.0°, 0.98° after the paper's 130°",
     ),
 )
 
@@ -527,7 +738,10 @@ def _claim_15deg_fast() -> tuple[bool, str]:
     a = asymptotic("15deg")
     m = a.multiplier
     assert m is not None
-    return abs(m) < 0.1, f"multiplier {m:.4f}: each turn removes 98 % of the distance to v*"
+    return (
+        abs(m) < 0.1,
+        f"multiplier {m:.4f}: each turn removes {100 * (1 - abs(m)):.0f} % of the distance to v*",
+    )
 
 
 def _claim_15deg_just_below() -> tuple[bool, str]:
@@ -693,105 +907,108 @@ CLAIMS: tuple[PublishedClaim, ...] = (
 )
 
 
-def by_key(key: str) -> PublishedValue:
-    """The published value called ``key``."""
-    for p in PUBLISHED:
-        if p.key == key:
-            return p
-    raise KeyError(key)
-
-
 @dataclass(frozen=True)
 class WithheldValue:
-    """A result the paper reports but our copy withholds: what the code computes."""
+    """A result the paper reports but our copy withholds: what the code computes.
+
+    Attributes
+    ----------
+    key, section, description : str
+        Identifier, the paper's equation or section, and what the value is.
+    search : SlopeSearch
+        The runs searched over (K, μ, β_fin, ...).
+    critical_inclination_deg : float or None
+        None for α_c,t (eq. alpha-c: the steepest slope with an asymptotic turn);
+        Φ_c [deg] for α_c (sec. "sec:gradient": the steepest slope whose
+        asymptotic turn keeps Φ ≤ Φ_c).
+    unit : str
+        Unit of the value.
+    """
 
     key: str
     section: str
     description: str
-    compute: Callable[[], float]
+    search: SlopeSearch
+    critical_inclination_deg: float | None = None
     unit: str = "deg"
 
+    def compute(self) -> float:
+        """The critical slope [deg] (NaN when the search finds none)."""
+        if self.critical_inclination_deg is None:
+            r = critical_slope_pure_carving(self.search)
+        else:
+            r, _phi = critical_gradient(self.search, self.critical_inclination_deg)
+        return math.nan if r is None else r
 
-def _act(K: float) -> float:
-    r = critical_slope_pure_carving(SlopeSearch(K, 0.04))
-    return math.nan if r is None else r
+
+def _pure(key: str, what: str, K: float) -> WithheldValue:
+    return WithheldValue(key, "eq. alpha-c", f"α_c,t for {what}", SlopeSearch(K, 0.04))
 
 
-def _ac(K: float, mu: float) -> float:
-    r, _phi = critical_gradient(SlopeSearch(K, mu))
-    return math.nan if r is None else r
+def _phi70(key: str, what: str, K: float, mu: float) -> WithheldValue:
+    return WithheldValue(
+        key, "sec:gradient", f"α_c (Φ_c = 70°), {what}, μ = {mu:.2f}", SlopeSearch(K, mu), 70.0
+    )
 
 
 WITHHELD: tuple[WithheldValue, ...] = (
-    WithheldValue(
-        "alpha-ct-SL", "eq. alpha-c", "α_c,t for SL skis (K = 0.0325)", lambda: _act(0.0325)
-    ),
-    WithheldValue(
-        "alpha-ct-GS", "eq. alpha-c", "α_c,t for GS skis (K = 30/400 = 0.075)", lambda: _act(0.075)
-    ),
-    WithheldValue(
-        "alpha-ct-GS-printed",
-        "eq. alpha-c",
-        "α_c,t for K = 0.0875 (as printed)",
-        lambda: _act(0.0875),
-    ),
-    WithheldValue(
-        "alpha-ct-DH", "eq. alpha-c", "α_c,t for DH skis (K = 0.125)", lambda: _act(0.125)
-    ),
-    WithheldValue(
-        "alpha-c-SL-0.04",
-        "sec:gradient",
-        "α_c (Φ_c = 70°), SL, μ = 0.04",
-        lambda: _ac(0.0325, 0.04),
-    ),
-    WithheldValue(
-        "alpha-c-SL-0.10",
-        "sec:gradient",
-        "α_c (Φ_c = 70°), SL, μ = 0.10",
-        lambda: _ac(0.0325, 0.10),
-    ),
-    WithheldValue(
-        "alpha-c-DH-0.04", "sec:gradient", "α_c (Φ_c = 70°), DH, μ = 0.04", lambda: _ac(0.125, 0.04)
-    ),
-    WithheldValue(
-        "alpha-c-DH-0.10", "sec:gradient", "α_c (Φ_c = 70°), DH, μ = 0.10", lambda: _ac(0.125, 0.10)
-    ),
+    _pure("alpha-ct-SL", "SL skis (K = 0.0325)", 0.0325),
+    _pure("alpha-ct-GS", "GS skis (K = 30/400 = 0.075)", 0.075),
+    _pure("alpha-ct-GS-printed", "K = 0.0875 (as printed)", 0.0875),
+    _pure("alpha-ct-DH", "DH skis (K = 0.125)", 0.125),
+    _phi70("alpha-c-SL-0.04", "SL", 0.0325, 0.04),
+    _phi70("alpha-c-SL-0.10", "SL", 0.0325, 0.10),
+    _phi70("alpha-c-DH-0.04", "DH", 0.125, 0.04),
+    _phi70("alpha-c-DH-0.10", "DH", 0.125, 0.10),
 )
 
 
+def claim_verdict(holds: bool) -> Verdict:
+    """The verdict of a statement: reproduced when the model bears it out."""
+    return Verdict.REPRODUCED if holds else Verdict.NOT_REPRODUCED
+
+
 def claim_rows() -> list[dict[str, object]]:
-    """Every qualitative claim with the evidence and whether it holds."""
+    """Every qualitative claim with the evidence, its verdict and whether that is the
+    registered one (``status``: pass or fail)."""
     rows: list[dict[str, object]] = []
     for c in CLAIMS:
         holds, evidence = c.evaluate()
+        verdict = claim_verdict(holds)
         rows.append(
             {
                 "key": c.key,
                 "section": c.section,
                 "statement": c.statement,
                 "evidence": evidence,
-                "status": "pass" if holds else "fail",
+                "verdict": verdict.value,
+                "status": "pass" if verdict is c.verdict else "fail",
             }
         )
     return rows
 
 
 def validation_rows() -> list[dict[str, object]]:
-    """Every published value with the computed value, difference, tolerance and status."""
+    """Every published value with the computed value, the printed precision, the
+    explanation's value, the verdict and whether that is the registered one (``status``)."""
     rows: list[dict[str, object]] = []
     for p in PUBLISHED:
-        c = p.computed()
+        a = p.assess()
         rows.append(
             {
                 "key": p.key,
                 "section": p.section,
                 "description": p.description,
-                "paper": p.paper,
-                "computed": c,
+                "paper": p.printed,
+                "computed": a.computed,
+                "explained": a.explained,
                 "unit": p.unit,
                 "tolerance": p.tolerance_text(),
-                "status": "pass" if p.passes() else "fail",
+                "verdict": a.verdict.value,
+                "registered": p.verdict.value,
+                "status": "pass" if a.verdict is p.verdict else "fail",
                 "note": p.note,
+                "detail": p.detail() if p.detail is not None else "",
             }
         )
     return rows
