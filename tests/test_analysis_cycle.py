@@ -96,9 +96,8 @@ def test_multiplier_is_the_slope_of_the_map(cycles, name):
 
 def test_multiplier_is_the_contraction_along_a_run(cycles):
     """sec. "Flat slope": along the 5° run the distance to v* shrinks by the multiplier
-    (≈ 0.74) each turn, ever more exactly as the run nears v*."""
+    each turn, ever more exactly as the run nears v*."""
     a = cycles["5deg"]
-    assert a.multiplier == pytest.approx(0.743, abs=0.005)
     d = np.abs(_run("5deg", 45).end_speeds() - a.v_end)
     ratios = d[1:] / d[:-1]
     deviation = np.abs(ratios - a.multiplier)

@@ -686,7 +686,10 @@ def test_limits_json(capsys):
     assert math.cos(math.radians(ct["beta_c_deg"])) == pytest.approx(math.sqrt(1.05**4 - 1) / ta)
     assert d["roots"]["count"] == 2
     incl = d["inclination_limits"]
-    assert incl["ski_bending_psi_max_exact_deg"] == pytest.approx(82.56, abs=0.01)
+    # appendix RBS, eqs. r1, r2a, for the SL ski (l_ski = 1.65 m, R_sc = 13 m) bent to R = l_ski.
+    h_sc, h = 13.0 * (1 - math.cos(0.825 / 13.0)), 1.65 * (1 - math.cos(0.825 / 1.65))
+    bent = math.degrees(math.acos(h_sc / h))
+    assert incl["ski_bending_psi_max_exact_deg"] == pytest.approx(bent, abs=1e-9)
     assert incl["snow_shear_phi_max_deg"] > 80.0
     rc, out, _err = invoke(capsys, "limits")
     assert rc == 0 and "V_sc" in out

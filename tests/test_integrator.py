@@ -282,8 +282,8 @@ def test_no_balance_at_35_degrees_located(dop853):
     the second turn, where the upper margin is ~0 (eqs. b-dissapear, cc2da)."""
     setup = carving.run_preset("35deg")
     tan_alpha = setup.parameters.tan_alpha
-    a_plus_b = 0.46**2 - math.cos(BETA_INI) * tan_alpha
-    assert a_plus_b == pytest.approx(-0.20, abs=0.005)
+    with pytest.raises(carving.InitialStateError, match="lower speed limit"):
+        setup.with_changes(root_policy=carving.RootPolicy.PHYSICAL)
     result = carving.simulate_run(setup)
     assert result.status is carving.Termination.NO_BALANCE
     assert [t.reason for t in result.turns] == [
