@@ -53,7 +53,7 @@ from carving.analysis.speed_limits import vsc_over_vg_slalom
 from carving.model.balance import RootPolicy
 from carving.model.parameters import ModelParameters, SkierSki
 from carving.model.presets import lind_sanders_downhill, run_preset
-from carving.model.results import RunResult, Turn, TurnSummary
+from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
 from carving.model.simulate import simulate_run
 from carving.model.transitions import Transition
 
@@ -269,7 +269,7 @@ def _curve_deviations(name: str) -> list[float]:
     turns = run(name).turns
     ref = _turn(name).samples
 
-    def curves(s):  # type: ignore[no-untyped-def]
+    def curves(s: TurnSamples) -> tuple[np.ndarray, ...]:
         return (s.R, s.v, s.phi, s.g_force)
 
     ranges = [
