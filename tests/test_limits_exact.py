@@ -228,3 +228,35 @@ def test_cli_limit_options_end_the_turn_on_the_limit(capsys, options, quantity, 
     else:
         limit = float(options[1])
     assert end[quantity] == pytest.approx(limit, abs=EXACT)
+
+
+# --- the batch API: many turns, each ended on its own limit --------------------------------
+
+
+@pytest.mark.parametrize("which", list(LIMITS))
+def test_batch_turns_end_on_their_limits(free_turn, which):
+    # carving.simulate_turns (parallel compiled code, one turn per limit value): limits
+    # spread between the start and the extremum end on the limit; one just beyond it does not.
+    setup, turn, states = free_turn
+    field, quantity, middle = _limit_at(setup, turn, states, which, "middle")
+    _f, _q, outside = _limit_at(setup, turn, states, which, "outside")
+    start = states[0][quantity]
+    values = [start + f * (middle - start) for f in (1.2, 1.5, 1.8)] + [middle, outside]
+    law = setup.balance
+    out = carving.simulate_turns(
+        setup.initial_speed,
+        slope_deg=setup.parameters.slope_deg,
+        friction=setup.parameters.friction,
+        sidecut_parameter=setup.parameters.sidecut_parameter,
+        initial_traverse_deg=setup.initial_traverse_deg,
+        turn_end_deg=setup.turn_end_deg,
+        eta=law.eta,
+        angulation_offset=law.offset,
+        inside_ski_load=law.load,
+        **{field: values},
+    )
+    reasons = list(out.reason)
+    assert reasons == [LIMITS[which][2].value] * 4 + ["completed"]
+    for value, v, b in zip(values[:4], out.end_speed[:4], out.end_traverse_deg[:4], strict=True):
+        end = state_at(float(b), float(v), setup.parameters.slope_deg, law)
+        assert end[quantity] == pytest.approx(value, abs=EXACT)
