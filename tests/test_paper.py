@@ -96,7 +96,9 @@ def test_verdict_rules_on_both_sides(computed, explained, verdict):
     assert v.assess().verdict is verdict
 
 
-@pytest.mark.parametrize("value", [w for w in WITHHELD if w.critical_inclination_deg is None])
+@pytest.mark.parametrize(
+    "value", [w for w in WITHHELD if w.critical_inclination_deg is None], ids=lambda w: w.key
+)
 def test_withheld_pure_carving_slope_is_where_the_asymptotic_turn_ends(value):
     # eq. alpha-c: α_c,t is the steepest slope with an asymptotic turn.  Checked on both
     # sides with a finer scan of the turn map (grid 128) than the search uses (32).
@@ -110,7 +112,9 @@ def test_withheld_pure_carving_slope_is_where_the_asymptotic_turn_ends(value):
     assert not exists(alpha + 0.01)
 
 
-@pytest.mark.parametrize("value", [w for w in WITHHELD if w.critical_inclination_deg is not None])
+@pytest.mark.parametrize(
+    "value", [w for w in WITHHELD if w.critical_inclination_deg is not None], ids=lambda w: w.key
+)
 def test_withheld_critical_gradient_is_where_phi_reaches_phi_c(value):
     # sec:gradient: α_c is the steepest slope whose asymptotic turn keeps Φ ≤ Φ_c = 70°.
     alpha = value.compute()
