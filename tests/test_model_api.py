@@ -422,7 +422,10 @@ def test_slalom_scales_of_sec_estimates():
     """The lighter slalom skier with m/κ about half as large: 104 km/h, 11 s, 0.333 km
     (sec. "Skiing with turns", below eq. i8)."""
     s = carving.SkierSki(13.0, drag_length=1000.0 / 3.0).scales(15.0)
-    assert s.drag_speed_kmh == pytest.approx(104.0, abs=1.0)
+    # eq. Vg with m/κ = L_g: sqrt(g L_g sin α) = 104.7 km/h; the paper prints 104 (the
+    # validation report lists it as not reproduced: 104.7 rounds to 105).
+    vg = 3.6 * math.sqrt(9.81 * (1000.0 / 3.0) * math.sin(math.radians(15.0)))
+    assert s.drag_speed_kmh == pytest.approx(vg, rel=1e-12)
     assert s.drag_time == pytest.approx(11.0, abs=0.5)
     assert s.drag_length == pytest.approx(333.0, abs=0.5)
 
