@@ -89,7 +89,7 @@ def _verdict(row: dict[str, object]) -> str:
     verdict = str(row["verdict"])
     text = VERDICT_MARKS.get(verdict, verdict)
     if row["status"] != "pass":
-        text += f" (registered: {row.get('registered', 'reproduced')})"
+        text += f" (registered: {row['registered']})"
     return _cell(text)
 
 

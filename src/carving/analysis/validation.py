@@ -982,6 +982,7 @@ def claim_rows() -> list[dict[str, object]]:
                 "statement": c.statement,
                 "evidence": evidence,
                 "verdict": verdict.value,
+                "registered": c.verdict.value,
                 "status": "pass" if verdict is c.verdict else "fail",
             }
         )
