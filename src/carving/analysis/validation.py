@@ -651,6 +651,17 @@ PUBLISHED: tuple[PublishedValue, ...] = (
         R,
     ),
     PublishedValue(
+        "15deg-friction-to-drag",
+        "Conclusions, mss",
+        'friction over drag in the 15° run ("dominates the drag on average by the factor of 3")',
+        "3",
+        lambda: _summary("15deg").friction_to_drag,
+        N,
+        note="the β-averages of eq. s5 give 7.0 (the paper's own terms there, 0.2 and 0.03, "
+        "6.7); the time averages (the explanation tried) 4.9",
+        explanation=lambda: _summary("15deg").time_friction_term / _summary("15deg").time_drag_term,
+    ),
+    PublishedValue(
         "15deg-dimensional-v",
         "mss",
         "⟨v⟩ at 15° in km/h",
