@@ -54,6 +54,7 @@ from carving.model.balance import RootPolicy
 from carving.model.parameters import ModelParameters, SkierSki
 from carving.model.presets import lind_sanders_downhill, run_preset
 from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
+from carving.model.setup import SolverOptions
 from carving.model.simulate import simulate_run
 from carving.model.transitions import Transition
 
@@ -257,6 +258,34 @@ def _v_kmh_paper_scales(name: str) -> float:
     return _summary(name).mean_v * _vsc_over_vg(slope) * vg_eq_i9
 
 
+def _metres(run_name: str, length: float) -> float:
+    skier = run_preset(run_name).skier
+    assert skier is not None
+    return skier.scales(run_preset(run_name).parameters.slope_deg).length_m(length)
+
+
+@functools.cache
+def _critical_gradient_turn() -> Turn:
+    """The asymptotic turn at α_c of SL skis at μ = 0.04 (Φ peaks at Φ_c = 70°), sampled
+    finely: the run sec. "sec:gradient" reads β ≈ 2 and Ψ ≈ 66° off."""
+    search = SlopeSearch(0.0325, 0.04)
+    alpha, _phi = critical_gradient(search)
+    assert alpha is not None
+    a = search.asymptotic(alpha, with_turn=False)
+    assert a.v_start is not None
+    setup = search.setup(alpha).with_changes(initial_speed=a.v_start, turns=1)
+    return simulate_run(
+        setup, SolverOptions(rtol=1e-12, atol=1e-14, samples_per_turn=20_001)
+    ).turns[0]
+
+
+def _at_speed_peak(quantity: str) -> float:
+    """β [rad] or Ψ [deg] where v peaks in :func:`_critical_gradient_turn`."""
+    s = _critical_gradient_turn().samples
+    i = int(np.argmax(s.v))
+    return float(s.beta[i]) if quantity == "beta" else math.degrees(float(s.psi[i]))
+
+
 #: Smallest difference from the asymptotic turn visible on the paper's figure panels, as a
 #: fraction of the panel's range (about a line width on a panel a few centimetres tall).
 PLOT_RESOLUTION = 0.01
@@ -393,6 +422,21 @@ PUBLISHED: tuple[PublishedValue, ...] = (
         unit="km/h",
         note="halving m/κ divides V_g by √2: 148.1/√2 = 104.7 km/h, which prints as 105; "
         "the paper's 104 is truncated (its own 148/√2 = 104.65 rounds to 105 too)",
+    ),
+    PublishedValue(
+        "ganslern-Vg",
+        "swt, eq. i8",
+        "increase of V_g from 15° to the Ganslern's mean 19° [%]",
+        "12",
+        lambda: (
+            100.0
+            * (
+                _slalom_skier().scales(19.0).drag_speed / _slalom_skier().scales(15.0).drag_speed
+                - 1.0
+            )
+        ),
+        R,
+        unit="%",
     ),
     PublishedValue(
         "slalom-Tg",
@@ -593,6 +637,34 @@ PUBLISHED: tuple[PublishedValue, ...] = (
         unit="R_sc",
     ),
     PublishedValue(
+        "15deg-R-min-m",
+        "mss",
+        'that minimum for R_sc = 13 m ("approximately 1.6m (one SL ski length)")',
+        "1.6",
+        lambda: _metres("15deg", _summary("15deg").R_min),
+        N,
+        unit="m",
+        note="the model's R_min = 0.1154 R_sc is 1.50 m; the paper scales its rounded 0.12 "
+        "(0.12 × 13 m = 1.56 m)",
+    ),
+    PublishedValue(
+        "15deg-inv-R-start",
+        "mss",
+        '"the lowest value of 1/R ≈ 1.6 found at the start of the turn"',
+        "1.6",
+        lambda: 1.0 / float(_turn("15deg").samples.R.max()),
+        R,
+        unit="1/R_sc",
+    ),
+    PublishedValue(
+        "15deg-friction-start",
+        "mss",
+        'the friction term there ("μ/R ≈ 0.06")',
+        "0.06",
+        lambda: 0.04 / float(_turn("15deg").samples.R.max()),
+        R,
+    ),
+    PublishedValue(
         "15deg-mean-v",
         "mss",
         "⟨v⟩ of the asymptotic turn",
@@ -682,6 +754,27 @@ PUBLISHED: tuple[PublishedValue, ...] = (
         "0.2",
         lambda: _vsc_over_vg(35.0),
         R,
+    ),
+    # sec. "sec:gradient"
+    PublishedValue(
+        "alpha-c-v-peak-beta",
+        "sec:gradient, eq. cr-angle",
+        "β where v peaks in the run whose Φ peaks at Φ_c = 70° (SL, μ = 0.04)",
+        "2",
+        lambda: _at_speed_peak("beta"),
+        R,
+        unit="rad",
+    ),
+    PublishedValue(
+        "alpha-c-v-peak-psi",
+        "sec:gradient, eq. cr-angle",
+        "Ψ there",
+        "66",
+        lambda: _at_speed_peak("psi"),
+        N,
+        unit="deg",
+        note="the paper substitutes β ≈ 2, Ψ ≈ 66° into eq. cr-angle; in the model's "
+        "asymptotic turn at α_c, Ψ = Φ is 68.5° where v peaks (Φ then peaks at 70°, β = 2.46)",
     ),
     # sec. "The effect of steering" (20°)
     PublishedValue(
@@ -847,7 +940,33 @@ def _claim_angulation_tighter() -> tuple[bool, str]:
     )
 
 
+@functools.cache
+def _withheld_values() -> dict[str, float]:
+    return {w.key: w.compute() for w in WITHHELD}
+
+
+def _claim_critical_range() -> tuple[bool, str]:
+    # The paper's set of critical slopes: α_c,t of SL, GS (K = 0.075) and DH skis at
+    # μ = 0.04, and α_c (Φ_c = 70°) of SL and DH at μ = 0.04 and 0.10; "8°–20°" as printed
+    # covers [7.5°, 20.5°).
+    values = {k: v for k, v in _withheld_values().items() if k != "alpha-ct-GS-printed"}
+    outside = [f"{k} {v:.2f}°" for k, v in values.items() if not 7.5 <= v < 20.5]
+    lo, hi = min(values.values()), max(values.values())
+    evidence = f"the critical slopes range from {lo:.2f}° to {hi:.2f}°"
+    if outside:
+        evidence += "; outside 8°–20°: " + ", ".join(outside)
+    return not outside, evidence
+
+
 CLAIMS: tuple[PublishedClaim, ...] = (
+    PublishedClaim(
+        "critical-range",
+        "abstract, Conclusions",
+        "pure carving is possible only on relatively flat slopes, with the critical slope "
+        "angle in the range of 8°–20°",
+        _claim_critical_range,
+        Verdict.NOT_REPRODUCED,
+    ),
     PublishedClaim(
         "5deg-slow", "Flat slope", "slow convergence to an asymptotic turn", _claim_5deg_slow
     ),
