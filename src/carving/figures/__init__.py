@@ -15,11 +15,11 @@ PNG and PDF (``carving figures --out DIR`` on the command line)::
 Modules: :mod:`~carving.figures.ice` (figures 6, 7: ICE roots),
 :mod:`~carving.figures.runs` (the runs at 5°, 15°, 35° and the steered 20°
 runs), :mod:`~carving.figures.sidecut` (SL, GS, DH on 13°),
-:mod:`~carving.figures.critical` (fig-cgrad), :mod:`~carving.figures.angulation`
+:mod:`~carving.figures.critical` (fig-cgrad), :mod:`~carving.figures.turn360`
 (fig-a, the 360° turn).
 """
 
-from carving.figures.angulation import fig_a
+from carving.figures.turn360 import fig_a
 from carving.figures.base import FigureSpec, PaperFigure
 from carving.figures.critical import fig_cgrad
 from carving.figures.ice import figure6, figure7

@@ -17,7 +17,9 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from carving.model.reasons import Termination
 from carving.model.results import RunResult, Turn
+from carving.plotting.run import trajectory_figsize
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,10 +70,59 @@ class FigureSpec:
     note: str = ""
 
 
-def trajectory_axes(figsize: tuple[float, float]) -> tuple[Figure, Axes]:
-    """A new figure with one axes, for a trajectory (width, height [in])."""
-    fig = Figure(figsize=figsize, layout="constrained")
-    return fig, fig.subplots()
+def trajectory_axes(
+    down: tuple[float, float],
+    across: tuple[float, float],
+    width: float,
+    legend_height: float = 0.0,
+) -> tuple[Figure, Axes]:
+    """A new figure with one equal-aspect axes sized to a section of slope.
+
+    Parameters
+    ----------
+    down, across : (float, float)
+        The section shown [R_sc]: y down the fall line (drawn left to right)
+        and x across the slope.
+    width : float
+        Width of the figure [in]: :data:`~carving.plotting.style.PAGE_WIDTH`
+        or :data:`~carving.plotting.style.COLUMN_WIDTH`.
+    legend_height : float
+        Room for a legend above the axes [in].
+    """
+    extent = (down[1] - down[0], across[1] - across[0])
+    fig = Figure(figsize=trajectory_figsize(extent, width, legend_height), layout="constrained")
+    ax = fig.subplots()
+    ax.set_xlim(*down)
+    ax.set_ylim(*across)
+    ax.set_aspect("equal", adjustable="box")
+    return fig, ax
+
+
+def data_section(
+    turns: Sequence[Turn], margin: float = 0.08
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The section of slope the turns cover [R_sc], ``(y0, y1), (x0, x1)``, with a margin
+    of ``margin`` times the width across the slope on every side."""
+    y0 = min(float(t.samples.y.min()) for t in turns)
+    y1 = max(float(t.samples.y.max()) for t in turns)
+    x0 = min(float(t.samples.x.min()) for t in turns)
+    x1 = max(float(t.samples.x.max()) for t in turns)
+    m = margin * (x1 - x0)
+    return (y0 - m, y1 + m), (x0 - m, x1 + m)
+
+
+#: Short words for how a turn ended, for the notes on the figures.
+END_WORDS: dict[Termination, str] = {
+    Termination.NO_BALANCE: "balance lost",
+    Termination.STOPPED: "stopped",
+    Termination.LOWER_SPEED_LIMIT: "below the lower speed limit",
+}
+
+
+def end_note(turn: Turn) -> str:
+    """How and where a turn ended, typeset: e.g. "turn 2: balance lost at β = 42.1°"."""
+    words = END_WORDS.get(turn.reason, turn.reason.value.replace("_", " "))
+    return rf"turn {turn.index}: {words} at $\beta = {turn.summary.beta_end_deg:.1f}^\circ$"
 
 
 def turn_data(turn: Turn) -> dict[str, Any]:

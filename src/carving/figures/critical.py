@@ -22,6 +22,8 @@ from carving.analysis.critical import (
     critical_table,
 )
 from carving.figures.base import PaperFigure
+from carving.plotting.palette import ski_class_colour
+from carving.plotting.style import styled
 
 #: (name, K) of the two skis of fig-cgrad.
 SKIS: tuple[tuple[str, float], ...] = (("SL", 0.0325), ("DH", 0.125))
@@ -31,6 +33,7 @@ FRICTIONS = (0.04, 0.07, 0.10)
 FRICTION_RANGE = (0.02, 0.12)
 
 
+@styled
 def fig_cgrad(critical_inclination_deg: float = DEFAULT_CRITICAL_INCLINATION_DEG) -> PaperFigure:
     """fig-cgrad: tan α_c against μ, analytic (solid), numerical (markers), fitted (dashed).
 
@@ -50,16 +53,16 @@ def fig_cgrad(critical_inclination_deg: float = DEFAULT_CRITICAL_INCLINATION_DEG
     table = critical_table(
         [K for _n, K in SKIS], list(FRICTIONS), critical_inclination_deg=critical_inclination_deg
     )
-    fig = Figure(figsize=(7.5, 5.5), layout="constrained")
+    fig = Figure(figsize=(4.6, 3.4), layout="constrained")
     ax = fig.subplots()
     mu = np.linspace(*FRICTION_RANGE, 100)
     points: list[dict[str, Any]] = []
     fits: dict[str, Any] = {}
     analytic: dict[str, list[float]] = {}
     for i, (name, K) in enumerate(SKIS):
-        colour = f"C{i}"
+        colour = ski_class_colour(name)
         tan_analytic = [math.tan(math.radians(critical_gradient_analytic(K, float(m)))) for m in mu]
-        ax.plot(mu, tan_analytic, "-", color=colour, label=f"{name} (K = {K:g}): eq. cr-angle")
+        ax.plot(mu, tan_analytic, "-", color=colour, label=rf"{name} ($K = {K:g}$): eq. (cr-angle)")
         analytic[name] = [critical_gradient_analytic(K, m) for m in FRICTIONS]
         rows = [r for r in table.rows if r.sidecut_parameter == K and r.alpha_c_deg is not None]
         for r in rows:
@@ -79,7 +82,7 @@ def fig_cgrad(critical_inclination_deg: float = DEFAULT_CRITICAL_INCLINATION_DEG
             [p["tan_alpha_c"] for p in points if p["ski"] == name],
             "o" if i == 0 else "s",
             color=colour,
-            markersize=7,
+            markersize=4.5,
             label=f"{name}: numerical",
         )
         fit = table.fits.get(K)
@@ -89,12 +92,13 @@ def fig_cgrad(critical_inclination_deg: float = DEFAULT_CRITICAL_INCLINATION_DEG
                 fit.slope * mu + fit.intercept,
                 "--",
                 color=colour,
-                label=f"{name}: fit tan α_c = {fit.slope:.3f} μ + {fit.intercept:.4f}",
+                label=rf"{name}: fit $\tan\alpha_\mathrm{{c}} = {fit.slope:.3f}\,\mu"
+                rf" {fit.intercept:+.4f}$",
             )
             fits[name] = fit.to_dict()
     ax.set_xlim(*FRICTION_RANGE)
-    ax.set_xlabel(r"friction coefficient $\mu$")
-    ax.set_ylabel(r"critical gradient $\tan\alpha_c$")
+    ax.set_xlabel(r"friction coefficient $\mu$ [–]")
+    ax.set_ylabel(r"critical gradient $\tan\alpha_\mathrm{c}$ [–]")
     right = ax.secondary_yaxis(
         "right",
         functions=(
@@ -102,10 +106,9 @@ def fig_cgrad(critical_inclination_deg: float = DEFAULT_CRITICAL_INCLINATION_DEG
             lambda d: np.tan(np.radians(d)),
         ),
     )
-    right.set_ylabel(r"$\alpha_c$ [deg]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", fontsize="small")
-    ax.set_title(f"Critical slope gradient for $\\Phi_c$ = {critical_inclination_deg:g}°")
+    right.set_ylabel(r"$\alpha_\mathrm{c}$ [deg]")
+    ax.tick_params(right=False, which="both")
+    ax.legend(loc="upper left")
     data = {
         "critical_inclination_deg": critical_inclination_deg,
         "points": points,

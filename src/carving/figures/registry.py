@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from carving.figures.angulation import fig_a
+from carving.figures.turn360 import fig_a
 from carving.figures.base import FigureSpec, PaperFigure
 from carving.figures.critical import fig_cgrad
 from carving.figures.ice import figure6, figure7

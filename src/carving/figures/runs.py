@@ -13,11 +13,19 @@ from collections.abc import Sequence
 
 from matplotlib.axes import Axes
 
-from carving.figures.base import PaperFigure, run_data, trajectory_axes
+from carving.figures.base import (
+    PaperFigure,
+    data_section,
+    end_note,
+    run_data,
+    trajectory_axes,
+)
 from carving.model.presets import run_preset
 from carving.model.results import RunResult
 from carving.model.simulate import simulate_run
-from carving.plotting.run import PANEL_QUANTITIES, plot_trajectory, plot_turn_panels, run_title
+from carving.plotting.palette import RUN_END_COLOUR
+from carving.plotting.run import PANEL_QUANTITIES, plot_trajectory, plot_turn_panels
+from carving.plotting.style import COLUMN_WIDTH, PAGE_WIDTH, styled
 
 #: Turns drawn in the trajectory figures that show "the first few turns".
 FIRST_FEW_TURNS = 6
@@ -34,35 +42,22 @@ def mark_run_end(result: RunResult, axes: Sequence[Axes]) -> None:
     if len(s) == 0:
         return
     for ax, (_key, _label, get) in zip(axes, PANEL_QUANTITIES, strict=True):
-        ax.plot(s.beta_deg[-1], get(s)[-1], "x", color="C3", markersize=9, markeredgewidth=2)
+        ax.plot(s.beta_deg[-1], get(s)[-1], "x", color=RUN_END_COLOUR, markeredgewidth=1.2)
     axes[1].annotate(
-        f"turn {last.index}: {last.reason.value.replace('_', ' ')}\n"
-        f"at β = {last.summary.beta_end_deg:.1f}°",
+        end_note(last),
         (s.beta_deg[-1], s.v[-1]),
-        xytext=(10, -30),
+        xytext=(8, -14),
         textcoords="offset points",
-        fontsize="small",
-        color="C3",
-    )
-
-
-def run_outcome(result: RunResult) -> str:
-    """How a run ended, in a few words: "all 20 turns completed" or where it stopped."""
-    if result.completed:
-        return result.message
-    last = result.last_turn
-    return (
-        f"turn {last.index} ended at β = {last.summary.beta_end_deg:.1f}°: "
-        f"{last.reason.value.replace('_', ' ')}"
+        color=RUN_END_COLOUR,
     )
 
 
 def turn_panels_figure(label: str, preset: str) -> PaperFigure:
-    """R, v, Φ and g-force through each of the (up to 20) turns of a paper run."""
+    """R, v, Φ and g-force through each of the (up to 20) turns of a paper run (no title:
+    the caption is in the registry)."""
     result = simulate_run(run_preset(preset))
-    fig = plot_turn_panels(result)
+    fig = plot_turn_panels(result, title=False)
     mark_run_end(result, fig.axes[:4])
-    fig.suptitle(f"{preset}: {run_title(result)}\n{run_outcome(result)}")
     return PaperFigure(label, fig, run_data(result))
 
 
@@ -70,10 +65,10 @@ def trajectory_figure(
     label: str,
     result: RunResult,
     turns: int | None,
-    figsize: tuple[float, float],
+    width: float,
     section: tuple[tuple[float, float], tuple[float, float]] | None = None,
 ) -> PaperFigure:
-    """The trajectory of the first ``turns`` turns (all if None) of a run.
+    """The trajectory of the first ``turns`` turns (all if None) of a run, sized to its data.
 
     Parameters
     ----------
@@ -83,23 +78,28 @@ def trajectory_figure(
         The run.
     turns : int or None
         Turns to draw from the first.
-    figsize : tuple of float
-        Width and height [in].
+    width : float
+        Width of the figure [in]; the height follows from the section (equal aspect).
     section : ((y0, y1), (x0, x1)), optional
         The section of slope to show [R_sc], y down the fall line (drawn left
         to right) and x across; the data's extent if omitted.
     """
     n = len(result.turns) if turns is None else min(turns, len(result.turns))
-    fig, ax = trajectory_axes(figsize)
-    plot_trajectory(result, ax, turns=range(1, n + 1))
-    if section is not None:
-        ax.set_aspect("equal", adjustable="box")
-        ax.set_xlim(*section[0])
-        ax.set_ylim(*section[1])
+    drawn = result.turns[:n]
+    down, across = section if section is not None else data_section(drawn)
+    counter = any(bool((t.samples.phi < 0.0).any()) for t in drawn)
+    fig, ax = trajectory_axes(down, across, width, legend_height=0.2 if counter else 0.0)
+    plot_trajectory(result, ax, turns=range(1, n + 1), title=False)
+    ax.set_xlim(*down)
+    ax.set_ylim(*across)
+    ax.set_aspect("equal", adjustable="box")
     _mark_trajectory_end(result, ax, n)
-    ax.set_title(f"{result.setup.name}, turns 1–{n}: {run_title(result)}")
+    if counter:
+        ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), borderaxespad=0.1)
     data = run_data(result, drawn=n)
     data["y_end"] = float(result.turns[n - 1].samples.y[-1])
+    data["counter_inclined"] = counter
+    data["size_in"] = [float(x) for x in fig.get_size_inches()]
     return PaperFigure(label, fig, data)
 
 
@@ -108,33 +108,35 @@ def _mark_trajectory_end(result: RunResult, ax: Axes, drawn: int) -> None:
     if result.completed or last.index > drawn or len(last.samples) == 0:
         return
     y, x = last.samples.y[-1], last.samples.x[-1]
-    ax.plot(y, x, "x", color="C3", markersize=9, markeredgewidth=2)
+    ax.plot(y, x, "x", color=RUN_END_COLOUR, markeredgewidth=1.2, zorder=3)
     ax.annotate(
-        f"{last.reason.value.replace('_', ' ')} (β = {last.summary.beta_end_deg:.1f}°)",
+        end_note(last),
         (y, x),
-        xytext=(-12, 0),
+        xytext=(-6, -6),
         textcoords="offset points",
         ha="right",
-        va="center",
-        fontsize="small",
-        color="C3",
+        va="top",
+        color=RUN_END_COLOUR,
     )
 
 
 # --- the figures --------------------------------------------------------------------------
 
 
+@styled
 def fig_tr_r1() -> PaperFigure:
     """fig-tr-r1: the first few turns of the flat-slope run (α = 5°, preset ``5deg``)."""
     result = simulate_run(run_preset("5deg"))
-    return trajectory_figure("fig-tr-r1", result, FIRST_FEW_TURNS, (12.0, 2.9), _section(result))
+    return trajectory_figure("fig-tr-r1", result, FIRST_FEW_TURNS, PAGE_WIDTH, _section(result))
 
 
+@styled
 def fig_r1() -> PaperFigure:
     """fig-r1: R(β), v(β), Φ(β) and the g-force of the 5° run, its first 20 turns."""
     return turn_panels_figure("fig-r1", "5deg")
 
 
+@styled
 def fig_tr_r2() -> PaperFigure:
     """fig-tr-r2: the turns of the 15° run on the section of slope of fig-tr-r1.
 
@@ -146,7 +148,7 @@ def fig_tr_r2() -> PaperFigure:
     result = simulate_run(run_preset("15deg"))
     y_max = section[0][1]
     n = sum(1 for t in result.turns if t.samples.y[-1] <= y_max)
-    pf = trajectory_figure("fig-tr-r2", result, n, (12.0, 2.9), section)
+    pf = trajectory_figure("fig-tr-r2", result, n, PAGE_WIDTH, section)
     pf.data["section"] = [list(section[0]), list(section[1])]
     return pf
 
@@ -157,29 +159,34 @@ def _section(flat: RunResult) -> tuple[tuple[float, float], tuple[float, float]]
     y1 = float(turns[-1].samples.y[-1])
     x0 = min(float(t.samples.x.min()) for t in turns)
     x1 = max(float(t.samples.x.max()) for t in turns)
-    m = 0.2 * (x1 - x0)
-    return (-0.02 * y1, 1.02 * y1), (x0 - m, x1 + m)
+    m = 0.06 * (x1 - x0)
+    return (-m, y1 + m), (x0 - m, x1 + m)
 
 
+@styled
 def fig_r2() -> PaperFigure:
     """fig-r2: as fig-r1 for the moderately steep slope (α = 15°, preset ``15deg``)."""
     return turn_panels_figure("fig-r2", "15deg")
 
 
+@styled
 def fig_tr_r3() -> PaperFigure:
     """fig-tr-r3: the trajectory of the steep-slope run (α = 35°), to where it ends.
 
-    Integrated as the paper does (the squared root policy of SPEC.md sec. 2):
-    the first turn completes, the second loses balance in its Upper-C.
+    Integrated as the paper does (the squared root policy, see the docs' page
+    "Ambiguities settled"): the first turn completes, the second loses balance
+    in its Upper-C.
     """
-    return trajectory_figure("fig-tr-r3", simulate_run(run_preset("35deg")), None, (7.0, 4.0))
+    return trajectory_figure("fig-tr-r3", simulate_run(run_preset("35deg")), None, COLUMN_WIDTH)
 
 
+@styled
 def fig_r3() -> PaperFigure:
     """fig-r3: as fig-r1 for the steep slope (α = 35°); × marks where balance is lost."""
     return turn_panels_figure("fig-r3", "35deg")
 
 
+@styled
 def fig_tr_r4() -> PaperFigure:
     """fig-tr-r4: the 20° run with steered turn initiation, Δβ = 45° (first 8 turns).
 
@@ -187,15 +194,17 @@ def fig_tr_r4() -> PaperFigure:
     trajectory has a break at every transition.
     """
     result = simulate_run(run_preset("20deg-steered-45"))
-    return trajectory_figure("fig-tr-r4", result, STEERED_TRAJECTORY_TURNS[0], (12.0, 3.2))
+    return trajectory_figure("fig-tr-r4", result, STEERED_TRAJECTORY_TURNS[0], PAGE_WIDTH)
 
 
+@styled
 def fig_r4() -> PaperFigure:
     """fig-r4: as fig-r1 for the 20° run with steered turn initiation, Δβ = 45°."""
     return turn_panels_figure("fig-r4", "20deg-steered-45")
 
 
+@styled
 def fig_tr_a() -> PaperFigure:
     """fig-tr-a: the 20° run with steered turn initiation, Δβ = 30° (first 6 turns)."""
     result = simulate_run(run_preset("20deg-steered-30"))
-    return trajectory_figure("fig-tr-a", result, STEERED_TRAJECTORY_TURNS[1], (8.0, 3.4))
+    return trajectory_figure("fig-tr-a", result, STEERED_TRAJECTORY_TURNS[1], COLUMN_WIDTH)

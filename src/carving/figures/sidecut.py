@@ -5,7 +5,9 @@ and fig-comb the R, v, Φ and g-force of their asymptotic turns, SL solid, GS
 dashed and DH dash-dotted, as in the paper's captions.  The asymptotic turns
 are found directly, as fixed points of the turn-to-turn map
 (:func:`carving.analysis.cycle.asymptotic_turn`); K = 13/400, 30/400 and 50/400
-(the GS value 0.075, not the 0.0875 the paper prints, see SPEC.md sec. 4).
+(the GS value 0.075, not the 0.0875 the paper prints: see the docs' page
+"Where the paper is ambiguous").  Each ski class has its colour of
+:mod:`carving.plotting.palette` and its caption's line style.
 """
 
 from __future__ import annotations
@@ -17,12 +19,17 @@ from carving.figures.base import PaperFigure, trajectory_axes, turn_data
 from carving.model.presets import run_preset
 from carving.model.results import RunResult
 from carving.model.simulate import simulate_run
-from carving.plotting.run import RUN_STYLES, plot_trajectories, plot_turn_curves
+from carving.plotting.palette import ski_class_colour, ski_class_style
+from carving.plotting.run import (
+    PHI_PANEL,
+    mark_counter_inclined_panel,
+    plot_trajectories,
+    plot_turn_curves,
+)
+from carving.plotting.style import PAGE_WIDTH, styled
 
 #: The three runs of fig-tr-comb and fig-comb, in the captions' order.
 SKIS = ("SL", "GS", "DH")
-#: Line colours of SL, GS and DH (the line styles are the captions': solid, dashed, dash-dotted).
-SKI_COLOURS = ("k", "C0", "C3")
 #: The section of slope drawn in fig-tr-comb, in asymptotic DH turns.
 DH_TURNS_SHOWN = 4
 
@@ -34,9 +41,10 @@ def asymptotic_turns() -> dict[str, AsymptoticTurn]:
 
 def _label(ski: str) -> str:
     K = run_preset(f"13deg-{ski}").parameters.sidecut_parameter
-    return f"{ski} (K = {K:.4g})"
+    return rf"{ski} ($K = {K:.4g}$)"
 
 
+@styled
 def fig_tr_comb() -> PaperFigure:
     """fig-tr-comb: the trajectories on the 13° slope with SL, GS and DH skis, asymptotic regime.
 
@@ -75,22 +83,28 @@ def fig_tr_comb() -> PaperFigure:
             "turn_width": abs(s.dx),
             "v_end": a.v_end,
         }
-    fig, ax = trajectory_axes((12.0, 2.9))
+    x0 = min(float(t.samples.x.min()) for r in runs for t in r.turns)
+    x1 = max(float(t.samples.x.max()) for r in runs for t in r.turns)
+    m = 0.06 * (x1 - x0)
+    fig, ax = trajectory_axes((-m, y_max + m), (x0 - m, x1 + m), PAGE_WIDTH, legend_height=0.2)
     plot_trajectories(
         runs,
         ax,
         labels=[_label(s) for s in SKIS],
-        styles=RUN_STYLES[:3],
-        colours=SKI_COLOURS,
+        styles=[ski_class_style(s) for s in SKIS],
+        colours=[ski_class_colour(s) for s in SKIS],
+        title=False,
     )
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    ax.set_xlim(-m, y_max + m)
+    ax.set_ylim(x0 - m, x1 + m)
     ax.set_aspect("equal", adjustable="box")
-    ax.set_xlim(-0.02 * y_max, 1.02 * y_max)
-    ax.set_title("α = 13°, μ = 0.04: asymptotic turns of SL, GS and DH skis")
+    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=4, borderaxespad=0.1)
     data["section_y_max"] = y_max
+    data["size_in"] = [float(x) for x in fig.get_size_inches()]
     return PaperFigure("fig-tr-comb", fig, data)
 
 
+@styled
 def fig_comb() -> PaperFigure:
     """fig-comb: R, v, Φ and g-force of the asymptotic turns on 13°, SL solid, GS dashed,
     DH dash-dotted.
@@ -105,7 +119,8 @@ def fig_comb() -> PaperFigure:
     cycles = asymptotic_turns()
     fig = None
     data: dict[str, Any] = {"order": list(SKIS)}
-    for ski, style, colour in zip(SKIS, RUN_STYLES, SKI_COLOURS, strict=False):
+    for ski in SKIS:
+        style, colour = ski_class_style(ski), ski_class_colour(ski)
         a = cycles[ski]
         assert a.turn is not None
         axes = None if fig is None else fig.axes[:4]
@@ -119,6 +134,6 @@ def fig_comb() -> PaperFigure:
             "multiplier": a.multiplier,
         }
     assert fig is not None
-    fig.axes[0].legend(loc="best", fontsize="small")
-    fig.suptitle("Asymptotic turns on α = 13°, μ = 0.04 with SL, GS and DH skis")
+    mark_counter_inclined_panel(fig.axes[PHI_PANEL])
+    fig.axes[0].legend(loc="best")
     return PaperFigure("fig-comb", fig, data)

@@ -4,7 +4,10 @@ The functions draw on matplotlib ``Axes`` given by the caller or on a new
 ``Figure`` (created without pyplot, so no GUI backend and no global state), and
 return the figure.  The four-panel figure is the paper's run figure
 (e.g. fig-r2): one curve per turn, the first turn starting at β_ini, the others
-at 180° − β_fin (+ Δβ).
+at 180° − β_fin (+ Δβ).  Every run is drawn in the colour of its ski class
+(:mod:`carving.plotting.palette`), and the parts of a turn where the skier is
+counter-inclined (Φ < 0, eq. turn-phi) are marked: a band under the
+trajectory, a shaded Φ < 0 half of the Φ panel.
 """
 
 from __future__ import annotations
@@ -14,30 +17,88 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.colors import Colormap
 from matplotlib.figure import Figure, SubFigure
 
 from carving.io.files import atomic_save
 from carving.model.results import RunResult, Turn, TurnSamples
+from carving.plotting.palette import (
+    COUNTER_INCLINED_COLOUR,
+    ski_class_colour,
+    turn_shades,
+)
+from carving.plotting.style import DEFAULT_DPI, PAGE_WIDTH, paper_style, styled
 
 #: Line styles used by :func:`plot_trajectories` for several runs (SL, GS, DH as in fig-tr-comb).
 RUN_STYLES = ("-", "--", "-.", ":")
+#: Legend text of the counter-inclined band.
+COUNTER_INCLINED_LABEL = r"counter-inclined, $\Phi < 0$"
 
 #: The four panels of the paper's run figures: key, axis label, and the samples' quantity.
 PANEL_QUANTITIES: tuple[tuple[str, str, Callable[[TurnSamples], np.ndarray]], ...] = (
-    ("R", r"$R$ [$R_{sc}$]", lambda s: s.R),
-    ("v", r"$v$ [$V_{sc}$]", lambda s: s.v),
+    ("R", r"$R$ [$R_\mathrm{sc}$]", lambda s: s.R),
+    ("v", r"$v$ [$V_\mathrm{sc}$]", lambda s: s.v),
     ("phi", r"$\Phi$ [deg]", lambda s: s.phi_deg),
-    ("g", r"g-force $F_n$ [g]", lambda s: s.g_force),
+    ("g", r"$F_\mathrm{n}$ [$mg$]", lambda s: s.g_force),
 )
+#: Index of the Φ panel in :data:`PANEL_QUANTITIES`.
+PHI_PANEL = 2
+#: Margins around a trajectory's axes, for sizing the figure to the data [in]:
+#: left (tick labels and y label), right, bottom (x label), top.
+TRAJECTORY_MARGINS = (0.55, 0.08, 0.42, 0.08)
 
 
-def turn_colours(n: int, cmap: str | Colormap = "viridis") -> list[tuple[float, ...]]:
-    """``n`` colours from a sequential colour map, early turns dark, late turns light."""
-    from matplotlib import colormaps
+def ski_class(result: RunResult) -> str | None:
+    """The ski class of a run (``"SL"``, ``"GS"``, ``"DH"``, or None without a skier)."""
+    skier = result.setup.skier
+    return None if skier is None else skier.name
 
-    cm = colormaps[cmap] if isinstance(cmap, str) else cmap
-    return [tuple(cm(x)) for x in np.linspace(0.0, 0.9, max(n, 1))]
+
+def turn_colours(n: int, ski: str | None = None) -> list[tuple[float, ...]]:
+    """``n`` shades of the ski class's colour, early turns dark, late turns light."""
+    return list(turn_shades(n, ski))
+
+
+def trajectory_figsize(
+    extent: tuple[float, float], width: float = PAGE_WIDTH, legend_height: float = 0.0
+) -> tuple[float, float]:
+    """Width and height [in] of a figure whose equal-aspect axes fit ``extent`` exactly.
+
+    Parameters
+    ----------
+    extent : (float, float)
+        The data's extent down the fall line (drawn left to right) and across.
+    width : float
+        Width of the figure [in], e.g. a column (3.4) or a page (7).
+    legend_height : float
+        Room for a legend above or below the axes [in].
+    """
+    left, right, bottom, top = TRAJECTORY_MARGINS
+    axes_width = width - left - right
+    height = axes_width * extent[1] / extent[0] + bottom + top + legend_height
+    return width, float(height)
+
+
+def _mark_counter_inclined(ax: Axes, turns: Sequence[Turn], scale: float, label: bool) -> bool:
+    """A band under the parts of the turns where Φ < 0; True when there is any."""
+    marked = False
+    for t in turns:
+        s = t.samples
+        counter = s.phi < 0.0
+        if not counter.any():
+            continue
+        across = np.where(counter, s.x * scale, np.nan)
+        ax.plot(
+            s.y * scale,
+            across,
+            color=COUNTER_INCLINED_COLOUR,
+            linewidth=4.0,
+            alpha=0.45,
+            solid_capstyle="butt",
+            zorder=1,
+            label=COUNTER_INCLINED_LABEL if (label and not marked) else None,
+        )
+        marked = True
+    return marked
 
 
 def plot_trajectory(
@@ -47,9 +108,13 @@ def plot_trajectory(
     dimensional: bool = False,
     turns: Sequence[int] | None = None,
     label: str | None = None,
+    title: bool = True,
     **line_kwargs: object,
 ) -> Figure:
     """Draw the trajectory of a run on the slope, the fall line running left to right.
+
+    The line has the colour of the run's ski class; a band marks where the
+    skier is counter-inclined (Φ < 0) and dots the transitions between turns.
 
     Parameters
     ----------
@@ -63,12 +128,14 @@ def plot_trajectory(
         Turn numbers to draw (from 1); all if omitted.
     label : str, optional
         Legend label of the line.
+    title : bool
+        Put the run's parameters (:func:`run_title`) above the axes.
     **line_kwargs
         Passed to ``Axes.plot`` (e.g. ``color``, ``linestyle``).
     """
-    fig, ax = _figure_and_axes(ax, (8.0, 4.5))
+    fig, ax = _figure_and_axes(ax, (PAGE_WIDTH, 3.0))
     scale = 1.0
-    unit = "R_sc"
+    unit = r"$R_\mathrm{sc}$"
     if dimensional:
         if result.scales is None:
             raise ValueError("dimensional plots need a run whose setup has a skier")
@@ -78,18 +145,20 @@ def plot_trajectory(
     # The fall line runs left to right, as in the paper's (wide) trajectory figures.
     down = np.concatenate([t.samples.y for t in chosen]) * scale
     across = np.concatenate([t.samples.x for t in chosen]) * scale
-    kwargs = {"color": "k", "linewidth": 1.2, **line_kwargs}
-    ax.plot(down, across, label=label, **kwargs)  # type: ignore[arg-type]
+    kwargs = {"color": ski_class_colour(ski_class(result)), "linewidth": 1.0, **line_kwargs}
+    ax.plot(down, across, label=label, zorder=2, **kwargs)  # type: ignore[arg-type]
+    labelled = COUNTER_INCLINED_LABEL in [line.get_label() for line in ax.lines]
+    _mark_counter_inclined(ax, chosen, scale, label=not labelled)
     # Mark the transitions between turns.
     ends = [(t.samples.y[-1] * scale, t.samples.x[-1] * scale) for t in chosen[:-1]]
     if ends:
         ey, ex = zip(*ends, strict=True)
-        ax.plot(ey, ex, linestyle="none", marker="o", markersize=2.5, color=kwargs["color"])
-    tex_unit = r"$R_{sc}$" if unit == "R_sc" else unit
-    ax.set_xlabel(f"$y$, down the fall line [{tex_unit}]")
-    ax.set_ylabel(f"$x$, across the slope [{tex_unit}]")
+        ax.plot(ey, ex, linestyle="none", marker="o", markersize=2.0, color=kwargs["color"])
+    ax.set_xlabel(f"$y$, down the fall line [{unit}]")
+    ax.set_ylabel(f"$x$ [{unit}]")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(run_title(result))
+    if title:
+        ax.set_title(run_title(result))
     return fig
 
 
@@ -102,6 +171,7 @@ def plot_trajectories(
     colours: Sequence[str] | None = None,
     turns: Sequence[int] | None = None,
     dimensional: bool = False,
+    title: bool = True,
 ) -> Figure:
     """Draw the trajectories of several runs on one slope, told apart by line style.
 
@@ -116,28 +186,33 @@ def plot_trajectories(
     styles : sequence of str
         Line style of each run, in order (solid, dashed, dash-dotted, dotted).
     colours : sequence of str, optional
-        Colour of each run; black if omitted.
+        Colour of each run; the colour of its ski class if omitted.
     turns : sequence of int, optional
         Turn numbers to draw (from 1) in every run; all if omitted.
     dimensional : bool
         Axes in metres instead of units of R_sc (every run needs scales).
+    title : bool
+        Put the slope and friction above the axes.
     """
-    fig, ax = _figure_and_axes(ax, (10.0, 4.5))
+    fig, ax = _figure_and_axes(ax, (PAGE_WIDTH, 3.0))
     names = list(labels) if labels is not None else [r.setup.name for r in results]
     for i, (res, name) in enumerate(zip(results, names, strict=True)):
+        colour = colours[i % len(colours)] if colours else ski_class_colour(ski_class(res))
         plot_trajectory(
             res,
             ax,
             dimensional=dimensional,
             turns=turns,
             label=name,
+            title=False,
             linestyle=styles[i % len(styles)],
-            color=colours[i % len(colours)] if colours else "k",
+            color=colour,
         )
     if results:
         p = results[0].setup.parameters
-        ax.set_title(f"α = {p.slope_deg:g}°, μ = {p.friction:g}")
-        ax.legend(loc="best", fontsize="small")
+        if title:
+            ax.set_title(rf"$\alpha = {p.slope_deg:g}^\circ$, $\mu = {p.friction:g}$")
+        ax.legend(loc="best")
     return fig
 
 
@@ -149,6 +224,7 @@ def plot_turn_panels(
     colours: Sequence[tuple[float, ...]] | None = None,
     linestyle: str = "-",
     label: str | None = None,
+    title: bool = True,
 ) -> Figure:
     """Draw R, v, Φ and g-force against β, one curve per turn (the paper's run figures).
 
@@ -161,22 +237,29 @@ def plot_turn_panels(
     turns : sequence of int, optional
         Turn numbers to draw (from 1); all if omitted.
     colours : sequence of colours, optional
-        One per drawn turn; a sequential colour map (first turn darkest) if omitted.
+        One per drawn turn; shades of the ski class's colour (first turn
+        darkest) if omitted.
     linestyle : str
         Line style of every curve (to tell several runs apart).
     label : str, optional
         Legend label for this run (put on the first curve).
+    title : bool
+        Put the run's parameters (:func:`run_title`) above the panels.
     """
     chosen = [t for t in result.turns if turns is None or t.index in turns]
-    fig = plot_turn_curves(chosen, axes, colours=colours, linestyle=linestyle, label=label)
+    ski = ski_class(result)
+    cols = list(colours) if colours is not None else turn_colours(len(chosen), ski)
+    fig = plot_turn_curves(chosen, axes, colours=cols, linestyle=linestyle, label=label)
     if axes is None:
         axes = fig.axes[:4]
     container, _root = _containers(axes[0])
     if chosen and len(chosen) > 1 and colours is None:
-        _turn_colourbar(container, axes, len(chosen))
+        _turn_colourbar(container, axes, len(chosen), ski)
     elif label:
-        axes[0].legend(loc="best", fontsize="small")
-    container.suptitle(run_title(result))
+        axes[0].legend(loc="best")
+    mark_counter_inclined_panel(axes[PHI_PANEL])
+    if title:
+        container.suptitle(run_title(result))
     return fig
 
 
@@ -193,7 +276,8 @@ def plot_turn_curves(
 
     The building block of :func:`plot_turn_panels`, for turns that do not come
     from one run (e.g. the asymptotic turns of several skis, as in fig-comb).
-    It draws no colour bar, legend or title.
+    It draws no colour bar, legend or title (and leaves
+    :func:`mark_counter_inclined_panel` to the caller, once every curve is drawn).
 
     Parameters
     ----------
@@ -201,9 +285,9 @@ def plot_turn_curves(
         The turns to draw.
     axes : sequence of four Axes, optional
         Panels for R [R_sc], v [V_sc], Φ [deg] and g-force [g]; a new 2×2
-        figure if omitted.
+        figure (a page wide) if omitted.
     colours : sequence of colours, optional
-        One per turn; a sequential colour map (first turn darkest) if omitted.
+        One per turn; shades of black (first turn darkest) if omitted.
     linestyle : str
         Line style of every curve.
     label : str, optional
@@ -211,9 +295,10 @@ def plot_turn_curves(
     linewidth : float
         Line width [pt].
     """
+    new = axes is None
     if axes is None:
-        fig = Figure(figsize=(9.0, 7.0), layout="constrained")
-        axes = list(fig.subplots(2, 2).ravel())
+        fig = Figure(figsize=(PAGE_WIDTH, 5.0), layout="constrained")
+        axes = list(fig.subplots(2, 2, sharex=True).ravel())
     else:
         fig = _containers(axes[0])[1]
     cols = list(colours) if colours is not None else turn_colours(len(turns))
@@ -227,31 +312,52 @@ def plot_turn_curves(
                 linewidth=linewidth,
                 label=label if (label and i == 0) else None,
             )
-        ax.set_xlabel(r"$\beta$ [deg]")
         ax.set_ylabel(ylabel)
-        ax.grid(True, alpha=0.3)
+    if new:
+        for ax in axes[2:]:
+            ax.set_xlabel(r"$\beta$ [deg]")
     return fig
 
 
+def mark_counter_inclined_panel(ax: Axes) -> None:
+    """Shade Φ < 0 (counter-inclined) in a Φ panel drawn in full, when its range reaches
+    below zero, and draw the line Φ = 0."""
+    low, high = ax.get_ylim()
+    if low < 0.0:
+        ax.axhspan(low, 0.0, color=COUNTER_INCLINED_COLOUR, alpha=0.15, linewidth=0, zorder=0)
+        ax.text(
+            0.98, 0.03, COUNTER_INCLINED_LABEL, transform=ax.transAxes, ha="right", va="bottom"
+        )
+        ax.set_ylim(low, high)
+    ax.axhline(0.0, color="0.5", linewidth=0.5, zorder=0)
+
+
+@styled
 def plot_run(result: RunResult) -> Figure:
     """The trajectory above the four panels of :func:`plot_turn_panels`, in one figure."""
-    fig = Figure(figsize=(10.0, 10.0), layout="constrained")
+    fig = Figure(figsize=(PAGE_WIDTH, 7.5), layout="constrained")
     top, bottom = np.asarray(fig.subfigures(2, 1, height_ratios=[0.6, 1.6])).ravel()
-    plot_trajectory(result, top.subplots())
-    panels = list(bottom.subplots(2, 2).ravel())
-    plot_turn_panels(result, panels)
-    bottom.suptitle("")
-    fig.suptitle(f"{result.setup.name}: {result.message}", fontsize="medium")
+    ax = top.subplots()
+    plot_trajectory(result, ax, title=False)
+    if COUNTER_INCLINED_LABEL in [line.get_label() for line in ax.lines]:
+        ax.legend(loc="best")
+    panels = list(bottom.subplots(2, 2, sharex=True).ravel())
+    plot_turn_panels(result, panels, title=False)
+    for p in panels[2:]:
+        p.set_xlabel(r"$\beta$ [deg]")
+    fig.suptitle(run_title(result))
     return fig
 
 
-def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 150) -> None:
-    """Save a figure atomically; the format follows the file's suffix (png, pdf, svg)."""
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = DEFAULT_DPI) -> None:
+    """Save a figure atomically in the paper style (TrueType fonts in PDF, tight box);
+    the format follows the file's suffix (png, pdf, svg)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     if fig.canvas is None or not hasattr(fig.canvas, "print_figure"):
         FigureCanvasAgg(fig)
-    atomic_save(path, lambda tmp: fig.savefig(tmp, dpi=dpi))
+    with paper_style():
+        atomic_save(path, lambda tmp: fig.savefig(tmp, dpi=dpi))
 
 
 def _containers(ax: Axes) -> tuple[Figure | SubFigure, Figure]:
@@ -270,30 +376,33 @@ def _figure_and_axes(ax: Axes | None, size: tuple[float, float]) -> tuple[Figure
     return _containers(ax)[1], ax
 
 
-def _turn_colourbar(fig: Figure | SubFigure, axes: Sequence[Axes], n: int) -> None:
+def _turn_colourbar(
+    fig: Figure | SubFigure, axes: Sequence[Axes], n: int, ski: str | None
+) -> None:
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
-    cmap = ListedColormap(turn_colours(n))
+    cmap = ListedColormap(turn_colours(n, ski))
     norm = BoundaryNorm(np.arange(0.5, n + 1.5), cmap.N)
     sm = ScalarMappable(norm=norm, cmap=cmap)
-    cb = fig.colorbar(sm, ax=list(axes), shrink=0.8, pad=0.02)
+    cb = fig.colorbar(sm, ax=list(axes), shrink=0.6, pad=0.01, aspect=30)
     cb.set_label("turn")
     ticks = sorted({1, n, *range(5, n + 1, 5)}) if n > 6 else list(range(1, n + 1))
     cb.set_ticks(ticks)
+    cb.outline.set_linewidth(0.5)
 
 
 def run_title(result: RunResult) -> str:
-    """The run's parameters in one line: α, μ, K, and Δβ and the balance law when set."""
+    """The run's parameters in one line, typeset: α, μ, K, and Δβ and the balance law when set."""
     st = result.setup
     p = st.parameters
     parts = [
-        f"α = {p.slope_deg:g}°",
-        f"μ = {p.friction:g}",
-        f"K = {p.sidecut_parameter:.4g}",
+        rf"$\alpha = {p.slope_deg:g}^\circ$",
+        rf"$\mu = {p.friction:g}$",
+        rf"$K = {p.sidecut_parameter:.4g}$",
     ]
     if not st.transition.is_ideal:
-        parts.append(f"Δβ = {st.transition.steering_deg:g}°")
+        parts.append(rf"$\Delta\beta = {st.transition.steering_deg:g}^\circ$")
     if not st.balance.is_stacked:
         parts.append(st.balance.describe())
     return ", ".join(parts)

@@ -13,18 +13,21 @@ from __future__ import annotations
 
 from typing import Any
 
-from carving.figures.base import PaperFigure, turn_data
+from carving.figures.base import PaperFigure, end_note, turn_data
 from carving.model.presets import run_preset
 from carving.model.simulate import simulate_run
-from carving.plotting.run import plot_turn_curves
+from carving.plotting.palette import RUN_END_COLOUR, ski_class_colour
+from carving.plotting.run import PHI_PANEL, mark_counter_inclined_panel, plot_turn_curves
+from carving.plotting.style import styled
 
-#: (preset, legend label, line style, colour) of fig-a, solid with and dashed without angulation.
-RUNS: tuple[tuple[str, str, str, str], ...] = (
-    ("360-angulated", "with angulation, A = tan 30°", "-", "k"),
-    ("360-stacked", "without angulation, A = 0", "--", "C3"),
+#: (preset, legend label, line style) of fig-a, solid with and dashed without angulation.
+RUNS: tuple[tuple[str, str, str], ...] = (
+    ("360-angulated", r"with angulation, $A = \tan 30^\circ$", "-"),
+    ("360-stacked", r"without angulation, $A = 0$", "--"),
 )
 
 
+@styled
 def fig_a() -> PaperFigure:
     """fig-a: the attempts at a 360° turn with (solid) and without (dashed) angulation.
 
@@ -38,23 +41,24 @@ def fig_a() -> PaperFigure:
     """
     fig = None
     data: dict[str, Any] = {}
-    for preset, label, style, colour in RUNS:
+    for preset, label, style in RUNS:
         result = simulate_run(run_preset(preset))
+        skier = result.setup.skier
+        colour = ski_class_colour(None if skier is None else skier.name)
         turn = result.turns[0]
         axes = None if fig is None else fig.axes[:4]
         fig = plot_turn_curves(
-            [turn], axes, colours=[colour], linestyle=style, label=label, linewidth=1.4
+            [turn], axes, colours=[colour], linestyle=style, label=label, linewidth=1.1
         )
         if not turn.completed:
             s = turn.samples
             fig.axes[1].annotate(
-                f"{turn.reason.value} at β = {turn.summary.beta_end_deg:.1f}°",
+                end_note(turn),
                 (s.beta_deg[-1], s.v[-1]),
-                xytext=(-120, 20),
+                xytext=(-110, 18),
                 textcoords="offset points",
-                fontsize="small",
-                color=colour,
-                arrowprops={"arrowstyle": "->", "color": colour},
+                color=RUN_END_COLOUR,
+                arrowprops={"arrowstyle": "->", "color": RUN_END_COLOUR, "linewidth": 0.6},
             )
         if preset == RUNS[0][0]:
             # The ski angle Ψ of the angulated run: the paper's "≈ 67° at β ≈ 130°".
@@ -63,8 +67,8 @@ def fig_a() -> PaperFigure:
                 turn.samples.psi_deg,
                 ":",
                 color=colour,
-                linewidth=1.2,
-                label="ski angle Ψ, with angulation",
+                linewidth=1.0,
+                label=r"ski angle $\Psi$, with angulation",
             )
         data[preset] = {
             "completed": result.completed,
@@ -74,14 +78,9 @@ def fig_a() -> PaperFigure:
     assert fig is not None
     for ax in fig.axes[:4]:
         for b in (180.0, 360.0):
-            ax.axvline(b, color="0.6", linewidth=0.7, linestyle=":")
-    fig.axes[0].legend(loc="best", fontsize="small")
+            ax.axvline(b, color="0.6", linewidth=0.5, linestyle=":")
+    mark_counter_inclined_panel(fig.axes[PHI_PANEL])
+    fig.axes[0].legend(loc="best")
     fig.axes[2].set_ylabel(r"$\Phi$ (and $\Psi$ dotted) [deg]")
-    fig.axes[2].legend(loc="lower left", fontsize="small")
-    st = run_preset(RUNS[0][0])
-    p = st.parameters
-    fig.suptitle(
-        f"The 360° turn: α = {p.slope_deg:g}°, μ = {p.friction:g}, K = {p.sidecut_parameter:g}, "
-        f"v_ini = {st.initial_speed / p.speed_ratio:g} V_g, β_ini = {st.initial_traverse_deg:g}°"
-    )
+    fig.axes[2].legend(loc="lower left")
     return PaperFigure("fig-a", fig, data)
