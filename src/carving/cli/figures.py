@@ -1,15 +1,26 @@
-"""``carving figures``: every result figure of the paper, as PNG and PDF files."""
+"""``carving figures``: every figure of the paper, as PNG and PDF files.
+
+While it writes, SIGTERM (and SIGHUP) raise :class:`SystemExit` and SIGINT
+:class:`KeyboardInterrupt`, so that the atomic writer's clean-up runs: a killed
+run leaves the previous files or the new ones, and no temporary file.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
 import sys
+import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from types import FrameType
 
 from carving.cli.common import UsageError
 from carving.io.files import OutputError
+from carving.plotting.style import DEFAULT_DPI, DPI_RANGE
 
 #: Where the figures go without --out.
 DEFAULT_OUT = "figures-out"
@@ -18,18 +29,20 @@ DEFAULT_OUT = "figures-out"
 FORMATS = ("png", "pdf", "svg")
 DEFAULT_FORMATS = ("png", "pdf")
 
-DESCRIPTION = """Reproduce the result figures of the paper (Komissarov 2018) from the model:
-each is written to DIR as LABEL.png and LABEL.pdf, named by the paper's figure
-label (figure6, figure7, fig-tr-r1, fig-r1, ..., fig-r4; --list shows them all
-with their captions), with figures.json beside them: the captions, the files
-and the data behind each figure (e.g. how each run ended)."""
+DESCRIPTION = f"""Draw the figures of the paper (Komissarov 2018) from the model: the eight
+schematics (figure1 to figure5, canting, inclination, angulation) and the result
+figures (figure6, figure7, fig-tr-r1, fig-r1, ..., fig-r4); --list shows them all
+with their captions.  Each is written to DIR as LABEL.png ({DEFAULT_DPI} dpi) and
+LABEL.pdf (TrueType fonts embedded), with figures.json beside them: the captions,
+the files and the data behind each figure (e.g. how each run ended).  With --only,
+the entries of the figures made are updated in an existing figures.json."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``carving figures``."""
     p = sub.add_parser(
         "figures",
-        help="write every result figure of the paper (PNG and PDF)",
+        help="write every figure of the paper (PNG and PDF)",
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -54,13 +67,29 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help=f"file format (repeatable): {', '.join(FORMATS)} "
         f"(default: {' and '.join(DEFAULT_FORMATS)})",
     )
-    p.add_argument("--dpi", type=int, metavar="N", default=150, help="PNG resolution (default 150)")
+    p.add_argument(
+        "--dpi",
+        type=int,
+        metavar="N",
+        default=DEFAULT_DPI,
+        help=f"PNG resolution, in [{DPI_RANGE[0]}, {DPI_RANGE[1]}] (default {DEFAULT_DPI})",
+    )
     p.add_argument("--list", action="store_true", help="list the figures and their captions")
     p.set_defaults(handler=main, command_name="figures")
 
 
 def main(args: argparse.Namespace) -> int:
     """Run ``carving figures``."""
+    with signals_end_cleanly():
+        return _main(args)
+
+
+def _main(args: argparse.Namespace) -> int:
+    low, high = DPI_RANGE
+    if not low <= args.dpi <= high:
+        raise UsageError(
+            "--dpi", f"must be in [{low}, {high}] (memory grows as dpi²), got {args.dpi}"
+        )
     from carving.figures import FIGURES, figure_names, write_figures
     from carving.figures.registry import MANIFEST
 
@@ -69,14 +98,12 @@ def main(args: argparse.Namespace) -> int:
             runs = f"  [{', '.join(spec.presets)}]" if spec.presets else ""
             sys.stdout.write(f"{label:12s} {spec.caption.split('. ')[0].rstrip('.')}{runs}\n")
         return 0
-    only = args.only
+    only = list(dict.fromkeys(args.only)) if args.only is not None else None
     if only is not None:
         names = figure_names()
         for name in only:
             if name not in FIGURES:
                 raise UsageError("--only", f"must be one of {', '.join(names)}, got {name!r}")
-    if not 1 <= args.dpi <= 2400:
-        raise UsageError("--dpi", f"must be in [1, 2400], got {args.dpi}")
     out = prepare_directory(args.out)
     formats = tuple(dict.fromkeys(args.formats)) if args.formats else DEFAULT_FORMATS
     t0 = time.perf_counter()
@@ -107,3 +134,29 @@ def prepare_directory(path: str) -> Path:
     if not os.access(p, os.W_OK | os.X_OK):
         raise OutputError("--out", f"must be a writable directory, got {path!r}")
     return p
+
+
+def _exit_on_signal(signum: int, _frame: FrameType | None) -> None:
+    raise SystemExit(128 + signum)
+
+
+@contextlib.contextmanager
+def signals_end_cleanly() -> Iterator[None]:
+    """Inside this block SIGTERM and SIGHUP raise SystemExit(128 + signal) and SIGINT
+    KeyboardInterrupt, so that the writers' ``finally`` clauses remove their temporary
+    files; the previous handlers are restored on leaving.  A signal that is ignored
+    stays ignored; outside the main thread, where handlers cannot be set, a no-op."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    wanted = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: _exit_on_signal}
+    if hasattr(signal, "SIGHUP"):
+        wanted[signal.SIGHUP] = _exit_on_signal
+    # A signal the caller ignores (nohup, a background job) stays ignored.
+    wanted = {s: h for s, h in wanted.items() if signal.getsignal(s) is not signal.SIG_IGN}
+    previous = {sig: signal.signal(sig, handler) for sig, handler in wanted.items()}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

@@ -60,6 +60,9 @@ class FigureSpec:
         ``draw() -> PaperFigure``.
     note : str
         How the reproduction is made, where the paper leaves a choice.
+    kind : str
+        ``"result"`` (a figure of the model's results) or ``"schematic"`` (a
+        drawing of the model's geometry and forces).
     """
 
     label: str
@@ -68,6 +71,7 @@ class FigureSpec:
     presets: tuple[str, ...]
     draw: Callable[[], PaperFigure]
     note: str = ""
+    kind: str = "result"
 
 
 def trajectory_axes(

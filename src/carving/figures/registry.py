@@ -10,6 +10,7 @@ figure.
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from collections.abc import Iterable, Sequence
@@ -36,6 +37,7 @@ from carving.figures.sidecut import fig_comb, fig_tr_comb
 from carving.io.files import write_json
 from carving.model.errors import ParameterError
 from carving.plotting.run import save_figure
+from carving.plotting.style import DEFAULT_DPI, DPI_RANGE
 
 _FIG_R1_CAPTION = (
     "Evolution of R(β), v(β), Φ(β) and F_n for the flat-slope run (α = 5°) during the "
@@ -105,7 +107,8 @@ FIGURES: dict[str, FigureSpec] = {
             "sslope (Steep slope)",
             ("35deg",),
             fig_tr_r3,
-            "Integrated under the squared root policy, as the paper does (SPEC.md sec. 2).",
+            "Integrated under the squared root policy, as the paper does (see the docs' page "
+            "'Where the paper is ambiguous').",
         ),
         FigureSpec(
             "fig-r3",
@@ -190,11 +193,15 @@ DEFAULT_FORMATS = ("png", "pdf")
 FORMATS = ("png", "pdf", "svg")
 #: Name of the manifest written beside the figures.
 MANIFEST = "figures.json"
+#: The kinds of figure, in the order the manifest and the gallery list them.
+KINDS = ("schematic", "result")
+#: The paper the figures come from, as the manifest names it.
+PAPER = "Komissarov 2018, Modelling of carving turns in alpine skiing, doi:10.31236/osf.io/u4ryc"
 
 
-def figure_names() -> list[str]:
-    """The labels of the paper's result figures, in the paper's order."""
-    return list(FIGURES)
+def figure_names(kind: str | None = None) -> list[str]:
+    """The labels of the paper's figures of ``kind`` (all if None), in the paper's order."""
+    return [label for label, spec in FIGURES.items() if kind is None or spec.kind == kind]
 
 
 def check_figure_names(names: Iterable[str]) -> list[str]:
@@ -205,6 +212,17 @@ def check_figure_names(names: Iterable[str]) -> list[str]:
             raise ParameterError("only", f"must be one of {', '.join(FIGURES)}, got {name!r}")
         out.append(name)
     return out
+
+
+def check_dpi(dpi: int) -> int:
+    """``dpi`` if within :data:`~carving.plotting.style.DPI_RANGE`, else a ParameterError."""
+    low, high = DPI_RANGE
+    if not isinstance(dpi, int) or isinstance(dpi, bool) or not low <= dpi <= high:
+        raise ParameterError(
+            "dpi",
+            f"must be an integer in [{low}, {high}] (raster memory grows as dpi²), got {dpi!r}",
+        )
+    return dpi
 
 
 def draw_figure(label: str) -> PaperFigure:
@@ -239,10 +257,10 @@ def write_figures(
     only: Sequence[str] | None = None,
     formats: Sequence[str] = DEFAULT_FORMATS,
     *,
-    dpi: int = 150,
+    dpi: int = DEFAULT_DPI,
     manifest: bool = True,
 ) -> list[WrittenFigure]:
-    """Draw the paper's result figures and save them in ``out_dir`` as ``LABEL.FORMAT``.
+    """Draw the paper's figures and save them in ``out_dir`` as ``LABEL.FORMAT``.
 
     Parameters
     ----------
@@ -253,9 +271,12 @@ def write_figures(
     formats : sequence of str
         File formats, from :data:`FORMATS`.
     dpi : int
-        Resolution of raster formats [dots per inch].
+        Resolution of raster formats [dots per inch], within
+        :data:`~carving.plotting.style.DPI_RANGE`.
     manifest : bool
         Also write ``figures.json``: each figure's caption, files and data.
+        With ``only``, the entries of the figures made replace their old ones
+        in an existing ``figures.json`` and the others are kept.
 
     Returns
     -------
@@ -265,15 +286,14 @@ def write_figures(
     Raises
     ------
     ParameterError
-        For an unknown label (``only``) or format (``formats``), before
-        anything is drawn or written.
+        For an unknown label (``only``), format (``formats``) or a resolution
+        out of range (``dpi``), before anything is drawn or written.
     """
     labels = figure_names() if only is None else check_figure_names(only)
     for fmt in formats:
         if fmt not in FORMATS:
             raise ParameterError("formats", f"must be among {', '.join(FORMATS)}, got {fmt!r}")
-    if not 1 <= int(dpi) <= 2400:
-        raise ParameterError("dpi", f"must be in [1, 2400], got {dpi}")
+    check_dpi(dpi)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -283,27 +303,45 @@ def write_figures(
         paths = []
         for fmt in formats:
             path = out / f"{label}.{fmt}"
-            save_figure(pf.figure, path, dpi=int(dpi))
+            save_figure(pf.figure, path, dpi=dpi)
             paths.append(path)
         written.append(WrittenFigure(label, tuple(paths), pf.data, time.perf_counter() - t0))
     if manifest:
-        write_json(
-            {
-                "paper": "Komissarov 2018, Modelling of carving turns in alpine skiing, "
-                "doi:10.31236/osf.io/u4ryc",
-                "figures": [
-                    {
-                        "label": w.label,
-                        "caption": FIGURES[w.label].caption,
-                        "section": FIGURES[w.label].section,
-                        "presets": list(FIGURES[w.label].presets),
-                        "note": FIGURES[w.label].note,
-                        "files": [p.name for p in w.paths],
-                        "data": w.data,
-                    }
-                    for w in written
-                ],
-            },
-            out / MANIFEST,
-        )
+        entries = {w.label: manifest_entry(w) for w in written}
+        if only is not None:
+            entries = {**previous_entries(out / MANIFEST), **entries}
+        ordered = [entries[label] for label in FIGURES if label in entries]
+        write_json({"paper": PAPER, "figures": ordered}, out / MANIFEST)
     return written
+
+
+def manifest_entry(w: WrittenFigure) -> dict[str, Any]:
+    """The entry of a written figure in ``figures.json``."""
+    spec = FIGURES[w.label]
+    return {
+        "label": w.label,
+        "kind": spec.kind,
+        "caption": spec.caption,
+        "section": spec.section,
+        "presets": list(spec.presets),
+        "note": spec.note,
+        "files": [p.name for p in w.paths],
+        "data": w.data,
+    }
+
+
+def previous_entries(path: Path) -> dict[str, dict[str, Any]]:
+    """The entries of an existing ``figures.json`` by label, those of figures still in
+    :data:`FIGURES` (none if the file is missing or is not a manifest)."""
+    try:
+        old = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    figures = old.get("figures") if isinstance(old, dict) else None
+    if not isinstance(figures, list):
+        return {}
+    return {
+        f["label"]: f
+        for f in figures
+        if isinstance(f, dict) and isinstance(f.get("label"), str) and f["label"] in FIGURES
+    }

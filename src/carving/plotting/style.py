@@ -22,6 +22,10 @@ COLUMN_WIDTH = 3.4
 PAGE_WIDTH = 7.0
 #: Resolution of raster files written by default [dpi] (journals ask for at least 300).
 DEFAULT_DPI = 300
+#: The resolutions accepted [dpi]: below 72 the smallest text is under a pixel high
+#: (FreeType refuses it); memory grows as dpi², about 0.7 GB at 1200 dpi for a
+#: page-wide figure, the finest journals ask for (line art).
+DPI_RANGE = (72, 1200)
 
 #: matplotlib settings of every figure (see the module's docstring).
 PAPER_STYLE: dict[str, Any] = {
