@@ -144,9 +144,7 @@ def figure7(a_max: float = 2.5, b_range: tuple[float, float] = (-2.5, 1.5)) -> P
     ax.plot(
         a1, -np.sqrt(a1**2 - 1.0), "k--", linewidth=0.9, label=r"$b = b_\mathrm{c} = -\sqrt{a^2-1}$"
     )
-    ax.axvline(
-        1.0, color="k", linestyle=":", linewidth=0.9, label=r"$a = 1$ ($v = V_\mathrm{sc}$)"
-    )
+    ax.axvline(1.0, color="k", linestyle=":", linewidth=0.9, label=r"$a = 1$ ($v = V_\mathrm{sc}$)")
     ax.axhline(0.0, color="0.4", linewidth=0.5)
     text = {"ha": "center", "va": "center"}
     ax.text(0.5, 0.75, "one root", **text)  # type: ignore[arg-type]

@@ -325,9 +325,7 @@ def mark_counter_inclined_panel(ax: Axes) -> None:
     low, high = ax.get_ylim()
     if low < 0.0:
         ax.axhspan(low, 0.0, color=COUNTER_INCLINED_COLOUR, alpha=0.15, linewidth=0, zorder=0)
-        ax.text(
-            0.98, 0.03, COUNTER_INCLINED_LABEL, transform=ax.transAxes, ha="right", va="bottom"
-        )
+        ax.text(0.98, 0.03, COUNTER_INCLINED_LABEL, transform=ax.transAxes, ha="right", va="bottom")
         ax.set_ylim(low, high)
     ax.axhline(0.0, color="0.5", linewidth=0.5, zorder=0)
 
@@ -376,9 +374,7 @@ def _figure_and_axes(ax: Axes | None, size: tuple[float, float]) -> tuple[Figure
     return _containers(ax)[1], ax
 
 
-def _turn_colourbar(
-    fig: Figure | SubFigure, axes: Sequence[Axes], n: int, ski: str | None
-) -> None:
+def _turn_colourbar(fig: Figure | SubFigure, axes: Sequence[Axes], n: int, ski: str | None) -> None:
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import BoundaryNorm, ListedColormap
 

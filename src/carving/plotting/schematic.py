@@ -29,8 +29,10 @@ FORCE_COLOUR = "#D55E00"
 
 
 def blank_axes(ax: Axes) -> None:
-    """Equal aspect and no frame, ticks or labels: a drawing, not a plot."""
-    ax.set_aspect("equal", adjustable="datalim")
+    """Equal aspect and no frame, ticks or labels: a drawing, not a plot (the axes shrink
+    to the drawing, so that a tight bounding box leaves no empty margin)."""
+    ax.autoscale_view()
+    ax.set_aspect("equal", adjustable="box")
     ax.set_axis_off()
 
 
@@ -148,7 +150,7 @@ def stick_skier(
     ax.add_patch(Circle(tuple(top), head_radius, facecolor="white", edgecolor=colour, lw=1.4))
     if inside_leg is not None:
         leg = np.asarray(inside_leg, dtype=float)
-        ax.plot(leg[:, 0], leg[:, 1], color="0.55", linewidth=2.0, solid_capstyle="round")
+        ax.plot(leg[:, 0], leg[:, 1], color="0.75", linewidth=2.0, solid_capstyle="round")
 
 
 def point(ax: Axes, at: Point, text: str | None = None, offset: Point = (0.0, 0.0)) -> None:
