@@ -3,8 +3,9 @@
 - ``validation.md``: every published number of the paper (SPEC.md sec. 6) beside the
   value the code computes now, with the tolerance and pass or fail, then the claims
   and the withheld results (:mod:`carving.analysis.validation`);
-- ``gallery.md`` and ``gallery/*.png|pdf``: every result figure of the paper, drawn by
-  :func:`carving.figures.write_figures`.
+- ``gallery.md`` and ``gallery/*.png|pdf``: every figure of the paper, its schematics and
+  its results, drawn by :func:`carving.figures.write_figures` (the model's page shows the
+  schematics from there).
 
 Nothing is written into the docs tree: the pages and images are added to the build as
 generated files (``File.generated``), so the repository holds only the code that makes
@@ -192,6 +193,7 @@ def validation_page() -> str:
 def gallery_page() -> tuple[str, dict[str, bytes]]:
     """The markdown of the gallery and its images (file name → bytes)."""
     from carving.figures import FIGURES, write_figures
+    from carving.figures.registry import KINDS
 
     with tempfile.TemporaryDirectory() as tmp:
         written = write_figures(tmp, formats=("png", "pdf"), dpi=GALLERY_DPI, manifest=False)
@@ -199,12 +201,14 @@ def gallery_page() -> tuple[str, dict[str, bytes]]:
     parts = [
         "# Gallery of the paper's figures",
         "",
-        "Every result figure of the paper, regenerated from the model by this documentation "
-        "build. To make them yourself:",
+        "Every figure of the paper, regenerated from the model by this documentation build: "
+        "the schematics of the model's geometry and forces, drawn from the model's own "
+        "definitions and runs, then the result figures. To make them yourself (PNG at 300 dpi, "
+        "PDF with TrueType fonts):",
         "",
         "```sh",
-        "carving figures --out figures-out              # all, as PNG and PDF",
-        "carving figures --only fig-r3 --out figures-out  # one",
+        ".venv/bin/carving figures --out figures-out                # all, as PNG and PDF",
+        ".venv/bin/carving figures --only fig-r3 --out figures-out  # one; updates figures.json",
         "```",
         "",
         "Each figure is drawn by a short function of `carving.figures`, named after the "
@@ -212,40 +216,52 @@ def gallery_page() -> tuple[str, dict[str, bytes]]:
         "to adapt it. The captions are the paper's.",
         "",
     ]
-    for w in written:
-        spec = FIGURES[w.label]
-        func = w.label.replace("-", "_")
-        png = f"gallery/{w.label}.png"
-        pdf = f"gallery/{w.label}.pdf"
-        parts += [
-            f"## {w.label}",
-            "",
-            f"> {_cell(spec.caption)}",
-            "",
-            f'![{w.label}]({png}){{ width="{_display_width(images[f"{w.label}.png"])}" }}',
-            "",
-            f"[PDF]({pdf}) · section *{_cell(spec.section)}*"
-            + (f" · runs: {', '.join(f'`{p}`' for p in spec.presets)}" if spec.presets else "")
-            + f" · drawn in {w.seconds:.2f} s",
-            "",
-        ]
-        if spec.note:
-            parts += [f"*{_cell(spec.note)}*", ""]
-        parts += [
-            f'??? note "Code and data of {w.label}"',
-            "    ```python",
-            f"    from carving.figures import {func}",
-            f"    pf = {func}()",
-            f'    pf.figure.savefig("{w.label}.png")',
-            "    pf.data  # the numbers below",
-            "    ```",
-            "",
-            "    ```json",
-            *("    " + line for line in json.dumps(_jsonable(w.data), indent=2).splitlines()),
-            "    ```",
-            "",
-        ]
+    headings = {"schematic": "Schematics", "result": "Result figures"}
+    for kind in KINDS:
+        parts += [f"## {headings[kind]}", ""]
+        for w in written:
+            if FIGURES[w.label].kind == kind:
+                parts += _gallery_entry(w, images)
     return "\n".join(parts), images
+
+
+def _gallery_entry(w: Any, images: dict[str, bytes]) -> list[str]:
+    """The gallery's section of one written figure: caption, image, links, code and data."""
+    from carving.figures import FIGURES
+
+    spec = FIGURES[w.label]
+    func = w.label.replace("-", "_")
+    png = f"gallery/{w.label}.png"
+    pdf = f"gallery/{w.label}.pdf"
+    parts = [
+        f"### {w.label}",
+        "",
+        f"> {_cell(spec.caption)}",
+        "",
+        f'![{w.label}]({png}){{ width="{_display_width(images[f"{w.label}.png"])}" }}',
+        "",
+        f"[PDF]({pdf}) · section *{_cell(spec.section)}*"
+        + (f" · runs: {', '.join(f'`{p}`' for p in spec.presets)}" if spec.presets else "")
+        + f" · drawn in {w.seconds:.2f} s",
+        "",
+    ]
+    if spec.note:
+        parts += [f"*{_cell(spec.note)}*", ""]
+    parts += [
+        f'??? note "Code and data of {w.label}"',
+        "    ```python",
+        f"    from carving.figures import {func}",
+        f"    pf = {func}()",
+        f'    pf.figure.savefig("{w.label}.png")',
+        "    pf.data  # the numbers below",
+        "    ```",
+        "",
+        "    ```json",
+        *("    " + line for line in json.dumps(_jsonable(w.data), indent=2).splitlines()),
+        "    ```",
+        "",
+    ]
+    return parts
 
 
 def _display_width(png: bytes) -> int:

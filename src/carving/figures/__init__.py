@@ -1,10 +1,14 @@
-"""Every result figure of the paper, each drawn by a short function of the public API.
+"""Every figure of the paper, each drawn by a short function of the public API.
 
 Each figure is a function named after the paper's ``\\label`` (``fig-r3`` is
-:func:`fig_r3`) that returns a :class:`PaperFigure`: a matplotlib ``Figure``
-(drawn without pyplot) and a dict of the numbers behind it.  :data:`FIGURES`
-lists them with the paper's captions; :func:`write_figures` saves them as
-PNG and PDF (``carving figures --out DIR`` on the command line)::
+:func:`fig_r3`, ``canting`` is :func:`canting`) that returns a
+:class:`PaperFigure`: a matplotlib ``Figure`` (drawn without pyplot, in the
+journal style of :mod:`carving.plotting.style`) and a dict of the numbers
+behind it.  :data:`FIGURES` lists them with the paper's captions, the eight
+schematics (``kind="schematic"``: figure1 to figure5, canting, inclination,
+angulation) and the fifteen result figures; :func:`write_figures` saves them
+as PNG (300 dpi) and PDF (TrueType fonts) (``carving figures --out DIR`` on
+the command line)::
 
     from carving.figures import fig_r3, write_figures
     pf = fig_r3()
@@ -16,10 +20,13 @@ Modules: :mod:`~carving.figures.ice` (figures 6, 7: ICE roots),
 :mod:`~carving.figures.runs` (the runs at 5°, 15°, 35° and the steered 20°
 runs), :mod:`~carving.figures.sidecut` (SL, GS, DH on 13°),
 :mod:`~carving.figures.critical` (fig-cgrad), :mod:`~carving.figures.turn360`
-(fig-a, the 360° turn).
+(fig-a, the 360° turn); the schematics in
+:mod:`~carving.figures.schematics_slope` (figures 1 to 4: the slope, u, c,
+Upper-C and Lower-C), :mod:`~carving.figures.schematics_balance` (canting,
+inclination, angulation) and :mod:`~carving.figures.schematics_ski` (figure 5,
+the sidecut).
 """
 
-from carving.figures.turn360 import fig_a
 from carving.figures.base import FigureSpec, PaperFigure
 from carving.figures.critical import fig_cgrad
 from carving.figures.ice import figure6, figure7
@@ -44,7 +51,11 @@ from carving.figures.runs import (
     fig_tr_r3,
     fig_tr_r4,
 )
+from carving.figures.schematics_balance import angulation, canting, inclination
+from carving.figures.schematics_ski import figure5
+from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
 from carving.figures.sidecut import fig_comb, fig_tr_comb
+from carving.figures.turn360 import fig_a
 
 __all__ = [
     "DEFAULT_FORMATS",
@@ -53,6 +64,8 @@ __all__ = [
     "FigureSpec",
     "PaperFigure",
     "WrittenFigure",
+    "angulation",
+    "canting",
     "check_figure_names",
     "draw_figure",
     "fig_a",
@@ -68,8 +81,14 @@ __all__ = [
     "fig_tr_r2",
     "fig_tr_r3",
     "fig_tr_r4",
+    "figure1",
+    "figure2",
+    "figure3",
+    "figure4",
+    "figure5",
     "figure6",
     "figure7",
     "figure_names",
+    "inclination",
     "write_figures",
 ]

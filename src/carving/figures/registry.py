@@ -1,8 +1,9 @@
-"""Every result figure of the paper by its label, and writing them to files.
+"""Every figure of the paper by its label, and writing them to files.
 
-:data:`FIGURES` maps the paper's ``\\label`` of each result figure to a
-:class:`~carving.figures.base.FigureSpec`: the paper's caption, the runs it is
-drawn from and the function that draws it.  :func:`write_figures` draws them
+:data:`FIGURES` maps the paper's ``\\label`` of each figure, the eight
+schematics (kind ``"schematic"``) and the fifteen result figures (kind
+``"result"``), to a :class:`~carving.figures.base.FigureSpec`: the paper's
+caption, the runs it is drawn from and the function that draws it.  :func:`write_figures` draws them
 and saves each as ``LABEL.png`` and ``LABEL.pdf`` (atomically), with
 ``figures.json`` beside them: the captions, the files and the data behind each
 figure.
@@ -18,7 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from carving.figures.turn360 import fig_a
 from carving.figures.base import FigureSpec, PaperFigure
 from carving.figures.critical import fig_cgrad
 from carving.figures.ice import figure6, figure7
@@ -33,7 +33,11 @@ from carving.figures.runs import (
     fig_tr_r3,
     fig_tr_r4,
 )
+from carving.figures.schematics_balance import angulation, canting, inclination
+from carving.figures.schematics_ski import figure5
+from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
 from carving.figures.sidecut import fig_comb, fig_tr_comb
+from carving.figures.turn360 import fig_a
 from carving.io.files import write_json
 from carving.model.errors import ParameterError
 from carving.plotting.run import save_figure
@@ -50,142 +54,270 @@ _FIG_R1_CAPTION = (
     "lower curve and in the v-, Φ- and F_n-panels to the upper curve."
 )
 
-#: The paper's result figures, in the paper's order, by label.
-FIGURES: dict[str, FigureSpec] = {
-    s.label: s
-    for s in (
-        FigureSpec(
-            "figure6",
-            "Finding roots of the ideal carving equation (ICE). The solid line shows "
-            "tan Φ(ξ) = sqrt(ξ² − 1) and the dashed lines tan Ψ(ξ) = aξ + b. The roots of ICE "
-            "are given by the intersection points of the curves. Left panel: the case a > 1. "
-            "Depending on the value of b, one can have none, one or two roots. Right panel: "
-            "the case 0 < a < 1. Now one can have either one root or none.",
-            "SL (Speed limits imposed by the Ideal Carving Equation)",
-            (),
-            figure6,
-            "a = 1.5 (left) and 0.5 (right); the names of the curves follow the caption, "
-            "which swaps Φ and Ψ relative to eqs. turn-r and turn-phi (the same at a root).",
-        ),
-        FigureSpec(
-            "figure7",
-            "The parameter space of carving turn. The regions where ICE has solutions are "
-            "shaded, in grey where the solution is unique and in cyan where there are two "
-            "solutions.",
-            "SL (Speed limits imposed by the Ideal Carving Equation)",
-            (),
-            figure7,
-            "Root counts from carving.analysis.speed_limits.root_count_map on a 400 × 400 grid.",
-        ),
-        FigureSpec(
-            "fig-tr-r1",
-            "The first few turns of the flat-slope run (α = 5°).",
-            "Flat slope",
-            ("5deg",),
-            fig_tr_r1,
-            "The first 6 turns; the fall line runs left to right.",
-        ),
-        FigureSpec("fig-r1", _FIG_R1_CAPTION, "Flat slope", ("5deg",), fig_r1),
-        FigureSpec(
-            "fig-tr-r2",
-            "The first few turns for the moderately steep slope (α = 15°).",
-            "mss (Moderately steep slope)",
-            ("15deg", "5deg"),
-            fig_tr_r2,
-            "The turns on the same section of slope as fig-tr-r1, as the text says.",
-        ),
-        FigureSpec(
-            "fig-r2",
-            "The same as in figure fig-r1 but for the moderately steep slope (α = 15°).",
-            "mss (Moderately steep slope)",
-            ("15deg",),
-            fig_r2,
-        ),
-        FigureSpec(
-            "fig-tr-r3",
-            "The trajectory of ideal carving run for the steep slope (α = 35°).",
-            "sslope (Steep slope)",
-            ("35deg",),
-            fig_tr_r3,
-            "Integrated under the squared root policy, as the paper does (see the docs' page "
-            "'Where the paper is ambiguous').",
-        ),
-        FigureSpec(
-            "fig-r3",
-            "The same as in figure fig-r1 but for the steep slope (α = 35°).",
-            "sslope (Steep slope)",
-            ("35deg",),
-            fig_r3,
-            "× marks where the second turn loses balance, in its Upper-C.",
-        ),
-        FigureSpec(
-            "fig-tr-comb",
-            "The trajectories of ideal carving runs on the α = 13° slope with SL (solid), "
-            "GS (dashed) and DH (dash-dotted) skis.",
-            "sidecut-effect (The approximate similarity of carving runs)",
-            ("13deg-SL", "13deg-GS", "13deg-DH"),
-            fig_tr_comb,
-            "In the asymptotic regime, as the text says: each run starts on its asymptotic "
-            "turn. GS uses K = 30/400 = 0.075 (the paper prints 0.0875).",
-        ),
-        FigureSpec(
-            "fig-comb",
-            "The asymptotic turn parameters for ideal carving runs on the α = 13° slope with "
-            "SL (solid), GS (dashed) and DH (dash-dotted) skis.",
-            "sidecut-effect (The approximate similarity of carving runs)",
-            ("13deg-SL", "13deg-GS", "13deg-DH"),
-            fig_comb,
-            "The asymptotic turns are the fixed points of the turn-to-turn map.",
-        ),
-        FigureSpec(
-            "fig-cgrad",
-            "The critical slope gradient as a function of the friction coefficient for "
-            "Φ_c = 70°. The solid lines show the analytic predictions based on equation "
-            "(cr-angle). The markers show the numerical data and the dashed lines their fit "
-            "by the approximations (cr-angle-SL, cr-angle-DH).",
-            "sec:gradient (The snow friction and the critical gradient)",
-            (),
-            fig_cgrad,
-            "SL (K = 0.0325) and DH (K = 0.125); μ = 0.04, 0.07, 0.10. The paper's fitted "
-            "coefficients are withheld in our copy: these are computed.",
-        ),
-        FigureSpec(
-            "fig-tr-a",
-            "The trajectory of ideal carving run for the steep slope (α = 20°) and steered "
-            "turn initiation with Δβ = 30°.",
-            "sec:angulation (The effect of angulation)",
-            ("20deg-steered-30",),
-            fig_tr_a,
-            "The first 6 turns, under the squared root policy.",
-        ),
-        FigureSpec(
-            "fig-a",
-            "The attempts at 360° turn with (solid lines) and without (dashed lines) angulation.",
-            "sec:angulation (The effect of angulation)",
-            ("360-angulated", "360-stacked"),
-            fig_a,
-            "Without angulation under the squared root policy, as the paper does; the "
-            "paper's peak '≈ 67° at β ≈ 130°' is the ski angle Ψ (Φ peaks lower).",
-        ),
-        FigureSpec(
-            "fig-tr-r4",
-            "The trajectory of ideal carving run for the steep slope (α = 20°) and steered "
-            "turn initiation with Δβ = 45°.",
-            "The effect of steering",
-            ("20deg-steered-45",),
-            fig_tr_r4,
-            "The first 8 turns, under the squared root policy.",
-        ),
-        FigureSpec(
-            "fig-r4",
-            "The same as in figure fig-r1 but for the steep slope (α = 20°) and steered turn "
-            "initiation with Δβ = 45°.",
-            "The effect of steering",
-            ("20deg-steered-45",),
-            fig_r4,
-        ),
-    )
-}
+_SCHEMATICS = (
+    FigureSpec(
+        "figure1",
+        "Geometry of the slope. Left panel: The vertical section of the slope along the fall "
+        "line. Right panel: The slope as seen at an angle from above. The curved line in the "
+        "middle is the skier trajectory.",
+        "mmodel (The mathematical model)",
+        ("15deg",),
+        figure1,
+        "The section is drawn at α = 25° for legibility; the trajectory is the first turns "
+        "of the 15° run.",
+        kind="schematic",
+    ),
+    FigureSpec(
+        "figure2",
+        "The unit velocity vector u, its infinitesimal variation du and the local "
+        "centripetal unit vector c.",
+        "bdc (Basic dynamics of alpine skiing)",
+        ("15deg",),
+        figure2,
+        "u and c from eqs. m4 and m9 at β ≈ 60° of the 15° run's second (left) turn; du is "
+        "taken over 25° of β so that it shows.",
+        kind="schematic",
+    ),
+    FigureSpec(
+        "figure3",
+        "The centripetal unit vector c for left and right turns.",
+        "bdc (Basic dynamics of alpine skiing)",
+        ("15deg",),
+        figure3,
+        "u and c (eqs. m4, m9) at β = 30°, 90°, 150° of the 15° run's second (left) and "
+        "third (right) turns, seen from above with the fall line down the page.",
+        kind="schematic",
+    ),
+    FigureSpec(
+        "figure4",
+        "Upper-C and Lower-C sections of the right and left turns.",
+        "bdc (Basic dynamics of alpine skiing)",
+        ("15deg",),
+        figure4,
+        "Turns 2 to 4 of the 15° run: Upper-C (β < 90°) dashed, Lower-C (β > 90°) solid.",
+        kind="schematic",
+    ),
+    FigureSpec(
+        "canting",
+        "Ski-snow contact and the force balance. Left: The inclination angle of the ski is "
+        "smaller than the inclination angle of the effective gravity; the normal reaction "
+        "force cannot balance the effective gravity. Centre: The inclination angles are the "
+        "same; the normal reaction force is aligned with the effective gravity and can "
+        "balance it. Right: The inclination angle of the ski is higher; the combined normal "
+        "reaction force from the platform and its wall can balance the effective gravity.",
+        "Rsc (Turn radius)",
+        (),
+        canting,
+        "Φ = 50°; Ψ = 35°, 50° and 65°. The reactions are the components of F_g,eff normal "
+        "and parallel to the platform.",
+        kind="schematic",
+    ),
+    FigureSpec(
+        "inclination",
+        "Balance of a stacked (un-angulated) skier in the frontal plane. The normal reaction "
+        "force balances the effective gravity force and introduces zero torque because it "
+        "points directly at the skier's centre of mass (CM). This configuration corresponds "
+        "to the Lower-C part of the turn.",
+        "Rsc (Turn radius)",
+        ("5deg",),
+        inclination,
+        "Φ of the 5° run at β = 135° of its twentieth turn.",
+        kind="schematic",
+    ),
+    FigureSpec(
+        "angulation",
+        "Inclination and angulation. Left panel: Because of the angulation at the hip, the "
+        "inclination angle of the skis Ψ is higher than the inclination angle of the skier "
+        "Φ. Right panel: Because Ψ > Φ the effective gravity has not only the component "
+        "normal to the platform cut in the snow by the ski (F_⊥) but also the component "
+        "parallel to the platform and pushing the ski into the platform wall (F_∥). The wall "
+        "reacts with the force F_n,w, balancing F_∥.",
+        "sec:angulation (The effect of angulation)",
+        ("360-angulated",),
+        angulation,
+        "Ψ and Φ of the 360° turn with angulation (tan Ψ = tan 30° + tan Φ) where Φ is "
+        "nearest 30°.",
+        kind="schematic",
+    ),
+    FigureSpec(
+        "figure5",
+        "Left panel: Shaped ski, its sidecut h_sc and sidecut radius R_sc. The dashed line "
+        "shows the ski tip which is not important for determining R_sc. Right panel: The "
+        "same ski with the edge BDF pressed against a hard flat surface at the inclination "
+        "angle Ψ as seen in projection on the plane normal to the ski at its waist. In this "
+        "projection, DGB is a right angle triangle.",
+        "RBS (appendix: Edge radius of flexed skis)",
+        ("15deg",),
+        figure5,
+        "The SL ski (R_sc = 13 m, 1.65 m long), widths ×4; Ψ of the 15° run at β ≈ 60° of "
+        "its fifth turn, where the run's R equals cos Ψ (eq. turn-rr).",
+        kind="schematic",
+    ),
+)
+
+_RESULTS = (
+    FigureSpec(
+        "figure6",
+        "Finding roots of the ideal carving equation (ICE). The solid line shows "
+        "tan Φ(ξ) = sqrt(ξ² − 1) and the dashed lines tan Ψ(ξ) = aξ + b. The roots of ICE "
+        "are given by the intersection points of the curves. Left panel: the case a > 1. "
+        "Depending on the value of b, one can have none, one or two roots. Right panel: "
+        "the case 0 < a < 1. Now one can have either one root or none.",
+        "SL (Speed limits imposed by the Ideal Carving Equation)",
+        (),
+        figure6,
+        "a = 1.5 (left) and 0.5 (right); the names of the curves follow the caption, "
+        "which swaps Φ and Ψ relative to eqs. turn-r and turn-phi (the same at a root).",
+    ),
+    FigureSpec(
+        "figure7",
+        "The parameter space of carving turn. The regions where ICE has solutions are "
+        "shaded, in grey where the solution is unique and in cyan where there are two "
+        "solutions.",
+        "SL (Speed limits imposed by the Ideal Carving Equation)",
+        (),
+        figure7,
+        "Root counts from carving.analysis.speed_limits.root_count_map on a 400 × 400 grid.",
+    ),
+    FigureSpec(
+        "fig-tr-r1",
+        "The first few turns of the flat-slope run (α = 5°).",
+        "Flat slope",
+        ("5deg",),
+        fig_tr_r1,
+        "The first 6 turns; the fall line runs left to right.",
+    ),
+    FigureSpec("fig-r1", _FIG_R1_CAPTION, "Flat slope", ("5deg",), fig_r1),
+    FigureSpec(
+        "fig-tr-r2",
+        "The first few turns for the moderately steep slope (α = 15°).",
+        "mss (Moderately steep slope)",
+        ("15deg", "5deg"),
+        fig_tr_r2,
+        "The turns on the same section of slope as fig-tr-r1, as the text says.",
+    ),
+    FigureSpec(
+        "fig-r2",
+        "The same as in figure fig-r1 but for the moderately steep slope (α = 15°).",
+        "mss (Moderately steep slope)",
+        ("15deg",),
+        fig_r2,
+    ),
+    FigureSpec(
+        "fig-tr-r3",
+        "The trajectory of ideal carving run for the steep slope (α = 35°).",
+        "sslope (Steep slope)",
+        ("35deg",),
+        fig_tr_r3,
+        "Integrated under the squared root policy, as the paper does (see the docs' page "
+        "'Where the paper is ambiguous').",
+    ),
+    FigureSpec(
+        "fig-r3",
+        "The same as in figure fig-r1 but for the steep slope (α = 35°).",
+        "sslope (Steep slope)",
+        ("35deg",),
+        fig_r3,
+        "× marks where the second turn loses balance, in its Upper-C.",
+    ),
+    FigureSpec(
+        "fig-tr-comb",
+        "The trajectories of ideal carving runs on the α = 13° slope with SL (solid), "
+        "GS (dashed) and DH (dash-dotted) skis.",
+        "sidecut-effect (The approximate similarity of carving runs)",
+        ("13deg-SL", "13deg-GS", "13deg-DH"),
+        fig_tr_comb,
+        "In the asymptotic regime, as the text says: each run starts on its asymptotic "
+        "turn. GS uses K = 30/400 = 0.075 (the paper prints 0.0875).",
+    ),
+    FigureSpec(
+        "fig-comb",
+        "The asymptotic turn parameters for ideal carving runs on the α = 13° slope with "
+        "SL (solid), GS (dashed) and DH (dash-dotted) skis.",
+        "sidecut-effect (The approximate similarity of carving runs)",
+        ("13deg-SL", "13deg-GS", "13deg-DH"),
+        fig_comb,
+        "The asymptotic turns are the fixed points of the turn-to-turn map.",
+    ),
+    FigureSpec(
+        "fig-cgrad",
+        "The critical slope gradient as a function of the friction coefficient for "
+        "Φ_c = 70°. The solid lines show the analytic predictions based on equation "
+        "(cr-angle). The markers show the numerical data and the dashed lines their fit "
+        "by the approximations (cr-angle-SL, cr-angle-DH).",
+        "sec:gradient (The snow friction and the critical gradient)",
+        (),
+        fig_cgrad,
+        "SL (K = 0.0325) and DH (K = 0.125); μ = 0.04, 0.07, 0.10. The paper's fitted "
+        "coefficients are withheld in our copy: these are computed.",
+    ),
+    FigureSpec(
+        "fig-tr-a",
+        "The trajectory of ideal carving run for the steep slope (α = 20°) and steered "
+        "turn initiation with Δβ = 30°.",
+        "sec:angulation (The effect of angulation)",
+        ("20deg-steered-30",),
+        fig_tr_a,
+        "The first 6 turns, under the squared root policy.",
+    ),
+    FigureSpec(
+        "fig-a",
+        "The attempts at 360° turn with (solid lines) and without (dashed lines) angulation.",
+        "sec:angulation (The effect of angulation)",
+        ("360-angulated", "360-stacked"),
+        fig_a,
+        "Without angulation under the squared root policy, as the paper does; the "
+        "paper's peak '≈ 67° at β ≈ 130°' is the ski angle Ψ (Φ peaks lower).",
+    ),
+    FigureSpec(
+        "fig-tr-r4",
+        "The trajectory of ideal carving run for the steep slope (α = 20°) and steered "
+        "turn initiation with Δβ = 45°.",
+        "The effect of steering",
+        ("20deg-steered-45",),
+        fig_tr_r4,
+        "The first 8 turns, under the squared root policy.",
+    ),
+    FigureSpec(
+        "fig-r4",
+        "The same as in figure fig-r1 but for the steep slope (α = 20°) and steered turn "
+        "initiation with Δβ = 45°.",
+        "The effect of steering",
+        ("20deg-steered-45",),
+        fig_r4,
+    ),
+)
+
+#: The labels of the paper's figures in the order the paper shows them.
+PAPER_ORDER = (
+    "figure1",
+    "figure2",
+    "figure3",
+    "figure4",
+    "canting",
+    "inclination",
+    "figure6",
+    "figure7",
+    "fig-tr-r1",
+    "fig-r1",
+    "fig-tr-r2",
+    "fig-r2",
+    "fig-tr-r3",
+    "fig-r3",
+    "fig-tr-comb",
+    "fig-comb",
+    "fig-cgrad",
+    "angulation",
+    "fig-tr-a",
+    "fig-a",
+    "fig-tr-r4",
+    "fig-r4",
+    "figure5",
+)
+
+_BY_LABEL = {spec.label: spec for spec in (*_SCHEMATICS, *_RESULTS)}
+#: The paper's figures, schematics and results, in the paper's order, by label.
+FIGURES: dict[str, FigureSpec] = {label: _BY_LABEL[label] for label in PAPER_ORDER}
 
 #: File formats written by default.
 DEFAULT_FORMATS = ("png", "pdf")

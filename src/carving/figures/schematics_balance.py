@@ -31,6 +31,7 @@ from carving.model.results import Turn
 from carving.model.simulate import simulate_run
 from carving.plotting.schematic import (
     FORCE_COLOUR,
+    Point,
     angle_arc,
     blank_axes,
     guide,
@@ -96,11 +97,11 @@ def _contact(ax: Axes, psi_deg: float, phi_deg: float, labels: str = "canting") 
     top_platform = corner + depth / math.sin(psi) * t
     top_wall = corner + depth / math.cos(psi) * n
     w = 2.6
-    outline = [(-w, 0.0), top_wall, corner, top_platform, (w, 0.0)]
+    outline: list[Point] = [(-w, 0.0), top_wall, corner, top_platform, (w, 0.0)]
     snow(ax, [*outline, (w, -1.5), (-w, -1.5)])
     ax.plot(*np.array(outline).T, color="k", lw=0.8)
     ski_section(ax, corner, psi_deg, SKI_WIDTH, SKI_THICKNESS)
-    guide(ax, [corner, corner + (1.9, 0.0)])
+    guide(ax, [corner, corner + np.array([1.9, 0.0])])
     angle_arc(ax, corner, 0.75, 0.0, psi_deg, r"$\Psi$", text_radius=1.3)
     top = SKI_THICKNESS * n  # from the base to the top of the ski
     down = unit(phi_deg - 90.0)  # the direction of F_g,eff
@@ -118,7 +119,7 @@ def _contact(ax: Axes, psi_deg: float, phi_deg: float, labels: str = "canting") 
         ha="center",
         va="bottom",
     )
-    guide(ax, [tail, tail + (0.0, -0.8)])
+    guide(ax, [tail, tail + np.array([0.0, -0.8])])
     angle_arc(ax, tail, 0.5, 270.0, 270.0 + phi_deg, r"$\Phi$", text_radius=1.45)
     r = platform_reactions(psi_deg, phi_deg)
     name = r"$\mathbf{F}_\mathrm{n}$" if labels == "canting" else r"$\mathbf{F}_\mathrm{n,p}$"
@@ -248,7 +249,7 @@ def _stacked_skier(ax: Axes, phi_deg: float) -> dict[str, Any]:
         offset=(0.05, 0.0),
         ha="left",
     )
-    guide(ax, [edge, edge + (0.0, 0.75)])
+    guide(ax, [edge, edge + np.array([0.0, 0.75])])
     angle_arc(ax, edge, 0.32, 90.0, 90.0 + phi_deg, r"$\Phi$", text_radius=1.35)
     ax.text(0.95, -0.05, "slope", ha="right", va="top")
     vector(ax, (0.75, 0.1), (0.0, 0.25), r"$\mathbf{k}$", text_at=1.2)
@@ -285,11 +286,10 @@ def _angulated_skier(ax: Axes, psi_deg: float, phi_deg: float) -> dict[str, Any]
     """A skier angulated at the hip: legs at Ψ, the line from the edge to CM at Φ < Ψ."""
     edge = np.array([0.0, 0.0])
     legs, line = unit(90.0 + psi_deg), unit(90.0 + phi_deg)
-    across = unit(psi_deg)
     snow(ax, [(-1.2, 0.0), (1.0, 0.0), (1.0, -0.15), (-1.2, -0.15)])
     ax.plot([-1.2, 1.0], [0.0, 0.0], color="k", linewidth=0.8)
     ski_section(ax, edge, psi_deg, 0.2, 0.025)
-    guide(ax, [edge, edge + (0.45, 0.0)])
+    guide(ax, [edge, edge + np.array([0.45, 0.0])])
     angle_arc(ax, edge, 0.3, 0.0, psi_deg, r"$\Psi$", text_radius=1.3)
     hip = edge + 0.45 * legs
     # CM on the line at Φ, a fifth of the body's height above the hip along the torso.
@@ -302,7 +302,7 @@ def _angulated_skier(ax: Axes, psi_deg: float, phi_deg: float) -> dict[str, Any]
     stick_skier(ax, joints, head_radius=0.055)
     point(ax, cm, "CM", offset=(0.1, 0.06))
     guide(ax, [edge, cm + 0.1 * line])
-    guide(ax, [edge, edge + (0.0, 0.8)])
+    guide(ax, [edge, edge + np.array([0.0, 0.8])])
     angle_arc(ax, edge, 0.25, 90.0, 90.0 + phi_deg, r"$\Phi$", text_radius=1.35)
     blank_axes(ax)
     return {"cm": cm.tolist(), "hip": hip.tolist()}

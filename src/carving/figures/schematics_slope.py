@@ -32,6 +32,7 @@ from carving.plotting.schematic import (
     angle_arc,
     blank_axes,
     guide,
+    label,
     point,
     right_angle,
     snow,
@@ -106,7 +107,7 @@ def _section_panel(ax: Axes, alpha_deg: float) -> dict[str, float]:
     low = top + 3.0 * down
     snow(ax, [top, low, (low[0], top[1] - 1.6), (top[0], top[1] - 1.6)])
     ax.plot(*np.array([top, low]).T, color="k", linewidth=1.0)
-    guide(ax, [low, low + (3.2 * math.cos(a), 0.0)])
+    guide(ax, [low, low + np.array([3.2 * math.cos(a), 0.0])])
     angle_arc(ax, low, 0.8, 0.0, alpha_deg, r"$\alpha$", text_radius=1.3)
     p = top + 1.2 * down
     vector(ax, p, 0.8 * down, r"$\mathbf{j}$", text_at=1.0, offset=(0.0, 0.16))
@@ -117,8 +118,9 @@ def _section_panel(ax: Axes, alpha_deg: float) -> dict[str, float]:
     vector(
         ax, q, (0.0, -0.7), g_label, colour=FORCE_COLOUR, text_at=0.5, offset=(0.08, 0.0), ha="left"
     )
-    ax.text(
-        *(top + 2.3 * down + 0.12 * normal),
+    label(
+        ax,
+        (top + 2.3 * down + 0.12 * normal),
         "fall line",
         rotation=alpha_deg,
         ha="center",
@@ -281,7 +283,7 @@ def figure2(beta_deg: float = 60.0, dbeta_deg: float = 25.0) -> PaperFigure:
     C = plan(centre)
     guide(ax, [P, C])
     point(ax, C, "centre of curvature", offset=(0.0, -0.05 * radius))
-    ax.text(*(0.5 * (P + C) + (0.04 * radius, 0.0)), r"$R$", ha="left", va="center")
+    label(ax, (0.5 * (P + C) + (0.04 * radius, 0.0)), r"$R$", ha="left", va="center")
     right_angle(
         ax,
         P,
@@ -322,8 +324,9 @@ def _vectors_panel(ax: Axes, turn: Turn) -> list[dict[str, Any]]:
         vector(ax, P, scale * plan(u), r"$\mathbf{u}$", colour=U_COLOUR, text_at=1.3)
         vector(ax, P, scale * plan(c), r"$\mathbf{c}$", text_at=1.3)
         outside = -plan(c)
-        ax.text(
-            *(P + 0.25 * scale * outside),
+        label(
+            ax,
+            (P + 0.25 * scale * outside),
             rf"$\beta = {s.beta_deg[i]:.0f}^\circ$",
             ha="left" if outside[0] > 0 else "right",
             va="bottom" if outside[1] > 0.5 else "center",
@@ -353,7 +356,7 @@ def figure3() -> PaperFigure:
     data: dict[str, Any] = {}
     for ax, turn in ((left, result.turns[1]), (right, result.turns[2])):
         data[turn.direction] = _vectors_panel(ax, turn)
-    x0, x1 = left.get_xlim()
+    _x0, x1 = left.get_xlim()
     y0, _y1 = left.get_ylim()
     _axes_glyph(left, (x1, y0 + 0.2), 0.1)
     return PaperFigure("figure3", fig, data)
@@ -399,8 +402,9 @@ def figure4() -> PaperFigure:
             _u, c = direction_vectors(float(s.beta[m]), turn.direction)
             out = -plan(c)  # the outside of the turn, on the page
             Q = plan(np.array([s.x[m], s.y[m]])) + (0.14 if b_deg == 90.0 else 0.05) * out
-            ax.text(
-                *Q,
+            label(
+                ax,
+                Q,
                 text,
                 ha="left" if out[0] > 0 else "right",
                 va="center",

@@ -82,5 +82,5 @@ def fig_a() -> PaperFigure:
     mark_counter_inclined_panel(fig.axes[PHI_PANEL])
     fig.axes[0].legend(loc="best")
     fig.axes[2].set_ylabel(r"$\Phi$ (and $\Psi$ dotted) [deg]")
-    fig.axes[2].legend(loc="lower left")
+    fig.axes[2].legend(loc="upper right")
     return PaperFigure("fig-a", fig, data)

@@ -43,4 +43,4 @@ def turn_shades(n: int, ski_class: str | None = None) -> list[tuple[float, float
     dark = 0.45 * base
     light = base + 0.6 * (1.0 - base)
     cmap = LinearSegmentedColormap.from_list("turns", [tuple(dark), tuple(base), tuple(light)])
-    return [tuple(cmap(x)[:3]) for x in np.linspace(0.0, 1.0, max(n, 1))]  # type: ignore[misc]
+    return [tuple(cmap(x)[:3]) for x in np.linspace(0.0, 1.0, max(n, 1))]

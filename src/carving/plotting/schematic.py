@@ -118,19 +118,23 @@ def guide(ax: Axes, points: Sequence[Point], *, linestyle: str = "--") -> None:
     ax.plot(xy[:, 0], xy[:, 1], color=GUIDE_COLOUR, linewidth=0.6, linestyle=linestyle, zorder=1)
 
 
-def snow(ax: Axes, outline: Sequence[Point]) -> None:
+def snow(ax: Axes, outline: Sequence[Point] | np.ndarray) -> None:
     """Snow: the polygon ``outline`` filled, its upper boundary drawn."""
     xy = np.asarray(outline, dtype=float)
     ax.add_patch(Polygon(xy, closed=True, facecolor=SNOW_COLOUR, edgecolor="none", zorder=0))
 
 
-def ski_section(ax: Axes, edge: Point, base_deg: float, width: float, thickness: float) -> None:
+def ski_section(
+    ax: Axes, edge: Point, base_deg: float, width: float, thickness: float, *, filled: bool = True
+) -> None:
     """A ski's cross-section: a thin rectangle whose base runs from its ``edge`` at
-    ``base_deg`` for ``width``, ``thickness`` thick on the side the base faces away from."""
+    ``base_deg`` for ``width``, ``thickness`` thick on the side the base faces away from
+    (an outline only, unless ``filled``)."""
     e = np.asarray(edge, dtype=float)
     along, up = width * unit(base_deg), thickness * unit(base_deg + 90.0)
     corners = np.array([e, e + along, e + along + up, e + up])
-    ax.add_patch(Polygon(corners, closed=True, facecolor=SKI_COLOUR, edgecolor="k", lw=0.5))
+    face = SKI_COLOUR if filled else "none"
+    ax.add_patch(Polygon(corners, closed=True, facecolor=face, edgecolor="k", lw=0.6))
 
 
 def stick_skier(
@@ -160,3 +164,8 @@ def point(ax: Axes, at: Point, text: str | None = None, offset: Point = (0.0, 0.
     if text:
         q = p + np.asarray(offset, dtype=float)
         ax.text(q[0], q[1], text, ha="center", va="center", zorder=6)
+
+
+def label(ax: Axes, at: Point, text: str, **kwargs: object) -> None:
+    """Text at the point ``at`` (keywords as for ``Axes.text``: ``ha``, ``va``, ``color``, ...)."""
+    ax.text(float(at[0]), float(at[1]), text, **kwargs)  # type: ignore[arg-type]

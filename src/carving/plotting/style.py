@@ -14,7 +14,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, ParamSpec, TypeVar
+from typing import Any, ParamSpec, TypeVar, cast
 
 #: Width of one column of a two-column journal page [in].
 COLUMN_WIDTH = 3.4
@@ -64,7 +64,7 @@ def paper_style() -> Iterator[None]:
     """Draw and save figures in :data:`PAPER_STYLE` inside this block."""
     import matplotlib
 
-    with matplotlib.rc_context(PAPER_STYLE):
+    with matplotlib.rc_context(cast(Any, PAPER_STYLE)):
         yield
 
 
