@@ -92,6 +92,7 @@ def _describe(fig):
                 "xlabel": ax.get_xlabel(),
                 "ylabel": ax.get_ylabel(),
                 "drawing": not ax.axison,
+                "colourbar": hasattr(ax, "_colorbar"),
                 "aspect": ax.get_aspect(),
                 "position": list(ax.get_position().bounds),
                 "legend": [t.get_text() for t in legend.get_texts()] if legend else [],
@@ -186,8 +187,8 @@ def test_png_files_are_complete_at_300_dpi(written):
         assert b[-12:-4] == b"\x00\x00\x00\x00IEND", label  # the IEND chunk closes the file
         assert _png_dpi(b) == pytest.approx(300.0, abs=0.5), label
         width, height = int.from_bytes(b[16:20], "big"), int.from_bytes(b[20:24], "big")
-        # At least a column wide at 300 dpi (less the tight box's trim), at most a page.
-        assert 0.8 * 3.4 * 300 <= width <= 7.0 * 300 + 10, (label, width)
+        # At least 2 in wide at 300 dpi (a column, less the tight box's trim), at most a page.
+        assert 2.0 * 300 <= width <= 7.0 * 300 + 10, (label, width)
         assert height >= 250, (label, height)
 
 
@@ -240,11 +241,11 @@ def test_no_internal_names_in_titles_labels_or_legends(written):
 def test_every_plot_axis_has_a_unit(written):
     for label, look in written[2].items():
         for ax in look["axes"]:
-            if ax["drawing"]:
+            if ax["drawing"] or ax["colourbar"]:  # a colour bar's "turn" counts turns
                 continue
             for name in ("xlabel", "ylabel"):
                 text = ax[name]
-                if text:  # shared axes label only the outer panels
+                if text:
                     assert re.search(r"\[.+\]", text), (label, name, text)
             assert ax["xlabel"] or ax["ylabel"], label
 

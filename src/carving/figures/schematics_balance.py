@@ -293,7 +293,7 @@ def _angulated_skier(ax: Axes, psi_deg: float, phi_deg: float) -> dict[str, Any]
     angle_arc(ax, edge, 0.3, 0.0, psi_deg, r"$\Psi$", text_radius=1.3)
     hip = edge + 0.45 * legs
     # CM on the line at Φ, a fifth of the body's height above the hip along the torso.
-    off = abs(float(np.cross(line, hip)))
+    off = abs(float(line[0] * hip[1] - line[1] * hip[0]))  # the hip's distance from the line
     d = max(0.2, 1.1 * off)
     s = float(np.dot(line, hip)) + math.sqrt(d * d - off * off)
     cm = s * line

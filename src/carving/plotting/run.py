@@ -79,26 +79,33 @@ def trajectory_figsize(
 
 
 def _mark_counter_inclined(ax: Axes, turns: Sequence[Turn], scale: float, label: bool) -> bool:
-    """A band under the parts of the turns where Φ < 0; True when there is any."""
-    marked = False
+    """A band under the parts of the turns where Φ < 0; True when there is any.
+
+    The band is a line collection (not a ``Line2D``), so that the axes' lines stay the
+    trajectory's own.
+    """
+    from matplotlib.collections import LineCollection
+
+    segments = []
     for t in turns:
         s = t.samples
         counter = s.phi < 0.0
-        if not counter.any():
-            continue
-        across = np.where(counter, s.x * scale, np.nan)
-        ax.plot(
-            s.y * scale,
-            across,
-            color=COUNTER_INCLINED_COLOUR,
-            linewidth=4.0,
-            alpha=0.45,
-            solid_capstyle="butt",
-            zorder=1,
-            label=COUNTER_INCLINED_LABEL if (label and not marked) else None,
-        )
-        marked = True
-    return marked
+        pairs = np.flatnonzero(counter[:-1] & counter[1:])
+        xy = np.column_stack([s.y, s.x]) * scale
+        segments += [xy[i : i + 2] for i in pairs]
+    if not segments:
+        return False
+    band = LineCollection(
+        segments,
+        colors=COUNTER_INCLINED_COLOUR,
+        linewidths=4.0,
+        alpha=0.45,
+        capstyle="butt",
+        zorder=1,
+        label=COUNTER_INCLINED_LABEL if label else None,
+    )
+    ax.add_collection(band, autolim=False)
+    return True
 
 
 def plot_trajectory(
@@ -133,7 +140,6 @@ def plot_trajectory(
     **line_kwargs
         Passed to ``Axes.plot`` (e.g. ``color``, ``linestyle``).
     """
-    fig, ax = _figure_and_axes(ax, (PAGE_WIDTH, 3.0))
     scale = 1.0
     unit = r"$R_\mathrm{sc}$"
     if dimensional:
@@ -145,9 +151,13 @@ def plot_trajectory(
     # The fall line runs left to right, as in the paper's (wide) trajectory figures.
     down = np.concatenate([t.samples.y for t in chosen]) * scale
     across = np.concatenate([t.samples.x for t in chosen]) * scale
+    extent = (float(np.ptp(down)) or 1.0, float(np.ptp(across)) or 1.0)
+    # A new figure is sized to the data (equal aspect), a page wide, at most 4 in high.
+    width, height = trajectory_figsize(extent, PAGE_WIDTH, 0.3 if title else 0.0)
+    fig, ax = _figure_and_axes(ax, (width, min(max(height, 1.5), 4.0)))
     kwargs = {"color": ski_class_colour(ski_class(result)), "linewidth": 1.0, **line_kwargs}
     ax.plot(down, across, label=label, zorder=2, **kwargs)  # type: ignore[arg-type]
-    labelled = COUNTER_INCLINED_LABEL in [line.get_label() for line in ax.lines]
+    labelled = COUNTER_INCLINED_LABEL in [c.get_label() for c in ax.collections]
     _mark_counter_inclined(ax, chosen, scale, label=not labelled)
     # Mark the transitions between turns.
     ends = [(t.samples.y[-1] * scale, t.samples.x[-1] * scale) for t in chosen[:-1]]
@@ -295,10 +305,9 @@ def plot_turn_curves(
     linewidth : float
         Line width [pt].
     """
-    new = axes is None
     if axes is None:
         fig = Figure(figsize=(PAGE_WIDTH, 5.0), layout="constrained")
-        axes = list(fig.subplots(2, 2, sharex=True).ravel())
+        axes = list(fig.subplots(2, 2).ravel())
     else:
         fig = _containers(axes[0])[1]
     cols = list(colours) if colours is not None else turn_colours(len(turns))
@@ -312,10 +321,8 @@ def plot_turn_curves(
                 linewidth=linewidth,
                 label=label if (label and i == 0) else None,
             )
+        ax.set_xlabel(r"$\beta$ [deg]")
         ax.set_ylabel(ylabel)
-    if new:
-        for ax in axes[2:]:
-            ax.set_xlabel(r"$\beta$ [deg]")
     return fig
 
 
@@ -327,7 +334,8 @@ def mark_counter_inclined_panel(ax: Axes) -> None:
         ax.axhspan(low, 0.0, color=COUNTER_INCLINED_COLOUR, alpha=0.15, linewidth=0, zorder=0)
         ax.text(0.98, 0.03, COUNTER_INCLINED_LABEL, transform=ax.transAxes, ha="right", va="bottom")
         ax.set_ylim(low, high)
-    ax.axhline(0.0, color="0.5", linewidth=0.5, zorder=0)
+    # Φ = 0 as a line collection, so that the panel's lines stay the turns' curves.
+    ax.hlines(0.0, 0.0, 1.0, transform=ax.get_yaxis_transform(), colors="0.5", linewidths=0.5)
 
 
 @styled
@@ -337,12 +345,10 @@ def plot_run(result: RunResult) -> Figure:
     top, bottom = np.asarray(fig.subfigures(2, 1, height_ratios=[0.6, 1.6])).ravel()
     ax = top.subplots()
     plot_trajectory(result, ax, title=False)
-    if COUNTER_INCLINED_LABEL in [line.get_label() for line in ax.lines]:
+    if COUNTER_INCLINED_LABEL in [c.get_label() for c in ax.collections]:
         ax.legend(loc="best")
-    panels = list(bottom.subplots(2, 2, sharex=True).ravel())
+    panels = list(bottom.subplots(2, 2).ravel())
     plot_turn_panels(result, panels, title=False)
-    for p in panels[2:]:
-        p.set_xlabel(r"$\beta$ [deg]")
     fig.suptitle(run_title(result))
     return fig
 
