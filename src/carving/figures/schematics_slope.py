@@ -322,7 +322,7 @@ def _vectors_panel(ax: Axes, turn: Turn) -> list[dict[str, Any]]:
         P = plan(np.array([s.x[i], s.y[i]]))
         point(ax, P)
         vector(ax, P, scale * plan(u), r"$\mathbf{u}$", colour=U_COLOUR, text_at=1.3)
-        vector(ax, P, scale * plan(c), r"$\mathbf{c}$", text_at=1.3)
+        vector(ax, P, scale * plan(c), r"$\mathbf{c}$", text_at=0.6, offset=0.3 * scale * plan(u))
         outside = -plan(c)
         label(
             ax,
