@@ -349,8 +349,7 @@ def smallest_steering_deg(settle: bool = False) -> float:
             return asymptotic_turn(changed, with_turn=False, count_turns=False).exists
         return simulate_run(changed).completed
 
-    good, _bad = bisect_boundary(ok, 45.0, 0.0)
-    return good
+    return bisect_boundary(ok, 45.0, 0.0)
 
 
 def _steering_detail() -> str:
