@@ -8,14 +8,22 @@ Python API's, with the API's parameter names replaced by the option names.
 from __future__ import annotations
 
 import argparse
-import math
+import re
 import sys
-from typing import NoReturn
+from collections.abc import Sequence
+from typing import Any, NoReturn
 
+from carving.cli.setup_args import add_options
 from carving.io.files import OutputError, check_output_path
-from carving.model.errors import ParameterError, check_range
-from carving.model.parameters import DEFAULT_AIR_DENSITY, ModelParameters, SkierSki
+from carving.model.errors import ParameterError
+from carving.model.parameters import ModelParameters, SkierSki
 from carving.model.presets import SKIER_PRESETS, preset_names
+from carving.model.spec import OPTION_BY_NAME, OptionError, RunSpec
+from carving.model.spec_skier import (
+    DIMENSIONAL_OPTIONS,
+    parameters_from_options,
+    skier_from_options,
+)
 
 #: Exit code for bad input.
 EXIT_USAGE = 2
@@ -62,6 +70,7 @@ OPTION_NAMES = {
     "traverse_deg": "--beta",
     "critical_inclination_deg": "--phi-c",
     "tolerance": "--tolerance",
+    "spec": "--spec",
 }
 
 
@@ -74,24 +83,53 @@ class UsageError(Exception):
         self.requirement = requirement
 
 
+#: A negative number, also in exponent form, or a signed inf/nan: a value, not a flag.
+#: (argparse's own pattern knows only ``-5`` and ``-0.5``, so ``--slope -1e308`` would be
+#: "expected one argument".)
+NEGATIVE_NUMBER = re.compile(
+    r"^-(\d+\.?\d*([eE][-+]?\d+)?|\.\d+([eE][-+]?\d+)?|inf|infinity|nan)$", re.IGNORECASE
+)
+
+
 class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line with exit code 2.
 
     Numeric options are parsed as text and converted by the model's own
     validators, whose messages give the valid range (argparse's "invalid float
-    value" would not).
+    value" would not).  Every negative number is a value (``--slope -1e308``).
     """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # argparse consults this attribute to tell negative numbers from flags.
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def parse_known_args(  # type: ignore[override]
+        self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
+    ) -> tuple[argparse.Namespace, list[str]]:
+        ns, extra = super().parse_known_args(args, namespace)
+        for action in self._actions:
+            # "--preset=--" leaves an empty list where one value belongs (argparse drops "--").
+            if action.nargs is None and isinstance(getattr(ns, action.dest, None), list):
+                self.error(f"argument {'/'.join(action.option_strings)}: expected one argument")
+        return ns, extra
 
 
 def option_message(err: ParameterError | OutputError | UsageError) -> str:
     """The error's message with the API parameter named by its option."""
     if isinstance(err, UsageError):
         return str(err)
+    if isinstance(err, OptionError):
+        return err.render(_flag)
     name = err.parameter
     return f"{OPTION_NAMES.get(name, name)} {err.requirement}"
+
+
+def _flag(name: str) -> str:
+    return OPTION_BY_NAME[name].flag if name in OPTION_BY_NAME else name
 
 
 def fail(prog: str, message: str) -> int:
@@ -100,132 +138,47 @@ def fail(prog: str, message: str) -> int:
     return EXIT_USAGE
 
 
-def add_slope_options(p: argparse.ArgumentParser, slope_default: str = "the preset's") -> None:
-    """Options for the slope and the snow friction."""
-    g = p.add_argument_group("slope and snow")
-    g.add_argument(
-        "--slope",
-        metavar="DEG",
-        help=f"slope angle α in degrees, in (0, 90) (default: {slope_default})",
-    )
-    g.add_argument(
-        "--mu",
-        metavar="X",
-        help="coefficient of dynamic friction μ, >= 0 (default: 0.04)",
-    )
+def add_slope_options(p: argparse.ArgumentParser, slope_default: str | None = None) -> None:
+    """Options for the slope and the snow friction (``--slope``, ``--mu``)."""
+    add_options(p, "slope", defaults=None if slope_default is None else {"slope": slope_default})
 
 
 def add_skier_options(p: argparse.ArgumentParser) -> None:
     """Options for the skier and skis (K and the dimensional scales)."""
-    g = p.add_argument_group(
-        "skier and skis",
-        "K = R_sc / L_g sets the dimensionless run; R_sc and L_g = 2m/(C_d A rho) set the scales. "
-        "Give --K alone (L_g of the preset, 400 m by default), or --sidecut-radius with "
-        "--drag-length or with --mass/--drag-area/--air-density.",
-    )
-    g.add_argument("--K", metavar="X", help="dynamic sidecut parameter K = R_sc/L_g")
-    g.add_argument("--sidecut-radius", metavar="M", help="ski sidecut radius R_sc [m]")
-    g.add_argument(
-        "--drag-length",
-        metavar="M",
-        help="aerodynamic length L_g = m/κ [m] (default: 400, the paper's)",
-    )
-    g.add_argument("--mass", metavar="KG", help="skier mass m [kg] (default: 70)")
-    g.add_argument(
-        "--drag-area",
-        metavar="M2",
-        help="drag area C_d·A [m²]; with --mass and --air-density gives L_g",
-    )
-    g.add_argument("--air-density", metavar="KG/M3", help="air density ρ [kg/m³] (default: 1.2)")
-    g.add_argument("--ski-length", metavar="M", help="ski length l_ski [m]")
-    g.add_argument("--g", metavar="M/S2", help="gravitational acceleration [m/s²] (default: 9.81)")
+    add_options(p, "skier")
 
 
 def check_preset_name(name: str | None) -> None:
     """Raise if ``name`` is not a preset."""
     if name is None:
         return
-    if name.lower() not in {n.lower() for n in preset_names()}:
-        raise ParameterError("preset", f"must be one of {', '.join(preset_names())}, got {name!r}")
+    names = preset_names()
+    if not isinstance(name, str) or name.lower() not in {n.lower() for n in names}:
+        raise ParameterError("preset", f"must be one of {', '.join(names)}, got {name!r}")
 
 
 def is_skier_preset(name: str | None) -> bool:
     """True when ``name`` names a skier+ski set (SL, GS, DH)."""
-    return name is not None and name.lower() in {n.lower() for n in SKIER_PRESETS}
+    return isinstance(name, str) and name.lower() in {n.lower() for n in SKIER_PRESETS}
+
+
+def _given(args: argparse.Namespace, names: Sequence[str]) -> dict[str, Any]:
+    """The options ``names`` given on the command line, converted and checked."""
+    given = {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
+    return dict(RunSpec(None, tuple(given.items())).values)
 
 
 def build_skier(args: argparse.Namespace, base: SkierSki | None) -> SkierSki | None:
     """The skier from the options on top of ``base``; None for a run without drag (K = 0)."""
-    base = base or SKIER_PRESETS["SL"]()
-    R = args.sidecut_radius
-    L = args.drag_length
-    K = args.K
-    mass = (
-        base.mass
-        if args.mass is None
-        else check_range("mass", args.mass, 0.0, low_open=True, unit="kg")
-    )
-    if args.drag_area is not None or args.air_density is not None:
-        if L is not None:
-            raise UsageError(
-                "--drag-length",
-                "cannot be combined with --drag-area/--air-density "
-                "(they determine L_g = 2m/(C_d A rho))",
-            )
-        if args.drag_area is None:
-            raise UsageError("--drag-area", "is needed with --air-density to compute L_g")
-        rho = DEFAULT_AIR_DENSITY if args.air_density is None else args.air_density
-        L = SkierSki.from_drag(base.sidecut_radius, mass, args.drag_area, rho).drag_length
-    if K is not None:
-        K = check_range("sidecut_parameter", K, 0.0)
-        if K == 0.0:
-            if R is not None or L is not None:
-                raise UsageError(
-                    "--K",
-                    "= 0 (no drag) cannot be combined with dimensional "
-                    "options: L_g = R_sc/K would be infinite",
-                )
-            return None
-        if R is not None and L is not None:
-            R = check_range("sidecut_radius", R, 0.0, low_open=True, unit="m")
-            L = check_range("drag_length", L, 0.0, low_open=True, unit="m")
-            if not math.isclose(R / L, K, rel_tol=1e-9):
-                raise UsageError(
-                    "--K",
-                    f"must equal R_sc/L_g = {R / L:.6g} when --sidecut-radius "
-                    f"and L_g are also given, got {K:g}",
-                )
-        elif R is not None:
-            R = check_range("sidecut_radius", R, 0.0, low_open=True, unit="m")
-            L = R / K
-        else:
-            L = base.drag_length if L is None else L
-            L = check_range("drag_length", L, 0.0, low_open=True, unit="m")
-            R = K * L
-    R = base.sidecut_radius if R is None else R
-    L = base.drag_length if L is None else L
-    changed = (R, L, mass) != (base.sidecut_radius, base.drag_length, base.mass) or any(
-        v is not None for v in (args.ski_length, args.g)
-    )
-    return SkierSki(
-        sidecut_radius=R,
-        drag_length=L,
-        mass=mass,
-        ski_length=base.ski_length if args.ski_length is None else args.ski_length,
-        gravity=base.gravity if args.g is None else args.g,
-        name="custom" if changed else base.name,
-        citation="" if changed else base.citation,
-    )
+    values = _given(args, ("K", *DIMENSIONAL_OPTIONS))
+    return skier_from_options(values, base or SKIER_PRESETS["SL"]())
 
 
 def build_parameters(
     args: argparse.Namespace, base: ModelParameters, skier: SkierSki | None
 ) -> ModelParameters:
     """α, μ and K from the options on top of ``base``, K from the skier."""
-    slope = base.slope_deg if args.slope is None else args.slope
-    mu = base.friction if args.mu is None else args.mu
-    K = 0.0 if skier is None else skier.sidecut_parameter
-    return ModelParameters(slope, mu, K)
+    return parameters_from_options(_given(args, ("slope", "mu")), base, skier)
 
 
 def check_outputs(args: argparse.Namespace, spec: dict[str, tuple[str, ...]]) -> None:

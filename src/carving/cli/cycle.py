@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 
-from carving.analysis.cycle import CONVERGENCE_TOLERANCE, AsymptoticTurn, asymptotic_turn
-from carving.cli.common import check_outputs
-from carving.cli.setup_args import add_run_options, build_setup
+from carving.analysis.cycle import CONVERGENCE_TOLERANCE, TIGHT, AsymptoticTurn, asymptotic_turn
+from carving.cli.common import UsageError, check_outputs
+from carving.cli.run_spec import build_from_args
+from carving.cli.setup_args import add_run_options
 from carving.io.files import write_json
+from carving.io.spec_files import write_spec_toml
 from carving.model.errors import check_range
 from carving.model.parameters import Scales
 
@@ -17,7 +20,8 @@ point v* = F(v*) of the map from one turn's end speed to the next's, found
 directly by a scan and Brent's method, with its multiplier F'(v*) (stable when
 |F'| < 1) and the number of turns the given run needs to come within
 --tolerance of it.  When there is none, it says which limit ends the runs and
-where.  The run options are those of `carving run` (default: the 15 deg run)."""
+where.  The run options are those of `carving run` (default: the 15 deg run), also
+from a --spec file; --rtol and --samples apply to the asymptotic turn."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -28,7 +32,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    add_run_options(p)
+    add_run_options(p, defaults={"rtol": f"{TIGHT.rtol:g} here"})
     out = p.add_argument_group("output")
     out.add_argument(
         "--tolerance",
@@ -37,21 +41,29 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         f"(default: {CONVERGENCE_TOLERANCE:g})",
     )
     out.add_argument("--json", metavar="FILE", help="write the result as JSON ('-': stdout)")
-    out.add_argument("--samples", metavar="N", help="samples of the asymptotic turn")
-    out.add_argument("--rtol", metavar="X", help="relative tolerance (default 1e-10)")
     p.set_defaults(handler=main, command_name="cycle")
 
 
 def main(args: argparse.Namespace) -> int:
     """Run ``carving cycle``."""
-    check_outputs(args, {"json": (".json",)})
+    check_outputs(args, {"json": (".json",), "save_spec": (".toml",)})
+    if args.json == "-" and args.save_spec == "-":
+        raise UsageError("--save-spec", "cannot also go to standard output when --json does")
     tol = (
         CONVERGENCE_TOLERANCE
         if args.tolerance is None
         else check_range("--tolerance", args.tolerance, 0.0, 0.5, low_open=True, high_open=True)
     )
-    setup, _solver = build_setup(args)
-    result = asymptotic_turn(setup, tolerance=tol)
+    run = build_from_args(args)
+    setup = run.built.setup
+    # The map needs tighter tolerances than a run: the given --rtol/--samples replace
+    # those of TIGHT, not of a run's default solver.
+    given = {
+        field: getattr(run.built.solver, field)
+        for option, field in (("rtol", "rtol"), ("samples", "samples_per_turn"))
+        if option in run.spec
+    }
+    result = asymptotic_turn(setup, tolerance=tol, solver=replace(TIGHT, **given))
     scales = setup.skier.scales(setup.parameters.slope_deg) if setup.skier else None
     if args.json is not None:
         data = {
@@ -64,9 +76,12 @@ def main(args: argparse.Namespace) -> int:
             "balance": setup.balance.as_dict(),
             "root_policy": setup.root_policy.value,
             **result.to_dict(scales),
+            "spec": run.built.spec.to_mapping(),
         }
         write_json(data, args.json)
-    if args.json != "-":
+    if args.save_spec is not None:
+        write_spec_toml(run.built.spec, args.save_spec)
+    if "-" not in (args.json, args.save_spec):
         sys.stdout.write(format_cycle(result, scales))
     return 0
 

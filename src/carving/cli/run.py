@@ -6,8 +6,10 @@ import argparse
 import sys
 
 from carving.cli.common import UsageError, check_outputs
-from carving.cli.setup_args import add_run_options, build_setup
+from carving.cli.run_spec import build_from_args
+from carving.cli.setup_args import add_run_options
 from carving.io.files import parquet_available, write_run_csv, write_run_json, write_run_parquet
+from carving.io.spec_files import write_spec_toml
 from carving.model.results import RunResult
 from carving.model.simulate import simulate_run
 
@@ -47,8 +49,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     out.add_argument("--trajectory-plot", metavar="FILE", help="write the trajectory alone")
     out.add_argument("--panels-plot", metavar="FILE", help="write the four panels alone")
-    out.add_argument("--samples", metavar="N", help="samples per turn (default: 201)")
-    out.add_argument("--rtol", metavar="X", help="relative tolerance (default: 1e-10)")
     out.add_argument("--quiet", action="store_true", help="print no table")
     p.set_defaults(handler=main, command_name="run")
 
@@ -64,20 +64,25 @@ def main(args: argparse.Namespace) -> int:
             "plot": FIGURE_SUFFIXES,
             "trajectory_plot": FIGURE_SUFFIXES,
             "panels_plot": FIGURE_SUFFIXES,
+            "save_spec": (".toml",),
         },
     )
-    if args.json == "-" and args.csv == "-":
-        raise UsageError("--csv", "cannot also go to standard output when --json does")
+    on_stdout = [flag for flag, path in _outputs(args) if path == "-"]
+    if len(on_stdout) > 1:
+        raise UsageError(
+            on_stdout[1], f"cannot also go to standard output when {on_stdout[0]} does"
+        )
     if args.parquet is not None and not parquet_available():
         raise UsageError("--parquet", "needs pyarrow: pip install 'carving[parquet]'")
-    setup, solver = build_setup(args)
-    result = simulate_run(setup, solver)
+    run = build_from_args(args)
+    result = simulate_run(run.built.setup, run.built.solver)
 
-    to_stdout = "-" in (args.json, args.csv)
-    if not args.quiet and not to_stdout:
+    if not args.quiet and not on_stdout:
         sys.stdout.write(format_run(result))
+    if args.save_spec is not None:
+        write_spec_toml(run.built.spec, args.save_spec)
     if args.json is not None:
-        write_run_json(result, args.json)
+        write_run_json(result, args.json, extra={"spec": run.built.spec.to_mapping()})
     if args.csv is not None:
         write_run_csv(result, args.csv)
     if args.parquet is not None:
@@ -93,6 +98,11 @@ def main(args: argparse.Namespace) -> int:
             if path:
                 save_figure(draw(result), path)
     return 0
+
+
+def _outputs(args: argparse.Namespace) -> list[tuple[str, str | None]]:
+    """The text outputs that may go to standard output, by flag."""
+    return [("--json", args.json), ("--csv", args.csv), ("--save-spec", args.save_spec)]
 
 
 def format_run(result: RunResult) -> str:
@@ -144,4 +154,4 @@ def _short(x: float) -> str:
     return f"{x:.3f}" if abs(x) < 1e4 else f"{x:.2e}"
 
 
-__all__ = ["add_parser", "build_setup", "format_run", "main"]
+__all__ = ["add_parser", "format_run", "main"]

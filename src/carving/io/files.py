@@ -188,9 +188,12 @@ def write_parquet(columns: Mapping[str, np.ndarray], path: str | os.PathLike[str
 # --- runs -----------------------------------------------------------------------------------
 
 
-def write_run_json(result: RunResult, path: str | os.PathLike[str]) -> None:
-    """The run's status, parameters, scales and turn summaries as JSON."""
-    write_json(result.to_dict(), path)
+def write_run_json(
+    result: RunResult, path: str | os.PathLike[str], extra: Mapping[str, Any] | None = None
+) -> None:
+    """The run's status, parameters, scales and turn summaries as JSON, and the
+    entries of ``extra`` (e.g. the run's specification under ``"spec"``)."""
+    write_json({**result.to_dict(), **(extra or {})}, path)
 
 
 def write_run_csv(result: RunResult, path: str | os.PathLike[str]) -> None:

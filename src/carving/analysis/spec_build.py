@@ -1,0 +1,285 @@
+"""A run specification turned into the run it describes: a RunSetup and solver options.
+
+This is the one translation from named options (:mod:`carving.model.spec`) to a
+:class:`carving.RunSetup`, shared by every front end (command line, files, URLs).  It
+sits in the analysis layer, not beside the specification in the model layer, because
+two options need the analysis layer's limits: ``snow``/``critical_shear``/``hardness``
+(the shear constant of eq. Phi-cond) and ``ski_bending`` (appendix RBS).
+
+Every error names an option of the specification: the model's own errors (e.g.
+``turn_end_deg``) are renamed to the option that set the value (``beta_end``), and a
+value derived from an option (``v_ini`` from ``v0_kmh``) is reported against it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator, Mapping
+from dataclasses import replace
+from typing import Any, NamedTuple
+
+from carving.analysis.inclination_limits import (
+    Snow,
+    ski_bending_limit,
+    snow_preset,
+    snow_shear_constant,
+)
+from carving.model.balance import BalanceLaw, RootPolicy, angulation_offset_from_angle
+from carving.model.balance import inside_ski_loading as inside_ski_law
+from carving.model.errors import ParameterError
+from carving.model.limits import Limits
+from carving.model.parameters import KMH_PER_MS, ModelParameters, SkierSki
+from carving.model.presets import (
+    DEFAULT_RUN,
+    RUN_PRESETS,
+    SKIER_PRESETS,
+    run_preset,
+    skier_preset,
+    slalom,
+)
+from carving.model.setup import RunSetup, SolverOptions
+from carving.model.spec import OptionError, RunSpec
+from carving.model.spec_skier import parameters_from_options, skier_from_options
+from carving.model.transitions import Transition
+
+
+class BuiltRun(NamedTuple):
+    """What a specification describes.
+
+    Attributes
+    ----------
+    setup : RunSetup
+        The run; named after its preset when no option changes it, else ``"custom"``.
+    solver : SolverOptions
+        Tolerance and samples per turn.
+    spec : RunSpec
+        The shortest specification of the same run: the options that change it (an
+        option equal to the preset's value is left out).  It rebuilds ``setup`` and
+        ``solver`` exactly.
+    """
+
+    setup: RunSetup
+    solver: SolverOptions
+    spec: RunSpec
+
+
+def build_run(spec: RunSpec | Mapping[str, Any]) -> BuiltRun:
+    """The run setup and solver options that ``spec`` (or a mapping of options) describes.
+
+    Raises
+    ------
+    OptionError
+        Naming the option at fault and its valid range.
+    """
+    if not isinstance(spec, RunSpec):
+        spec = RunSpec.from_mapping(spec)
+    setup, solver = _assemble(spec)
+    shortest = _shortest(spec, (setup, solver))
+    if not shortest.values and shortest.preset in RUN_PRESETS:
+        setup = replace(setup, name=shortest.preset)
+    return BuiltRun(setup, solver, shortest)
+
+
+def preset_values(preset: str) -> dict[str, Any]:
+    """The value each option has in ``preset`` (options the preset leaves off omitted)."""
+    spec = RunSpec(preset)
+    base, skier = _base(str(spec.preset))
+    p, law, lim = base.parameters, base.balance, base.limits
+    values: dict[str, Any] = {
+        "slope": p.slope_deg,
+        "mu": p.friction,
+        "K": skier.sidecut_parameter,
+        "sidecut_radius": skier.sidecut_radius,
+        "drag_length": skier.drag_length,
+        "mass": skier.mass,
+        "g": skier.gravity,
+        "ski_length": skier.ski_length,
+        "v0": base.initial_speed,
+        "beta0": base.initial_traverse_deg,
+        "beta_end": base.turn_end_deg,
+        "turns": base.turns,
+        "steering": base.transition.steering_deg,
+        "eta": law.eta,
+        "angulation_offset": law.offset_deg,
+        "root": base.root_policy.value,
+        "max_inclination": lim.max_inclination_deg,
+        "max_g": lim.max_g_force,
+        "min_radius": lim.min_radius,
+        "ski_bending": False,
+        "rtol": SolverOptions.rtol,
+        "samples": SolverOptions.samples_per_turn,
+    }
+    return {k: v for k, v in values.items() if v is not None}
+
+
+def _base(preset: str) -> tuple[RunSetup, SkierSki]:
+    """The run a preset starts from and its skier (a skier+ski set: the default run's)."""
+    if preset in SKIER_PRESETS:
+        return run_preset(DEFAULT_RUN), skier_preset(preset)
+    base = run_preset(preset)
+    return base, base.skier or slalom()
+
+
+def _assemble(spec: RunSpec) -> tuple[RunSetup, SolverOptions]:
+    v = dict(spec.values)
+    base, base_skier = _base(str(spec.preset))
+    with _named_by_options(v):
+        skier = skier_from_options(v, base_skier)
+        params = parameters_from_options(v, base.parameters, skier)
+        setup = RunSetup(
+            parameters=params,
+            initial_traverse_deg=v.get("beta0", base.initial_traverse_deg),
+            initial_speed=_initial_speed(v, base.initial_speed, skier, params),
+            turn_end_deg=v.get("beta_end", base.turn_end_deg),
+            turns=v.get("turns", base.turns),
+            transition=Transition(v["steering"]) if "steering" in v else base.transition,
+            balance=_balance(v, base.balance),
+            root_policy=RootPolicy.parse(v.get("root", base.root_policy)),
+            limits=_limits(v, base.limits, skier, params),
+            skier=skier,
+            name="custom",
+        )
+        solver = SolverOptions(
+            rtol=v.get("rtol", SolverOptions.rtol),
+            samples_per_turn=v.get("samples", SolverOptions.samples_per_turn),
+        )
+    return setup, solver
+
+
+def _shortest(spec: RunSpec, built: tuple[RunSetup, SolverOptions]) -> RunSpec:
+    """``spec`` without the options that do not change ``built`` (tried one at a time,
+    each removal checked against ``built``, so the result rebuilds it exactly)."""
+    shortest = spec
+    for name in spec.given:
+        try:
+            trial = shortest.without(name)
+            same = _assemble(trial) == built
+        except ParameterError:
+            continue  # needed by another option, or the run needs it
+        if same:
+            shortest = trial
+    return shortest
+
+
+def _initial_speed(
+    v: Mapping[str, Any], base: float, skier: SkierSki | None, params: ModelParameters
+) -> float:
+    if "v0_kmh" not in v:
+        return float(v.get("v0", base))
+    if skier is None:
+        raise OptionError("v0_kmh", "needs the dimensional scales; with K = 0 give v0", ("K", "v0"))
+    return float(v["v0_kmh"]) / KMH_PER_MS / skier.scales(params.slope_deg).carving_speed
+
+
+def _balance(v: Mapping[str, Any], base: BalanceLaw) -> BalanceLaw:
+    """The law ``tan Ψ = η tan Φ + A + λ sec Ψ`` with the options' terms (eqs. ang-1,
+    ang-2, appendix LIS) on top of ``base``."""
+    offset = base.offset
+    if "angulation_offset" in v:
+        offset = angulation_offset_from_angle(v["angulation_offset"]).offset
+    load = base.load
+    if "inside_load" in v:
+        stance = {k: v[k] for k in ("stance_width", "edge_to_cm") if k in v}
+        load = inside_ski_law(v["inside_load"], **stance).load
+    return BalanceLaw(v.get("eta", base.eta), offset, load)
+
+
+def _limits(
+    v: Mapping[str, Any], base: Limits, skier: SkierSki | None, params: ModelParameters
+) -> Limits:
+    """The limits of the options on top of ``base``: Φ, g-force, R (given, or the ski's
+    length with ``ski_bending``) and the snow-shear constant of ``snow``."""
+    bend = bool(v.get("ski_bending", False))
+    snow = _snow(v)
+    if skier is None and (bend or snow is not None):
+        which = "ski_bending" if bend else ("snow" if "snow" in v else "critical_shear")
+        raise OptionError(which, "needs the skier's dimensions; not with K = 0", ("K",))
+    min_radius = v.get("min_radius", base.min_radius)
+    if bend:
+        assert skier is not None
+        if not skier.ski_length < skier.sidecut_radius:
+            raise OptionError(
+                "ski_bending",
+                f"needs a ski shorter than R_sc, got l_ski = {skier.ski_length:g} m and "
+                f"R_sc = {skier.sidecut_radius:g} m",
+            )
+        min_radius = ski_bending_limit(skier.ski_length, skier.sidecut_radius).min_radius
+    shear = base.snow_shear
+    if snow is not None:
+        assert skier is not None
+        shear = snow_shear_constant(
+            snow, skier.mass, skier.ski_length, params.slope_deg, skier.gravity
+        )
+    return Limits(
+        max_inclination_deg=v.get("max_inclination", base.max_inclination_deg),
+        max_g_force=v.get("max_g", base.max_g_force),
+        min_radius=min_radius,
+        snow_shear=shear,
+    )
+
+
+def _snow(v: Mapping[str, Any]) -> Snow | None:
+    if "critical_shear" in v:
+        return Snow(v["critical_shear"], v["hardness"])
+    return snow_preset(v["snow"]) if "snow" in v else None
+
+
+#: The model's parameter names and the options that set them.
+_OPTION_OF = {
+    "slope_deg": "slope",
+    "friction": "mu",
+    "sidecut_parameter": "K",
+    "sidecut_radius": "sidecut_radius",
+    "drag_length": "drag_length",
+    "mass": "mass",
+    "drag_area": "drag_area",
+    "air_density": "air_density",
+    "ski_length": "ski_length",
+    "gravity": "g",
+    "initial_traverse_deg": "beta0",
+    "turn_end_deg": "beta_end",
+    "turns": "turns",
+    "steering_deg": "steering",
+    "eta": "eta",
+    "angulation_offset": "angulation_offset",
+    "angulation_offset_deg": "angulation_offset",
+    "fraction": "inside_load",
+    "inside_ski_load": "inside_load",
+    "stance_width": "stance_width",
+    "edge_to_cm": "edge_to_cm",
+    "root_policy": "root",
+    "max_inclination_deg": "max_inclination",
+    "max_g_force": "max_g",
+    "critical_shear_stress": "critical_shear",
+    "hardness": "hardness",
+    "snow": "snow",
+    "rtol": "rtol",
+    "samples_per_turn": "samples",
+}
+
+
+@contextlib.contextmanager
+def _named_by_options(v: Mapping[str, Any]) -> Iterator[None]:
+    """Re-raise the model's errors as :class:`OptionError` naming the option."""
+    try:
+        yield
+    except OptionError:
+        raise
+    except ParameterError as err:
+        raise _renamed(err, v) from None
+
+
+def _renamed(err: ParameterError, v: Mapping[str, Any]) -> ParameterError:
+    name, req = err.parameter, err.requirement
+    if name == "initial_speed":
+        if "v0_kmh" in v:
+            return OptionError("v0_kmh", f"= {v['v0_kmh']:g} km/h: v_ini {req}")
+        return OptionError("v0", req)
+    if name == "min_radius" and v.get("ski_bending"):
+        return OptionError("ski_bending", f"gives R_min = l_ski/R_sc, which {req}")
+    if name == "snow_shear":
+        which = "snow" if "snow" in v else "critical_shear"
+        return OptionError(which, f"gives the snow-shear constant C (eq. Phi-cond), which {req}")
+    if name in _OPTION_OF:
+        return OptionError(_OPTION_OF[name], req)
+    return err

@@ -1,0 +1,65 @@
+"""The run a command line describes: its options (and ``--spec`` file) as a run specification.
+
+An error names the option where the user wrote it: ``--sidecut-radius`` for a flag,
+``--spec run.toml: sidecut_radius`` for a key of the file.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import NamedTuple
+
+from carving.analysis.spec_build import BuiltRun, build_run
+from carving.cli.common import UsageError
+from carving.io.spec_files import SpecFileError, read_spec_toml
+from carving.model.spec import OPTION_BY_NAME, OPTIONS, OptionError, RunSpec
+
+
+class CommandRun(NamedTuple):
+    """The specification the command line gives (file and options) and its run."""
+
+    spec: RunSpec
+    built: BuiltRun
+
+
+def given_options(args: argparse.Namespace) -> dict[str, object]:
+    """The run options given on the command line (text, or True for a flag)."""
+    return {
+        o.name: getattr(args, o.name) for o in OPTIONS if getattr(args, o.name, None) is not None
+    }
+
+
+def build_from_args(args: argparse.Namespace) -> CommandRun:
+    """The specification of ``--spec`` (if given) with the options on top, and its run."""
+    given = given_options(args)
+    path = getattr(args, "spec", None)
+
+    def flag(name: str) -> str:
+        return OPTION_BY_NAME[name].flag if name in OPTION_BY_NAME else name
+
+    def primary(name: str) -> str:
+        if path is not None and name not in given and name in from_file:
+            return f"--spec {path}: {name}"
+        return flag(name)
+
+    def mention(name: str) -> str:
+        return name if path is not None and name not in given and name in from_file else flag(name)
+
+    from_file: set[str] = set()
+    base = RunSpec()
+    if path is not None:
+        try:
+            base = read_spec_toml(path)
+        except SpecFileError as err:
+            raise UsageError("--spec", err.requirement) from None
+        except OptionError as err:
+            raise UsageError("--spec", f"{path}: {err.render(str)}") from None
+        from_file = {"preset", *base.given}
+    try:
+        spec = base.updated(given) if path is not None else RunSpec.from_mapping(given)
+        return CommandRun(spec, build_run(spec))
+    except OptionError as err:
+        if not err.option:  # an unknown name: not possible on the command line itself
+            raise UsageError("--spec", err.requirement) from None
+        requirement = err.render(lambda _name: "", mention).lstrip()
+        raise UsageError(primary(err.option), requirement) from None
