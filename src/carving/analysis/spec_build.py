@@ -147,17 +147,23 @@ def _assemble(spec: RunSpec) -> tuple[RunSetup, SolverOptions]:
 
 
 def _shortest(spec: RunSpec, built: tuple[RunSetup, SolverOptions]) -> RunSpec:
-    """``spec`` without the options that do not change ``built`` (tried one at a time,
-    each removal checked against ``built``, so the result rebuilds it exactly)."""
-    shortest = spec
-    for name in spec.given:
-        try:
-            trial = shortest.without(name)
-            same = _assemble(trial) == built
-        except ParameterError:
-            continue  # needed by another option, or the run needs it
-        if same:
-            shortest = trial
+    """``spec`` without the options that do not change ``built``.
+
+    Options are dropped one at a time, each removal checked against ``built`` (so the
+    result rebuilds it exactly), in passes until none can go: an option that another one
+    needs (``inside_load`` for ``stance_width``) may go once that one has gone.
+    """
+    shortest, changed = spec, True
+    while changed:
+        changed = False
+        for name in shortest.given:
+            try:
+                trial = shortest.without(name)
+                same = _assemble(trial) == built
+            except ParameterError:
+                continue  # needed by another option, or the run cannot do without it
+            if same:
+                shortest, changed = trial, True
     return shortest
 
 
@@ -250,6 +256,7 @@ _OPTION_OF = {
     "root_policy": "root",
     "max_inclination_deg": "max_inclination",
     "max_g_force": "max_g",
+    "min_radius": "min_radius",
     "critical_shear_stress": "critical_shear",
     "hardness": "hardness",
     "snow": "snow",

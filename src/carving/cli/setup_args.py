@@ -108,22 +108,23 @@ def add_run_options(p: argparse.ArgumentParser, defaults: Mapping[str, str] | No
 
 def option_reference_markdown() -> str:
     """The option reference of ``docs/cli.md`` (a table per group), from the table."""
+
+    def cell(text: str) -> str:
+        return (text or "-").replace("|", "\\|")
+
     lines = []
     for group, (title, _desc) in {"preset": ("preset", None), **GROUPS}.items():
         lines += [
             f"**{title}**",
             "",
-            "| option | key | meaning | unit | valid | default |",
-            "|---|---|---|---|---|---|",
+            "| option | key | meaning | symbol | unit | valid | default |",
+            "|---|---|---|---|---|---|---|",
         ]
-        for opt in OPTIONS:
-            if opt.group != group:
-                continue
-            meaning = opt.help + (f" ({opt.symbol})" if opt.symbol else "")
-            valid = opt.range_text().replace("|", "\\|")
-            lines.append(
-                f"| `{opt.flag}` | `{opt.name}` | {meaning} | {opt.unit or '-'} | {valid} | "
-                f"{opt.default_text()} |"
-            )
+        lines += [
+            f"| `{o.flag}` | `{o.name}` | {cell(o.help)} | {cell(o.symbol)} | {cell(o.unit)} | "
+            f"{cell(o.range_text())} | {cell(o.default_text())} |"
+            for o in OPTIONS
+            if o.group == group
+        ]
         lines.append("")
     return "\n".join(lines)

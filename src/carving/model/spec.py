@@ -225,6 +225,8 @@ class Option:
         if self.kind == "choice":
             return "one of " + ", ".join(self.valid_choices())
         lo, hi = self.low, self.high
+        if self.kind == "int":
+            return f"[{int(lo or 0)}, {int(hi or 0)}]"
         if lo is not None and hi is not None:
             left, right = ("(" if self.low_open else "["), (")" if self.high_open else "]")
             return f"{left}{_number(lo)}, {_number(hi)}{right}"

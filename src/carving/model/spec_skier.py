@@ -12,7 +12,7 @@ reported against the option that produced it (``K = 1e308`` gives an infinite
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from carving.model.errors import ParameterError
@@ -57,18 +57,13 @@ def skier_from_options(values: Mapping[str, Any], base: SkierSki) -> SkierSki | 
     R = values.get("sidecut_radius")
     L = values.get("drag_length")
     if "drag_area" in values:
-        rho = values.get("air_density", DEFAULT_AIR_DENSITY)
-        L = _derived(
-            "drag_area",
-            f"= {values['drag_area']:.6g} m^2 gives L_g = 2m/(C_d A rho) = {{x:.6g}} m "
-            f"(m = {mass:g} kg, rho = {rho:g} kg/m^3)",
-            "drag_length",
-            lambda: 2.0 * mass / (values["drag_area"] * rho),
-        )
+        L = _drag_length(values, mass)
     if K is not None:
         R, L = _with_K(K, R, L, base, "drag_area" if "drag_area" in values else "drag_length")
     R = base.sidecut_radius if R is None else R
     L = base.drag_length if L is None else L
+    if K is None:
+        _check_K(values, R, L)
     fields = {
         "sidecut_radius": R,
         "drag_length": L,
@@ -79,6 +74,44 @@ def skier_from_options(values: Mapping[str, Any], base: SkierSki) -> SkierSki | 
     if all(fields[k] == getattr(base, k) for k in fields):
         return base
     return SkierSki(**fields, name="custom")
+
+
+def _drag_length(values: Mapping[str, Any], mass: float) -> float:
+    """L_g = 2m/(C_d A ρ) (eq. i5) of the drag options."""
+    area = values["drag_area"]
+    rho = values.get("air_density", DEFAULT_AIR_DENSITY)
+    others = ("mass", "air_density")
+    return _derived(
+        "drag_area",
+        f"= {area:.6g} m^2 with mass = {mass:g} kg and air_density = {rho:g} kg/m^3 gives "
+        "L_g = 2m/(C_d A rho) = {x:.6g} m",
+        "drag_length",
+        lambda: _quotient(2.0 * mass, area * rho),
+        others,
+    )
+
+
+def _check_K(values: Mapping[str, Any], R: float, L: float) -> None:
+    """Raise, naming the option given, if K = R_sc/L_g of the skier is outside the model's
+    range (e.g. infinite for a tiny L_g)."""
+    K = _quotient(R, L)
+    try:
+        ModelParameters(45.0, 0.0, K)
+    except ParameterError as err:
+        given = [n for n in ("sidecut_radius", "drag_length", "drag_area", "mass") if n in values]
+        if not given:
+            raise
+        raise OptionError(
+            given[0],
+            f"= {values[given[0]]:.6g} gives K = R_sc/L_g = {K:.6g} (R_sc = {R:g} m, "
+            f"L_g = {L:g} m), but K {err.requirement}",
+            given[1:],
+        ) from None
+
+
+def _quotient(a: float, b: float) -> float:
+    """a / b, infinite where b underflows to 0 (a > 0)."""
+    return a / b if b != 0.0 else float("inf")
 
 
 def _with_K(
@@ -99,7 +132,7 @@ def _with_K(
             "K",
             f"= {K:.6g} gives L_g = R_sc/K = {{x:.6g}} m (R_sc = {R:g} m)",
             "drag_length",
-            lambda: R / K,
+            lambda: _quotient(R, K),
         )
         return R, L
     L = base.drag_length if L is None else L
@@ -112,7 +145,9 @@ def _with_K(
     return R, L
 
 
-def _derived(option: str, what: str, field: str, compute: Any) -> float:
+def _derived(
+    option: str, what: str, field: str, compute: Any, mentions: Sequence[str] = ()
+) -> float:
     """``compute()``, a skier field computed from ``option``, checked as that field is.
 
     ``what`` describes the computation with ``{x}`` for the result; the error names
@@ -120,10 +155,14 @@ def _derived(option: str, what: str, field: str, compute: Any) -> float:
     """
     x = float(compute())
     try:
-        SkierSki(**{"sidecut_radius": 1.0, field: x})
+        if field == "sidecut_radius":
+            SkierSki(sidecut_radius=x)
+        else:
+            SkierSki(sidecut_radius=1.0, drag_length=x)
     except ParameterError as err:
         symbol = _SYMBOLS[field]
-        raise OptionError(option, f"{what.format(x=x)}, but {symbol} {err.requirement}") from None
+        message = f"{what.format(x=x)}, but {symbol} {err.requirement}"
+        raise OptionError(option, message, mentions) from None
     return x
 
 
