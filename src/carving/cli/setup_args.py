@@ -9,6 +9,8 @@ help.  The values stay text here; the specification converts and checks them.
 from __future__ import annotations
 
 import argparse
+import re
+import textwrap
 from collections.abc import Iterable, Mapping
 
 from carving.model.spec import OPTION_BY_NAME, OPTIONS, Option
@@ -29,18 +31,28 @@ GROUPS = {
 
 
 def option_help(opt: Option, default: str | None = None) -> str:
-    """Help of an option: what it sets, its symbol and unit, valid range and default."""
-    words = opt.help
-    if opt.symbol:
-        words += f" {opt.symbol}"
-    if opt.unit:
-        words += f" [{opt.unit}]"
+    """Help of an option: its symbol and unit, what it sets, valid range and default
+    (``default`` replaces the table's)."""
+    head = " ".join(x for x in (opt.symbol, f"[{opt.unit}]" if opt.unit else "") if x)
+    words = _flags(opt.help)
+    if head:
+        words = f"{head}: {words}"
     if opt.kind != "bool":
-        words += f", {opt.range_text()}"
+        valid = opt.range_text()
+        words += f"; {'in ' if valid[0] in '([' else ''}{valid}"
     shown = opt.default_text() if default is None else default
     if shown != "-" and opt.kind != "bool":
         words += f" (default: {shown})"
     return words.replace("%", "%%")
+
+
+def _flags(text: str) -> str:
+    """``text`` with the options named in backticks shown as their flags."""
+    return re.sub(
+        r"`(\w+)`",
+        lambda m: OPTION_BY_NAME[m[1]].flag if m[1] in OPTION_BY_NAME else m[0],
+        text,
+    )
 
 
 def add_option(
@@ -66,7 +78,9 @@ def add_options(
 ) -> None:
     """Declare the options of a table group (or only ``names`` of it) in an argument group."""
     title, description = GROUPS[group]
-    g = parser.add_argument_group(title, description)
+    # Wrapped here: the commands' raw description formatter keeps group texts as given.
+    text = None if description is None else textwrap.fill(description, 76, break_on_hyphens=False)
+    g = parser.add_argument_group(title, text)
     wanted = None if names is None else set(names)
     for opt in OPTIONS:
         if opt.group == group and (wanted is None or opt.name in wanted):

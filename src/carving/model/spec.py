@@ -122,7 +122,8 @@ class Option:
     kind : str
         ``"float"``, ``"int"``, ``"bool"`` or ``"choice"``.
     help : str
-        What it sets, in a few words.
+        What it sets, in a few words; other options are named in backticks
+        (```mass```), which the command line's help shows as flags.
     symbol : str
         The paper's symbol of the quantity (empty if none).
     unit : str
@@ -283,11 +284,11 @@ OPTIONS: tuple[Option, ...] = (
         metavar="KG",
     ),
     Option(
-        "drag_area", "float", "drag area; with mass and air_density gives L_g = 2m/(C_d A ρ)",
+        "drag_area", "float", "drag area; with `mass` and `air_density` gives L_g = 2m/(C_d A ρ)",
         "C_d A", "m^2", None, 0.0, None, True, group="skier", metavar="M2",
     ),
     Option(
-        "air_density", "float", "air density, with drag_area", "ρ", "kg/m^3", 1.2, 0.0, None,
+        "air_density", "float", "air density, with `drag_area`", "ρ", "kg/m^3", 1.2, 0.0, None,
         True, group="skier", metavar="KG/M3",
     ),
     Option(
@@ -301,7 +302,7 @@ OPTIONS: tuple[Option, ...] = (
     # --- the run
     Option("v0", "float", "initial speed", "v_ini", "V_sc", 0.57, 0.0, None, True),
     Option(
-        "v0_kmh", "float", "initial speed in km/h, instead of v0", "v_ini", "km/h", None, 0.0,
+        "v0_kmh", "float", "initial speed in km/h, instead of `v0`", "v_ini", "km/h", None, 0.0,
         None, True,
     ),
     Option(
@@ -330,11 +331,11 @@ OPTIONS: tuple[Option, ...] = (
         "", None, 0.0, 1.0, metavar="A",
     ),
     Option(
-        "stance_width", "float", "distance between the skis' inside edges, with inside_load",
+        "stance_width", "float", "distance between the skis' inside edges, with `inside_load`",
         "w", "m", 0.25, 0.0, None, True, metavar="M",
     ),
     Option(
-        "edge_to_cm", "float", "distance from the outside ski's edge to the CM, with inside_load",
+        "edge_to_cm", "float", "distance from the outside ski's edge to the CM, with `inside_load`",
         "L", "m", 1.0, 0.0, None, True, metavar="M",
     ),
     Option(
@@ -363,11 +364,11 @@ OPTIONS: tuple[Option, ...] = (
         group="limits", metavar="NAME",
     ),
     Option(
-        "critical_shear", "float", "snow critical shear stress, with hardness, instead of snow",
+        "critical_shear", "float", "snow critical shear stress, with `hardness`, instead of `snow`",
         "S_c", "N/mm^2", None, 0.0, None, True, group="limits", metavar="N/MM2",
     ),
     Option(
-        "hardness", "float", "snow hardness, with critical_shear", "H", "N/mm^3", None, 0.0,
+        "hardness", "float", "snow hardness, with `critical_shear`", "H", "N/mm^3", None, 0.0,
         None, True, group="limits", metavar="N/MM3",
     ),
     # --- solver
