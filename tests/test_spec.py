@@ -288,8 +288,9 @@ COMBINATIONS = [
     # a value derived from an option is reported against that option
     ({"K": 1e308}, "K = 1e+308 gives R_sc = K L_g = inf m", ["--K"]),
     ({"K": 1e-308, "sidecut_radius": 13}, "K = 1e-308 gives L_g = R_sc/K = inf m", ["--K"]),
-    ({"drag_area": 1e-308}, "drag_area = 1e-308 m^2 with mass = 70 kg and air_density = 1.2 kg/m^3 gives "
-     "L_g = 2m/(C_d A rho) = inf m",
+    ({"drag_area": 1e-308},
+     "drag_area = 1e-308 m^2 with mass = 70 kg and air_density = 1.2 kg/m^3 gives L_g = 2m/"
+     "(C_d A rho) = inf m",
      ["--drag-area"]),
     ({"v0_kmh": 1e308}, "v0_kmh = 1e+308 km/h: v_ini", ["--v0-kmh"]),
     ({"ski_bending": True, "sidecut_radius": 1.0}, "ski_bending needs a ski shorter than R_sc",
