@@ -293,6 +293,13 @@ COMBINATIONS = [
      "(C_d A rho) = inf m",
      ["--drag-area"]),
     ({"v0_kmh": 1e308}, "v0_kmh = 1e+308 km/h: v_ini", ["--v0-kmh"]),
+    ({"drag_length": 1e-308}, "drag_length = 1e-308 gives K = R_sc/L_g = inf", ["--drag-length"]),
+    ({"inside_load": 1, "edge_to_cm": 0.2}, "edge_to_cm must be > inside_load * stance_width = "
+     "0.25 [m]", ["--edge-to-cm", "--inside-load", "--stance-width"]),
+    ({"inside_load": 1, "stance_width": 1}, "stance_width must be < edge_to_cm / inside_load = 1 "
+     "[m]", ["--stance-width", "--inside-load"]),
+    ({"critical_shear": 1e300, "hardness": 0.2}, "critical_shear = 1e+300 N/mm^2 with hardness = "
+     "0.2 N/mm^3 gives a snow-shear constant C", ["--critical-shear", "--hardness"]),
     ({"ski_bending": True, "sidecut_radius": 1.0}, "ski_bending needs a ski shorter than R_sc",
      ["--ski-bending"]),
     ({"beta_end": 200}, "beta_end must be in (54, 180)", ["--beta-end"]),

@@ -14,6 +14,7 @@ value derived from an option (``v_ini`` from ``v0_kmh``) is reported against it.
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Iterator, Mapping
 from dataclasses import replace
 from typing import Any, NamedTuple
@@ -38,7 +39,7 @@ from carving.model.presets import (
     slalom,
 )
 from carving.model.setup import RunSetup, SolverOptions
-from carving.model.spec import OptionError, RunSpec
+from carving.model.spec import OPTION_BY_NAME, OptionError, RunSpec
 from carving.model.spec_skier import parameters_from_options, skier_from_options
 from carving.model.transitions import Transition
 
@@ -186,8 +187,33 @@ def _balance(v: Mapping[str, Any], base: BalanceLaw) -> BalanceLaw:
     load = base.load
     if "inside_load" in v:
         stance = {k: v[k] for k in ("stance_width", "edge_to_cm") if k in v}
-        load = inside_ski_law(v["inside_load"], **stance).load
+        try:
+            load = inside_ski_law(v["inside_load"], **stance).load
+        except ParameterError as err:
+            raise _loading_error(err, v) from None
     return BalanceLaw(v.get("eta", base.eta), offset, load)
+
+
+def _loading_error(err: ParameterError, v: Mapping[str, Any]) -> ParameterError:
+    """The inside-ski law refuses λ = a w / L ≥ 1 naming w; name the option given instead,
+    with its range."""
+    a = v["inside_load"]
+    w = v.get("stance_width", OPTION_BY_NAME["stance_width"].default)
+    L = v.get("edge_to_cm", OPTION_BY_NAME["edge_to_cm"].default)
+    if err.parameter != "stance_width" or not a * w >= L:
+        return err
+    why = "(the loading term inside_load * stance_width / edge_to_cm of appendix LIS must be < 1)"
+    names = ("inside_load", "stance_width", "edge_to_cm")
+    if "stance_width" in v:
+        return OptionError("stance_width", f"must be < edge_to_cm / inside_load = {L / a:.6g} [m] "
+                           f"{why}, got {w:.6g}", names)  # fmt: skip
+    if "edge_to_cm" in v:
+        return OptionError("edge_to_cm", f"must be > inside_load * stance_width = {a * w:.6g} "
+                           f"[m] {why}, got {L:.6g}", names)  # fmt: skip
+    return OptionError(
+        "inside_load", f"must be < edge_to_cm / stance_width = {L / w:.6g} {why}, got {a:.6g}",
+        names,
+    )  # fmt: skip
 
 
 def _limits(
@@ -213,9 +239,12 @@ def _limits(
     shear = base.snow_shear
     if snow is not None:
         assert skier is not None
-        shear = snow_shear_constant(
-            snow, skier.mass, skier.ski_length, params.slope_deg, skier.gravity
-        )
+        try:
+            shear = snow_shear_constant(
+                snow, skier.mass, skier.ski_length, params.slope_deg, skier.gravity
+            )
+        except (OverflowError, ZeroDivisionError):
+            shear = math.inf  # S_c² or m g H cos α out of floating-point range: refused below
     return Limits(
         max_inclination_deg=v.get("max_inclination", base.max_inclination_deg),
         max_g_force=v.get("max_g", base.max_g_force),
@@ -285,8 +314,15 @@ def _renamed(err: ParameterError, v: Mapping[str, Any]) -> ParameterError:
     if name == "min_radius" and v.get("ski_bending"):
         return OptionError("ski_bending", f"gives R_min = l_ski/R_sc, which {req}")
     if name == "snow_shear":
-        which = "snow" if "snow" in v else "critical_shear"
-        return OptionError(which, f"gives the snow-shear constant C (eq. Phi-cond), which {req}")
+        if "snow" in v:
+            return OptionError("snow", f"= {v['snow']} gives a snow-shear constant C "
+                               f"(eq. Phi-cond) that {req}")  # fmt: skip
+        return OptionError(
+            "critical_shear",
+            f"= {v['critical_shear']:.6g} N/mm^2 with hardness = {v['hardness']:.6g} N/mm^3 "
+            f"gives a snow-shear constant C (eq. Phi-cond) that {req}",
+            ("hardness",),
+        )
     if name in _OPTION_OF:
         return OptionError(_OPTION_OF[name], req)
     return err
