@@ -15,6 +15,7 @@ import json
 import math
 import os
 import traceback
+import urllib.parse
 from pathlib import Path
 from typing import Any
 
@@ -239,8 +240,8 @@ def _toml_literal(value: Any) -> str:
 
 @pytest.mark.parametrize(("opt", "value", "shown"), BAD, ids=BAD_IDS)
 def test_bad_value_gets_one_line_naming_the_option_everywhere(capsys, tmp_path, opt, value, shown):
-    """The same message from a mapping, a TOML file and the command line (there with the
-    flag, or with the file and key for a value in --spec)."""
+    """The same message from a mapping, a TOML file, a URL query and the command line (there
+    with the flag, or with the file and key for a value in --spec)."""
     with pytest.raises(OptionError) as mapping_err:
         RunSpec.from_mapping({opt.name: value})
     message = str(mapping_err.value)
@@ -251,6 +252,9 @@ def test_bad_value_gets_one_line_naming_the_option_everywhere(capsys, tmp_path, 
     assert str(toml_err.value) == message
 
     text = "nan" if isinstance(value, float) and math.isnan(value) else str(value)
+    with pytest.raises(OptionError) as query_err:
+        RunSpec.from_query(urllib.parse.urlencode({opt.name: text}))
+    assert str(query_err.value) == message
     cli = [opt.flag] if opt.kind == "bool" else [opt.flag, text]
     if opt.kind == "bool":  # a flag takes no value: the file is the only place to write it
         cli = []
