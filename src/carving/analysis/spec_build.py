@@ -39,7 +39,8 @@ from carving.model.presets import (
     slalom,
 )
 from carving.model.setup import RunSetup, SolverOptions
-from carving.model.spec import OPTION_BY_NAME, OptionError, RunSpec
+from carving.model.spec import RunSpec
+from carving.model.spec_options import OPTION_BY_NAME, OptionError
 from carving.model.spec_skier import parameters_from_options, skier_from_options
 from carving.model.transitions import Transition
 

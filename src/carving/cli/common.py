@@ -18,7 +18,8 @@ from carving.io.files import OutputError, check_output_path
 from carving.model.errors import ParameterError
 from carving.model.parameters import ModelParameters, SkierSki
 from carving.model.presets import SKIER_PRESETS, preset_names
-from carving.model.spec import OPTION_BY_NAME, OptionError, RunSpec
+from carving.model.spec import RunSpec
+from carving.model.spec_options import OPTION_BY_NAME, OptionError
 from carving.model.spec_skier import (
     DIMENSIONAL_OPTIONS,
     parameters_from_options,

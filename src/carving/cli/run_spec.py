@@ -12,7 +12,8 @@ from typing import NamedTuple
 from carving.analysis.spec_build import BuiltRun, build_run
 from carving.cli.common import UsageError
 from carving.io.spec_files import SpecFileError, read_spec_toml
-from carving.model.spec import OPTION_BY_NAME, OPTIONS, OptionError, RunSpec
+from carving.model.spec import RunSpec
+from carving.model.spec_options import OPTION_BY_NAME, OPTIONS, OptionError
 
 
 class CommandRun(NamedTuple):

@@ -1,7 +1,7 @@
 """The options that describe a run, for ``carving run`` and ``carving cycle``.
 
 They are generated from the run specification's option table
-(:data:`carving.model.spec.OPTIONS`): each option ``name`` becomes the flag
+(:data:`carving.model.spec_options.OPTIONS`): each option ``name`` becomes the flag
 ``--name`` (underscores as dashes) with the table's unit, range and default in its
 help.  The values stay text here; the specification converts and checks them.
 """
@@ -13,7 +13,7 @@ import re
 import textwrap
 from collections.abc import Iterable, Mapping
 
-from carving.model.spec import OPTION_BY_NAME, OPTIONS, Option
+from carving.model.spec_options import OPTION_BY_NAME, OPTIONS, Option
 
 #: Titles and descriptions of the option groups in ``--help``.
 GROUPS = {

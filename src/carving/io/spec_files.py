@@ -1,7 +1,7 @@
 """Run specifications as TOML files: a flat table of options, read and written atomically.
 
 A file holds the preset and the options that change it, one ``name = value`` a line,
-with the names of :data:`carving.model.spec.OPTIONS`::
+with the names of :data:`carving.model.spec_options.OPTIONS`::
 
     preset = "15deg"
     slope = 12.0

@@ -1,407 +1,44 @@
-"""The run specification: a flat set of named options that describes a run.
+"""The run specification: a preset and the named options that change it.
 
-Every front end describes a run the same way: a preset (one of the paper's runs or a
-skier+ski set) and the options that change it, named as on the command line with
-underscores (``slope``, ``sidecut_radius``, ``v0_kmh``, ...).  :data:`OPTIONS` is the
-single table of those options (type, unit, default, valid range, help and the
-paper's symbol): the command line's options, its help and the documentation's option
-reference are generated from it.
-
-A :class:`RunSpec` holds a preset and the options given on top of it, each converted
-with its option's type and checked against its range.  It is built from a mapping (a
-Python dict, a TOML table), from URL query parameters or from ``NAME=VALUE`` pairs,
-and converts back to any of them.  Turning it into a :class:`carving.RunSetup` needs
-the snow and ski-bending limits of the analysis layer: see
-:func:`carving.analysis.spec_build.build_run`.
-
-Errors name the option as the user wrote it in the mapping (``sidecut_radius``); the
-command line renders the same :class:`OptionError` with its flag (``--sidecut-radius``).
+A :class:`RunSpec` holds a preset (one of the paper's runs or a skier+ski set) and the
+options given on top of it, each converted with its option's type and checked against
+its range (the table is :data:`carving.model.spec_options.OPTIONS`).  It is built from
+a mapping (a Python dict, a TOML table), from URL query parameters or from
+``NAME=VALUE`` pairs, and converts back to any of them.  Turning it into a
+:class:`carving.RunSetup` needs the snow and ski-bending limits of the analysis layer:
+see :func:`carving.analysis.spec_build.build_run`.
 """
 
 from __future__ import annotations
 
 import urllib.parse
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
-from carving.model.errors import ParameterError, check_choice, check_range, check_whole
-
-#: The preset of a specification that names none (the paper's 15° slalom run).
-DEFAULT_PRESET = "15deg"
-
-
-class OptionError(ParameterError):
-    """A run option is bad: a one-line message naming the option and what is valid.
-
-    Attributes
-    ----------
-    option : str
-        The option's name in the table (``sidecut_radius``).
-    requirement : str
-        What is wrong and what is valid.
-    mentions : tuple of str
-        Other options named in ``requirement``, renamed by :meth:`render` too.
-    """
-
-    def __init__(self, option: str, requirement: str, mentions: Sequence[str] = ()) -> None:
-        super().__init__(option, requirement)
-        self.option = option
-        self.mentions = tuple(mentions)
-
-    def render(
-        self, name: Callable[[str], str], mention: Callable[[str], str] | None = None
-    ) -> str:
-        """The message with the option shown as ``name(option)`` (e.g. a flag) and the
-        options it mentions as ``mention(other)`` (default: ``name``)."""
-        mention = mention or name
-        text = self.requirement
-        if not self.option:
-            return text
-        for other in sorted(self.mentions, key=len, reverse=True):
-            text = _replace_word(text, other, mention(other))
-        return f"{name(self.option)} {text}"
-
-
-class UnknownOptionError(OptionError):
-    """A name that is not an option: ``unknown option 'x'; valid: ...``."""
-
-    def __init__(self, name: str) -> None:
-        super().__init__("", f"unknown option {name!r}; valid: {', '.join(OPTION_BY_NAME)}")
-        self.args = (self.requirement,)
-        self.name = name
-
-    def __str__(self) -> str:
-        return self.requirement
-
-
-def _replace_word(text: str, word: str, new: str) -> str:
-    """``text`` with ``word`` replaced where it stands alone (not inside another name)."""
-    out, i = [], 0
-    while (j := text.find(word, i)) >= 0:
-        before = text[j - 1] if j > 0 else " "
-        after = text[j + len(word)] if j + len(word) < len(text) else " "
-        alone = not (before.isalnum() or before in "_-") and not (after.isalnum() or after == "_")
-        out.append(text[i:j] + (new if alone else word))
-        i = j + len(word)
-    out.append(text[i:])
-    return "".join(out)
-
-
-def _preset_names() -> tuple[str, ...]:
-    # Imported here: the presets build RunSetups, which load the compiled core, and the
-    # table itself (help, documentation, web controls) needs none of that.
-    from carving.model.presets import preset_names
-
-    return tuple(preset_names())
-
-
-def _root_policies() -> tuple[str, ...]:
-    from carving.model.balance import RootPolicy
-
-    return tuple(p.value for p in RootPolicy)
-
-
-#: Names of the snow presets of :mod:`carving.analysis.inclination_limits` (the analysis
-#: layer, which this module cannot import; ``tests/test_spec.py`` checks they agree).
-SNOW_NAMES = ("race-track", "sledge")
-
-_TRUE = ("true", "yes", "on", "1")
-_FALSE = ("false", "no", "off", "0")
-
-
-@dataclass(frozen=True)
-class Option:
-    """One named option of a run.
-
-    Parameters
-    ----------
-    name : str
-        Its name in mappings, TOML files and URLs; the flag is ``--`` + the name with
-        dashes (``v0_kmh``: ``--v0-kmh``).
-    kind : str
-        ``"float"``, ``"int"``, ``"bool"`` or ``"choice"``.
-    help : str
-        What it sets, in a few words; other options are named in backticks
-        (```mass```), which the command line's help shows as flags.
-    symbol : str
-        The paper's symbol of the quantity (empty if none).
-    unit : str
-        Unit of the value (empty: dimensionless or a name).
-    default : object
-        Its value in the default run (:data:`DEFAULT_PRESET`), or None when the
-        option is off unless given.
-    low, high : float or None
-        Valid range of a number (None: unbounded); ``low_open``/``high_open`` exclude
-        the end.  Ranges that depend on other options are checked when the run is
-        built and described by ``range_note``.
-    choices : tuple of str or callable
-        Valid names of a choice (a callable is asked when first needed).
-    group : str
-        The group of the command line's help: ``preset``, ``slope``, ``skier``,
-        ``run``, ``limits`` or ``solver``.
-    metavar : str
-        Placeholder of the value in the command line's help.
-    range_note : str
-        The valid range in words when it depends on other options.
-    """
-
-    name: str
-    kind: str
-    help: str
-    symbol: str = ""
-    unit: str = ""
-    default: object = None
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = False
-    high_open: bool = False
-    choices: tuple[str, ...] | Callable[[], tuple[str, ...]] = field(default=(), compare=False)
-    group: str = "run"
-    metavar: str = "X"
-    range_note: str = ""
-
-    @property
-    def flag(self) -> str:
-        """The command-line flag: ``--`` and the name with dashes."""
-        return "--" + self.name.replace("_", "-")
-
-    def valid_choices(self) -> tuple[str, ...]:
-        """The names a choice accepts."""
-        return self.choices() if callable(self.choices) else self.choices
-
-    def parse(self, value: object) -> Any:
-        """``value`` converted with the option's type (strings too) and checked against
-        its range; raises :class:`OptionError` naming the option."""
-        try:
-            if self.kind == "float":
-                return check_range(
-                    self.name,
-                    value,
-                    self.low,
-                    self.high,
-                    low_open=self.low_open,
-                    high_open=self.high_open,
-                    unit=self.unit,
-                )
-            if self.kind == "int":
-                assert self.low is not None and self.high is not None
-                return check_whole(self.name, value, int(self.low), int(self.high))
-            if self.kind == "bool":
-                return self._parse_bool(value)
-            names = self.valid_choices()
-            if not isinstance(value, str):
-                raise ParameterError(self.name, f"must be one of {', '.join(names)}, got {value!r}")
-            return check_choice(self.name, value.strip(), names)
-        except OptionError:
-            raise
-        except ParameterError as err:
-            raise OptionError(self.name, err.requirement) from None
-
-    def _parse_bool(self, value: object) -> bool:
-        if isinstance(value, bool):
-            return value
-        text = str(value).strip().lower() if isinstance(value, (str, int)) else None
-        if text in _TRUE:
-            return True
-        if text in _FALSE:
-            return False
-        raise OptionError(self.name, f"must be true or false, got {value!r}")
-
-    def format(self, value: Any) -> str:
-        """``value`` as text that :meth:`parse` turns back into the same value
-        (``repr`` of a float is exact)."""
-        if isinstance(value, bool):
-            return "true" if value else "false"
-        if isinstance(value, float):
-            return repr(value)
-        return str(value)
-
-    def range_text(self) -> str:
-        """The valid values in words, e.g. ``(0, 90)``, ``> 0``, ``one of a, b``."""
-        if self.range_note:
-            return self.range_note
-        if self.kind == "bool":
-            return "true or false"
-        if self.kind == "choice":
-            return "one of " + ", ".join(self.valid_choices())
-        lo, hi = self.low, self.high
-        if self.kind == "int":
-            return f"[{int(lo or 0)}, {int(hi or 0)}]"
-        if lo is not None and hi is not None:
-            left, right = ("(" if self.low_open else "["), (")" if self.high_open else "]")
-            return f"{left}{_number(lo)}, {_number(hi)}{right}"
-        if lo is not None:
-            return f"> {_number(lo)}" if self.low_open else f">= {_number(lo)}"
-        if hi is not None:
-            return f"< {_number(hi)}" if self.high_open else f"<= {_number(hi)}"
-        return "any number"
-
-    def default_text(self) -> str:
-        """The default in words (``-`` when the option is off unless given)."""
-        if self.default is None:
-            return "-"
-        if isinstance(self.default, float):
-            return _number(self.default)
-        return self.format(self.default)
-
-
-def _number(x: float) -> str:
-    return f"{x:g}"
-
-
-OPTIONS: tuple[Option, ...] = (
-    Option(
-        "preset",
-        "choice",
-        "the paper's run or skier+ski set (SL, GS, DH) the other options change",
-        default=DEFAULT_PRESET,
-        choices=_preset_names,
-        group="preset",
-        metavar="NAME",
-    ),
-    # --- slope and snow
-    Option(
-        "slope", "float", "slope angle", "α", "deg", 15.0, 0.0, 90.0, True, True,
-        group="slope", metavar="DEG",
-    ),
-    Option("mu", "float", "coefficient of dynamic friction", "μ", "", 0.04, 0.0, group="slope"),
-    # --- skier and skis
-    Option(
-        "K", "float", "dynamic sidecut parameter R_sc/L_g (eq. K-number); 0: no drag", "K",
-        "", 0.0325, 0.0, group="skier",
-    ),
-    Option(
-        "sidecut_radius", "float", "ski sidecut radius", "R_sc", "m", 13.0, 0.0, None, True,
-        group="skier", metavar="M",
-    ),
-    Option(
-        "drag_length", "float", "aerodynamic length m/κ (eq. Lg)", "L_g", "m", 400.0, 0.0,
-        None, True, group="skier", metavar="M",
-    ),
-    Option(
-        "mass", "float", "skier mass", "m", "kg", 70.0, 0.0, None, True, group="skier",
-        metavar="KG",
-    ),
-    Option(
-        "drag_area", "float", "drag area; with `mass` and `air_density` gives L_g = 2m/(C_d A ρ)",
-        "C_d A", "m^2", None, 0.0, None, True, group="skier", metavar="M2",
-    ),
-    Option(
-        "air_density", "float", "air density, with `drag_area`", "ρ", "kg/m^3", 1.2, 0.0, None,
-        True, group="skier", metavar="KG/M3",
-    ),
-    Option(
-        "g", "float", "gravitational acceleration", "g", "m/s^2", 9.81, 0.0, None, True,
-        group="skier", metavar="M/S2",
-    ),
-    Option(
-        "ski_length", "float", "ski length (ski-bending and snow limits)", "l_ski", "m", 1.65,
-        0.0, None, True, group="skier", metavar="M",
-    ),
-    # --- the run
-    Option("v0", "float", "initial speed", "v_ini", "V_sc", 0.57, 0.0, None, True),
-    Option(
-        "v0_kmh", "float", "initial speed in km/h, instead of `v0`", "v_ini", "km/h", None, 0.0,
-        None, True,
-    ),
-    Option(
-        "beta0", "float", "initial traverse angle", "β_ini", "deg", 54.0, 0.0, 180.0, True,
-        True, metavar="DEG",
-    ),
-    Option(
-        "beta_end", "float", "traverse angle at which each turn ends", "β_fin", "deg", 162.0,
-        0.0, None, True, metavar="DEG",
-        range_note="(β_ini, 180) for linked turns, (β_ini, β_ini + 360] for one turn",
-    ),
-    Option("turns", "int", "number of turns", "", "", 20, 1, 10_000, metavar="N"),
-    Option(
-        "steering", "float", "steering angle of the transitions (eqs. str1, str2); 0: ideal",
-        "Δβ", "deg", 0.0, 0.0, 90.0, False, True, metavar="DEG",
-    ),
-    Option(
-        "eta", "float", "angulation ratio tan Ψ / tan Φ (eq. ang-1)", "η", "", 1.0, 1.0,
-    ),
-    Option(
-        "angulation_offset", "float", "angulation offset: tan Ψ = tan Θ(0) + tan Φ (eq. ang-2)",
-        "Θ(0)", "deg", 0.0, 0.0, 90.0, False, True, metavar="DEG",
-    ),
-    Option(
-        "inside_load", "float", "fraction of the load on the inside ski (appendix LIS)", "a",
-        "", None, 0.0, 1.0, metavar="A",
-    ),
-    Option(
-        "stance_width", "float", "distance between the skis' inside edges, with `inside_load`",
-        "w", "m", 0.25, 0.0, None, True, metavar="M",
-    ),
-    Option(
-        "edge_to_cm", "float", "distance from the outside ski's edge to the CM, with `inside_load`",
-        "L", "m", 1.0, 0.0, None, True, metavar="M",
-    ),
-    Option(
-        "root", "choice", "root policy below the lower speed limit (the paper's 35° and steered "
-        "runs need squared)", default="physical", choices=_root_policies, metavar="POLICY",
-    ),
-    # --- limits
-    Option(
-        "max_inclination", "float", "largest inclination |Φ|", "Φ_max", "deg", None, 0.0, 90.0,
-        True, True, group="limits", metavar="DEG",
-    ),
-    Option(
-        "max_g", "float", "largest g-force (eq. g-force)", "", "g", None, 0.0, None, True,
-        group="limits",
-    ),
-    Option(
-        "min_radius", "float", "smallest turn radius (ski bending)", "R", "R_sc", None, 0.0,
-        1.0, True, True, group="limits",
-    ),
-    Option(
-        "ski_bending", "bool", "end a turn when R falls to the ski length (appendix RBS)",
-        default=False, group="limits",
-    ),
-    Option(
-        "snow", "choice", "end a turn when this snow shears (eq. Phi-cond)", choices=SNOW_NAMES,
-        group="limits", metavar="NAME",
-    ),
-    Option(
-        "critical_shear", "float", "snow critical shear stress, with `hardness`, instead of `snow`",
-        "S_c", "N/mm^2", None, 0.0, None, True, group="limits", metavar="N/MM2",
-    ),
-    Option(
-        "hardness", "float", "snow hardness, with `critical_shear`", "H", "N/mm^3", None, 0.0,
-        None, True, group="limits", metavar="N/MM3",
-    ),
-    # --- solver
-    Option(
-        "rtol", "float", "relative tolerance of the integrator", "", "", 1e-10, 1e-14, 1e-3,
-        group="solver",
-    ),
-    Option(
-        "samples", "int", "samples per turn, evenly spaced in β", "", "", 201, 2, 1_000_000,
-        group="solver", metavar="N",
-    ),
-)  # fmt: skip
-
-#: The options by name.
-OPTION_BY_NAME: Mapping[str, Option] = {o.name: o for o in OPTIONS}
-
-#: Options that are alternatives: giving one of a set (e.g. in a command line on top
-#: of a file) drops the others; giving both in one mapping is an error.
-ALTERNATIVES: tuple[tuple[tuple[str, ...], tuple[str, ...]], ...] = (
-    (("v0",), ("v0_kmh",)),
-    (("drag_length",), ("drag_area", "air_density")),
-    (("snow",), ("critical_shear", "hardness")),
-    (("min_radius",), ("ski_bending",)),
+from carving.model.errors import ParameterError
+from carving.model.spec_options import (
+    ALTERNATIVES,
+    DEFAULT_PRESET,
+    OPTION_BY_NAME,
+    OPTIONS,
+    REQUIRES,
+    SNOW_NAMES,
+    Option,
+    OptionError,
+    UnknownOptionError,
 )
 
-#: Options that need another one: (option, what it needs).
-REQUIRES: tuple[tuple[str, str], ...] = (
-    ("stance_width", "inside_load"),
-    ("edge_to_cm", "inside_load"),
-    ("air_density", "drag_area"),
-    ("critical_shear", "hardness"),
-    ("hardness", "critical_shear"),
-)
+__all__ = [
+    "DEFAULT_PRESET",
+    "OPTIONS",
+    "OPTION_BY_NAME",
+    "SNOW_NAMES",
+    "Option",
+    "OptionError",
+    "RunSpec",
+    "UnknownOptionError",
+]
 
 
 @dataclass(frozen=True)

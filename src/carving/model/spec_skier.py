@@ -17,7 +17,7 @@ from typing import Any
 
 from carving.model.errors import ParameterError
 from carving.model.parameters import DEFAULT_AIR_DENSITY, ModelParameters, SkierSki
-from carving.model.spec import OptionError
+from carving.model.spec_options import OptionError
 
 #: Options that describe the skier's dimensions (meaningless without drag, K = 0).
 DIMENSIONAL_OPTIONS = (
