@@ -31,36 +31,42 @@ def given_options(args: argparse.Namespace) -> dict[str, object]:
 
 
 def build_from_args(args: argparse.Namespace) -> CommandRun:
-    """The specification of ``--spec`` (if given) with the options on top, and its run."""
+    """The specification of ``--spec`` (if given) with the options on top, and its run.
+
+    Raises
+    ------
+    UsageError
+        One line naming the option: its flag, or ``--spec FILE: key`` for a key of the file.
+    """
     given = given_options(args)
     path = getattr(args, "spec", None)
-
-    def flag(name: str) -> str:
-        return OPTION_BY_NAME[name].flag if name in OPTION_BY_NAME else name
-
-    def primary(name: str) -> str:
-        if path is not None and name not in given and name in from_file:
-            return f"--spec {path}: {name}"
-        return flag(name)
-
-    def mention(name: str) -> str:
-        return name if path is not None and name not in given and name in from_file else flag(name)
-
-    from_file: set[str] = set()
-    base = RunSpec()
-    if path is not None:
-        try:
-            base = read_spec_toml(path)
-        except SpecFileError as err:
-            raise UsageError("--spec", err.requirement) from None
-        except OptionError as err:
-            raise UsageError("--spec", f"{path}: {err.render(str)}") from None
-        from_file = {"preset", *base.given}
+    if path is None:
+        base, in_file = RunSpec(), set()
+    else:
+        base = _read(path)
+        in_file = {"preset", *base.given} - set(given)
     try:
-        spec = base.updated(given) if path is not None else RunSpec.from_mapping(given)
+        spec = base.updated(given)
         return CommandRun(spec, build_run(spec))
     except OptionError as err:
         if not err.option:  # an unknown name: not possible on the command line itself
             raise UsageError("--spec", err.requirement) from None
-        requirement = err.render(lambda _name: "", mention).lstrip()
-        raise UsageError(primary(err.option), requirement) from None
+
+        def mention(name: str) -> str:
+            return name if name in in_file else _flag(name)
+
+        shown = f"--spec {path}: {err.option}" if err.option in in_file else _flag(err.option)
+        raise UsageError(shown, err.render(lambda _name: "", mention).lstrip()) from None
+
+
+def _read(path: str) -> RunSpec:
+    try:
+        return read_spec_toml(path)
+    except SpecFileError as err:
+        raise UsageError("--spec", err.requirement) from None
+    except OptionError as err:
+        raise UsageError("--spec", f"{path}: {err.render(str)}") from None
+
+
+def _flag(name: str) -> str:
+    return OPTION_BY_NAME[name].flag if name in OPTION_BY_NAME else name
