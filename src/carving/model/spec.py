@@ -1,0 +1,192 @@
+"""The run specification: a preset and the named options that change it.
+
+A :class:`RunSpec` holds a preset (one of the paper's runs or a skier+ski set) and the
+options given on top of it, each converted with its option's type and checked against
+its range (the table is :data:`carving.model.spec_options.OPTIONS`).  It is built from
+a mapping (a Python dict, a TOML table), from URL query parameters or from
+``NAME=VALUE`` pairs, and converts back to any of them.  Turning it into a
+:class:`carving.RunSetup` needs the snow and ski-bending limits of the analysis layer:
+see :func:`carving.analysis.spec_build.build_run`.
+"""
+
+from __future__ import annotations
+
+import urllib.parse
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from carving.model.errors import ParameterError
+from carving.model.spec_options import (
+    ALTERNATIVES,
+    DEFAULT_PRESET,
+    OPTION_BY_NAME,
+    OPTIONS,
+    REQUIRES,
+    SNOW_NAMES,
+    Option,
+    OptionError,
+    UnknownOptionError,
+)
+
+__all__ = [
+    "DEFAULT_PRESET",
+    "OPTIONS",
+    "OPTION_BY_NAME",
+    "SNOW_NAMES",
+    "Option",
+    "OptionError",
+    "RunSpec",
+    "UnknownOptionError",
+]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """A run: a preset and the options that change it.
+
+    Parameters
+    ----------
+    preset : str or None
+        A run of the paper or a skier+ski set (see ``carving presets``); None:
+        :data:`DEFAULT_PRESET`.  Stored by its canonical name.
+    values : mapping or sequence of (name, value) pairs
+        The options given on top of the preset (not ``preset``).  Each is converted
+        with its option's type and checked against its range; they are kept in the
+        order of :data:`OPTIONS`, so equal specifications compare equal.
+
+    Raises
+    ------
+    OptionError
+        For an unknown option, a bad value, or options that cannot go together.
+    """
+
+    preset: str | None = None
+    values: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        preset = DEFAULT_PRESET if self.preset is None else self.preset
+        object.__setattr__(self, "preset", OPTION_BY_NAME["preset"].parse(preset))
+        pairs = self.values.items() if isinstance(self.values, Mapping) else self.values
+        given: dict[str, Any] = {}
+        for name, value in pairs:
+            opt = _known(name)
+            if name in given:
+                raise OptionError(name, "is given more than once")
+            given[name] = opt.parse(value)
+        ordered = tuple((o.name, given[o.name]) for o in OPTIONS if o.name in given)
+        object.__setattr__(self, "values", ordered)
+        _check_combinations(dict(ordered))
+
+    # --- construction -----------------------------------------------------------------------
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, Any]) -> RunSpec:
+        """A specification from ``{name: value}``, e.g. a dict or a TOML table.
+
+        ``preset`` is the base; every other key is an option.  Values may be strings
+        (converted with the option's type); None means "not given".
+        """
+        if not isinstance(mapping, Mapping):
+            raise ParameterError(
+                "spec", f"must be a table of options, got {type(mapping).__name__}"
+            )
+        items = {str(k): v for k, v in mapping.items() if v is not None}
+        preset = items.pop("preset", None)
+        return cls(preset, tuple(items.items()))
+
+    @classmethod
+    def from_query(cls, query: str) -> RunSpec:
+        """A specification from URL query parameters (``slope=12&turns=3``; a leading
+        ``?`` is allowed)."""
+        pairs = urllib.parse.parse_qsl(query.lstrip("?"), keep_blank_values=True)
+        return cls.from_pairs(pairs)
+
+    @classmethod
+    def from_assignments(cls, assignments: Iterable[str]) -> RunSpec:
+        """A specification from ``NAME=VALUE`` strings (as ``--set`` would give)."""
+        pairs = []
+        for text in assignments:
+            name, sep, value = str(text).partition("=")
+            if not sep or not name.strip():
+                raise ParameterError("set", f"must be NAME=VALUE, got {text!r}")
+            pairs.append((name.strip(), value))
+        return cls.from_pairs(pairs)
+
+    @classmethod
+    def from_pairs(cls, pairs: Iterable[tuple[str, Any]]) -> RunSpec:
+        """A specification from (name, value) pairs; a name may appear once."""
+        seen: dict[str, Any] = {}
+        for name, value in pairs:
+            if name in seen:
+                _known(name)
+                raise OptionError(name, "is given more than once")
+            seen[name] = value
+        return cls.from_mapping(seen)
+
+    # --- conversion -------------------------------------------------------------------------
+    def to_mapping(self) -> dict[str, Any]:
+        """``{"preset": ..., option: value, ...}``: the preset and the options given."""
+        return {"preset": self.preset, **dict(self.values)}
+
+    def to_query(self) -> str:
+        """URL query parameters that :meth:`from_query` turns back into this specification."""
+        text = {k: OPTION_BY_NAME[k].format(v) for k, v in self.to_mapping().items()}
+        return urllib.parse.urlencode(text)
+
+    def to_assignments(self) -> list[str]:
+        """``NAME=VALUE`` strings that :meth:`from_assignments` turns back into this."""
+        return [f"{k}={OPTION_BY_NAME[k].format(v)}" for k, v in self.to_mapping().items()]
+
+    # --- access -----------------------------------------------------------------------------
+    def __contains__(self, name: object) -> bool:
+        return any(k == name for k, _ in self.values)
+
+    def get(self, name: str, default: Any = None) -> Any:
+        """The value given for option ``name``, or ``default``."""
+        for k, v in self.values:
+            if k == name:
+                return v
+        return default
+
+    @property
+    def given(self) -> tuple[str, ...]:
+        """Names of the options given (in table order)."""
+        return tuple(k for k, _ in self.values)
+
+    def updated(self, changes: Mapping[str, Any]) -> RunSpec:
+        """This specification with ``changes`` (a mapping; ``preset`` allowed) on top: a
+        changed option replaces the old value and drops its alternatives (a new ``v0_kmh``
+        drops ``v0``)."""
+        changes = {str(k): v for k, v in changes.items() if v is not None}
+        preset = changes.pop("preset", self.preset)
+        dropped = set(changes)
+        for first, second in ALTERNATIVES:
+            if dropped & set(first):
+                dropped |= set(second)
+            if dropped & set(second):
+                dropped |= set(first)
+        kept = [(k, v) for k, v in self.values if k not in dropped]
+        return RunSpec(preset, (*kept, *changes.items()))
+
+    def without(self, name: str) -> RunSpec:
+        """This specification without option ``name`` (the preset's value applies)."""
+        return RunSpec(self.preset, tuple((k, v) for k, v in self.values if k != name))
+
+
+def _known(name: object) -> Option:
+    if not isinstance(name, str) or name not in OPTION_BY_NAME or name == "preset":
+        raise UnknownOptionError(str(name))
+    return OPTION_BY_NAME[name]
+
+
+def _check_combinations(given: Mapping[str, Any]) -> None:
+    """Raise for options that exclude each other or lack the one they need."""
+    on = {k for k, v in given.items() if v is not False}  # ski_bending = false is "not given"
+    for first, second in ALTERNATIVES:
+        a = [n for n in first if n in on]
+        b = [n for n in second if n in on]
+        if a and b:
+            raise OptionError(a[0], f"cannot be combined with {'/'.join(b)}", b)
+    for name, needs in REQUIRES:
+        if name in on and needs not in on:
+            raise OptionError(needs, f"is needed with {name}", (name,))
