@@ -141,7 +141,9 @@ def physical_samples() -> list[tuple[float, float]]:
     offset = np.where(rng.random(n) < 0.5, 0.0, rng.uniform(0.0, 1.0, n))
     out = []
     for i in range(n):
-        ap, bp = effective_coefficients(v[i] ** 2, beta[i], tan_alpha[i], eta[i], offset[i])
+        ap, bp = effective_coefficients(
+                v[i] ** 2, math.cos(beta[i]), tan_alpha[i], eta[i], offset[i], 0.0
+            )
         if feasible(ap, bp):
             out.append((ap, bp))
     assert len(out) > 1000
@@ -429,7 +431,7 @@ def test_squared_roots_outside_two_root_region():
 
 
 def test_balance_radius_equals_radius_elementwise():
-    """balance_radius (numpy ufunc) equals the scalar radius element by element."""
+    """balance_radius equals the scalar radius element by element."""
     rng = np.random.default_rng(11)
     v = rng.uniform(0.0, 1.4, (40, 25))
     beta = rng.uniform(0.0, 2.0 * math.pi, (40, 25))
@@ -441,20 +443,26 @@ def test_balance_radius_equals_radius_elementwise():
         expected = np.array(
             [radius(float(a), float(b)) for a, b in zip(ap.ravel(), bp.ravel(), strict=True)]
         )
-        np.testing.assert_array_equal(out.ravel(), expected)
-        # and through the compiled coefficients of the scalar path
+        np.testing.assert_allclose(out.ravel(), expected, rtol=1e-13, atol=1e-15)
+        # and exactly the scalar path (the same formula, element by element)
         scalar = np.array(
             [
-                radius(*effective_coefficients(float(x) ** 2, float(y), tan_alpha, eta, offset))
+                radius(
+                    *effective_coefficients(
+                        float(x) * float(x), math.cos(float(y)), tan_alpha, eta, offset, 0.0
+                    )
+                )
                 for x, y in zip(v.ravel(), beta.ravel(), strict=True)
             ]
         )
-        np.testing.assert_allclose(out.ravel(), scalar, rtol=1e-13, atol=1e-15)
+        np.testing.assert_array_equal(out.ravel(), scalar)
     # Scalars broadcast to a 0-d array; broadcasting follows numpy.
     beta0 = 0.3 * math.pi
     r0 = balance_radius(0.57, beta0, math.tan(math.radians(15.0)))
     assert r0.shape == ()
-    ap, bp = effective_coefficients(0.57**2, beta0, math.tan(math.radians(15.0)), 1.0, 0.0)
+    ap, bp = effective_coefficients(
+        0.57 * 0.57, math.cos(beta0), math.tan(math.radians(15.0)), 1.0, 0.0, 0.0
+    )
     assert float(r0) == pytest.approx(radius(ap, bp), rel=1e-15)
     row = balance_radius(np.array([0.3, 0.6, 0.9]), np.array([[0.5], [1.5]]), 0.3)
     assert row.shape == (2, 3)

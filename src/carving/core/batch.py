@@ -2,8 +2,9 @@
 
 Each element is a run of ``turns`` linked turns: the first starts at
 (β_ini, v_ini); each next one at ``β = π − β_fin + Δβ`` with ``v = v_fin cos Δβ``
-(eqs. str1, str2; Δβ = 0 is the ideal transition).  Only the state at the
-end is kept, so nothing is stored per step.
+(eqs. str1, str2; Δβ = 0 is the ideal transition; :func:`start_of_turn`, which
+:func:`carving.simulate_run` uses too).  Only the state at the end is kept, so
+nothing is stored per step.
 """
 
 from __future__ import annotations
@@ -14,9 +15,30 @@ import numba
 import numpy as np
 
 from carving.core.events import COMPLETED
-from carving.core.jit import jit, jit_parallel
+from carving.core.jit import formula, internal, jit, jit_parallel
 from carving.core.system import N_STATE, S_U
 from carving.core.turn import integrate_turn
+
+
+@formula
+def start_of_turn(
+    i: int, beta_ini: float, beta_fin: float, steering: float, y: np.ndarray
+) -> float:
+    """Traverse angle [rad] at which turn i (from 0) of a run starts; sets its state in ``y``.
+
+    Turn 0 starts at β_ini with the state given.  Each later one starts where the
+    transition puts it (eqs. str1, str2): at ``β = π − β_fin + Δβ`` with
+    ``v = v_fin cos Δβ``, i.e. ``u = v² `` scaled by ``cos² Δβ``, from ``y`` holding the
+    previous turn's end state.  Every turn is integrated in its own x, y, t (and
+    quadratures) from zero, so its steps do not depend on where on the slope it starts.
+    This is the one home of the turn-to-turn link of every run.
+    """
+    for j in range(1, y.shape[0]):
+        y[j] = 0.0
+    if i == 0:
+        return beta_ini
+    y[S_U] *= math.cos(steering) ** 2
+    return math.pi - beta_fin + steering
 
 
 @jit
@@ -38,26 +60,19 @@ def run_one(
     beta = beta_ini
     status = COMPLETED
     done = 0
-    restart = math.pi - beta_fin + steering
-    factor = math.cos(steering) ** 2
     for i in range(turns):
-        if i > 0:
-            beta = restart
-            y[S_U] *= factor
-            y[1] = 0.0
-            y[2] = 0.0
-            y[3] = 0.0
-        status, beta, yend, _n, _a, _b, _c, _ci, _nr, _nj = integrate_turn(
-            p, beta, y, beta_fin, rtol, atol, h_max, max_steps, False
-        )
-        y[:] = yend
+        beta = start_of_turn(i, beta_ini, beta_fin, steering, y)
+        out = integrate_turn(p, beta, y, beta_fin, rtol, atol, h_max, max_steps, False)
+        status, beta = out.status, out.beta
+        for j in range(N_STATE):
+            y[j] = out.y[j]
         if status != COMPLETED:
             break
         done += 1
     return y[S_U], status, beta, done
 
 
-@jit
+@internal
 def _outputs(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Arrays for m end states: v², termination code, β at the end, completed turns."""
     return np.empty(m), np.empty(m, dtype=np.int64), np.empty(m), np.empty(m, dtype=np.int64)

@@ -34,33 +34,35 @@ Outside the feasible region :func:`radius` returns a continuous extension
 (``D`` clamped at zero), so that an integration step may straddle a boundary
 and the crossing be located on the step's dense output.
 
-All functions here take and return plain floats and are compiled.
+All functions here take and return plain floats.  They are :func:`carving.core.jit.formula`
+functions: compiled into the compiled code that calls them, and plain Python when called
+from Python, so that a caller outside the compiled core compiles nothing.
 """
 
 from __future__ import annotations
 
-import functools
 import math
-from collections.abc import Callable
 
-import numba
 import numpy as np
 
-from carving.core.jit import CACHE_LOCATION, jit
+from carving.core.jit import formula
 
 
-@jit
+@formula
 def effective_coefficients(
-    u: float, beta: float, tan_alpha: float, eta: float, offset: float, load: float = 0.0
+    u: float, cos_beta: float, tan_alpha: float, eta: float, offset: float, load: float
 ) -> tuple[float, float]:
     """The coefficients ``(a', b')`` of the balance law ``sqrt(ξ² − 1) = a'ξ + b'``.
+
+    ``a' = η a + λ`` and ``b' = η b + A`` with ``a = v²`` and ``b = −cos β tan α``.
+    This is the one place where the balance law is reduced to ``(a', b')``.
 
     Parameters
     ----------
     u : float
         Squared speed ``a = v²`` [V_sc²].
-    beta : float
-        Traverse angle β [rad].
+    cos_beta : float
+        cos β of the traverse angle β [-].
     tan_alpha : float
         ``tan α`` of the slope angle α [-].
     eta : float
@@ -70,11 +72,11 @@ def effective_coefficients(
     load : float
         Inside-ski loading term λ (appendix LIS) [-], 0 when only the outside ski is loaded.
     """
-    b = -math.cos(beta) * tan_alpha
+    b = -cos_beta * tan_alpha
     return eta * u + load, eta * b + offset
 
 
-@jit
+@formula
 def radius(ap: float, bp: float) -> float:
     """The turn radius ``R = 1/ξ`` of the root followed along a run [R_sc].
 
@@ -96,14 +98,14 @@ def radius(ap: float, bp: float) -> float:
     return (s - ap * bp) / (1.0 + bp * bp)
 
 
-@jit
+@formula
 def lower_margin(ap: float, bp: float) -> float:
     """Lower speed-limit margin ``a' + b'`` (eqs. s3, cc2d): negative means the
     balance exists only with the skier counter-inclined."""
     return ap + bp
 
 
-@jit
+@formula
 def upper_margin(ap: float, bp: float) -> float:
     """Upper speed-limit margin ``1 − a'² + min(b', 0)²`` (eqs. cc1d, b-dissapear).
 
@@ -115,7 +117,7 @@ def upper_margin(ap: float, bp: float) -> float:
     return 1.0 - ap * ap + m * m
 
 
-@jit
+@formula
 def squared_roots(ap: float, bp: float) -> tuple[float, float]:
     """Both roots ``ξ`` of the squared equation ``ξ² − 1 = (a'ξ + b')²``.
 
@@ -137,18 +139,6 @@ def squared_roots(ap: float, bp: float) -> tuple[float, float]:
     return followed, other
 
 
-# --- array versions (numpy ufuncs over the same scalar code, built on first use) ------------
-
-
-@functools.cache
-def _radius_ufunc() -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
-    @numba.vectorize(["float64(float64, float64)"], cache=CACHE_LOCATION != "none")
-    def radius_ufunc(ap: float, bp: float) -> float:  # pragma: no cover - compiled
-        return radius(ap, bp)
-
-    return radius_ufunc
-
-
 def balance_radius(
     speed: np.ndarray | float,
     traverse: np.ndarray | float,
@@ -161,8 +151,14 @@ def balance_radius(
     for the balance law ``tan Ψ = η tan Φ + A + λ sec Ψ``.
 
     The value is the followed root (the closure of the model) where it exists
-    and the continuous extension elsewhere; see the module docstring.
+    and the continuous extension elsewhere; see the module docstring.  This is a
+    plain Python loop over :func:`radius` (a few microseconds an element): it
+    compiles nothing and works with ``NUMBA_DISABLE_JIT=1``.
     """
-    u = np.square(np.asarray(speed, dtype=float))
-    b = -np.cos(np.asarray(traverse, dtype=float)) * tan_alpha
-    return np.asarray(_radius_ufunc()(eta * u + load, eta * b + offset))
+    v, beta = np.broadcast_arrays(np.asarray(speed, dtype=float), np.asarray(traverse, dtype=float))
+    out = np.empty(v.shape)
+    for i in np.ndindex(v.shape):
+        vi = float(v[i])
+        ap, bp = effective_coefficients(vi * vi, math.cos(float(beta[i])), tan_alpha, eta, offset, load)
+        out[i] = radius(ap, bp)
+    return out

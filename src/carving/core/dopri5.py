@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from carving.core.jit import jit
+from carving.core.jit import internal, jit
 from carving.core.system import N_STATE, rhs, rhs_trig
 
 # Nodes c_i and coupling coefficients a_ij.
@@ -50,7 +50,7 @@ D7 = 69997945.0 / 29380423.0
 ERROR_ORDER = 4
 
 
-@jit
+@internal
 def step(
     beta: float,
     y: np.ndarray,
@@ -95,7 +95,7 @@ def step(
     return c_end
 
 
-@jit
+@internal
 def error_norm(
     y: np.ndarray, ynew: np.ndarray, k: np.ndarray, h: float, rtol: float, atol: float
 ) -> float:
@@ -111,7 +111,7 @@ def error_norm(
     return math.sqrt(acc / N_STATE)
 
 
-@jit
+@internal
 def dense_coefficients(
     y: np.ndarray, ynew: np.ndarray, k: np.ndarray, h: float, out: np.ndarray
 ) -> None:
@@ -129,7 +129,7 @@ def dense_coefficients(
         )
 
 
-@jit
+@internal
 def truncate_dense(rc: np.ndarray, theta: float) -> None:
     """Re-express the continuous extension in place for the sub-step [0, θ].
 
@@ -158,14 +158,14 @@ def truncate_dense(rc: np.ndarray, theta: float) -> None:
         rc[4, i] = n5
 
 
-@jit
+@internal
 def dense_component(rc: np.ndarray, i: int, theta: float) -> float:
     """Component i of the continuous extension at fraction θ ∈ [0, 1] of the step."""
     t1 = 1.0 - theta
     return rc[0, i] + theta * (rc[1, i] + t1 * (rc[2, i] + theta * (rc[3, i] + t1 * rc[4, i])))
 
 
-@jit
+@internal
 def dense_state(rc: np.ndarray, theta: float, out: np.ndarray) -> None:
     """All components of the continuous extension at fraction θ of the step."""
     t1 = 1.0 - theta
@@ -175,7 +175,7 @@ def dense_state(rc: np.ndarray, theta: float, out: np.ndarray) -> None:
         )
 
 
-@jit
+@internal
 def initial_step(
     beta: float,
     y: np.ndarray,

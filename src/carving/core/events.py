@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
-from carving.core.closure import radius, upper_margin
-from carving.core.jit import jit
+from carving.core.closure import lower_margin, upper_margin
+from carving.core.jit import formula
 from carving.core.system import (
     P_COS_ALPHA,
     P_G_MAX,
@@ -24,7 +24,9 @@ from carving.core.system import (
     P_SHEAR,
     P_TAN_PHI_MAX,
     P_U_STOP,
+    closure_cos,
     coefficients_cos,
+    radius_times_g,
 )
 
 # Termination codes.  The margins use the same numbers as indices (minus one).
@@ -46,13 +48,13 @@ N_MARGINS = 7  #: margins 0..6 end a turn with code margin + 1
 BALANCE_MARGIN_MIN = 1e-12
 
 
-@jit
+@formula
 def margins(beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
     """Evaluate every margin at (β, u) into ``out``; see :func:`margins_cos`."""
     margins_cos(math.cos(beta), u, p, out)
 
 
-@jit
+@formula
 def margins_cos(cos_beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
     """Evaluate every margin at (β, u), given ``cos β``, into ``out`` (length :data:`N_MARGINS`).
 
@@ -67,20 +69,18 @@ def margins_cos(cos_beta: float, u: float, p: np.ndarray, out: np.ndarray) -> No
     7. snow shear ``C R sqrt(1 − R²) − (R tan Φ)²`` (tan²Φ ≤ C tan Ψ, eq. Phi-cond
        generalised to an angulated skier; see :mod:`carving.analysis.inclination_limits`).
 
-    Each is multiplied by R where needed so that it stays finite as R → 0.
+    Each is multiplied by R where needed so that it stays finite as R → 0.  Called
+    from Python, this runs as plain Python (see :func:`carving.core.jit.formula`).
     """
-    ap, bp, b = coefficients_cos(cos_beta, u, p)
-    R = radius(ap, bp)
-    rtphi = u + b * R
-    out[0] = ap + bp if p[P_PHYSICAL] != 0.0 else 1.0
+    ap, bp, _b = coefficients_cos(cos_beta, u, p)
+    R, _b, rtphi, r_over_cos = closure_cos(cos_beta, u, p)
+    out[0] = lower_margin(ap, bp) if p[P_PHYSICAL] != 0.0 else 1.0
     out[1] = upper_margin(ap, bp)
     out[2] = u - p[P_U_STOP]
     tmax = p[P_TAN_PHI_MAX]
     out[3] = tmax * R - abs(rtphi) if tmax < math.inf else 1.0
     gmax = p[P_G_MAX]
-    out[4] = (
-        gmax * R - p[P_COS_ALPHA] * math.sqrt(R * R + rtphi * rtphi) if gmax < math.inf else 1.0
-    )
+    out[4] = gmax * R - radius_times_g(r_over_cos, p[P_COS_ALPHA]) if gmax < math.inf else 1.0
     rmin = p[P_R_MIN]
     out[5] = R - rmin if rmin > 0.0 else 1.0
     c = p[P_SHEAR]

@@ -1,7 +1,9 @@
 """Compilation settings for the numeric core.
 
-Every compiled function of the core goes through :func:`jit` so that the
-options are the same everywhere:
+Every compiled function of the core goes through :func:`jit` (a compiled entry point
+that Python calls) or :func:`formula` (a small formula that compiled code inlines and
+Python calls as plain Python, compiling nothing) so that the options are the same
+everywhere:
 
 * ``cache=True`` when some cache directory is writable.  numba writes its
   cache next to the source (``__pycache__``) and falls back to a user-wide
@@ -18,18 +20,29 @@ numba keys its cache on each source file alone, so a compiled function that
 inlines code from another module keeps the old code when only that module
 changes.  :func:`_purge_stale_cache` therefore stamps the cache directory with
 a hash of all the core's sources and empties it when the hash changes.
+
+Compilation is lazy: a function is compiled on its first call, for the argument
+types of that call, so a command compiles only what it uses.  The first compile of
+a process writes one line to standard error saying so (about
+:data:`COMPILE_SECONDS` on a 2-core machine, once per cache), when standard error
+is a terminal or ``CARVING_COMPILE_NOTICE=1``; ``CARVING_COMPILE_NOTICE=0``
+silences it.  With ``NUMBA_DISABLE_JIT=1`` nothing is compiled and everything
+runs as plain Python (slowly), which is how the core's line coverage is measured.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
 import numba
+from numba.core import event
+from numba.extending import register_jitable
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -122,6 +135,8 @@ def _purge_stale_cache(location: str) -> None:
 CACHE_LOCATION = _cache_location()
 _purge_stale_cache(CACHE_LOCATION)
 
+_JIT_ENABLED = os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
+
 _OPTIONS: dict[str, Any] = {
     "cache": CACHE_LOCATION != "none",
     "nogil": True,
@@ -130,8 +145,76 @@ _OPTIONS: dict[str, Any] = {
 
 
 def jit(func: F) -> F:
-    """Compile ``func`` in nopython mode with the core's options."""
+    """Compile ``func`` in nopython mode with the core's options (an entry point)."""
     return numba.njit(**_OPTIONS)(func)
+
+
+#: Options of the functions only compiled code calls: no wrappers to call them from
+#: Python or C, which are a good part of a small function's compile.
+_INTERNAL: dict[str, Any] = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+
+
+def internal(func: F) -> F:
+    """Like :func:`jit`, for a helper that only compiled code calls (not callable from
+    Python): it is compiled without the wrappers that a call from Python needs."""
+    if not _JIT_ENABLED:
+        return func
+    return numba.njit(**_OPTIONS, **_INTERNAL)(func)
+
+
+def formula(func: F) -> F:
+    """Register ``func`` for compiled callers and leave it plain Python for Python callers.
+
+    Compiled code that calls ``func`` compiles it into itself (and caches it there);
+    a call from Python runs the Python source, so an analysis that evaluates a formula
+    of the core at one point compiles and loads nothing.
+    """
+    return register_jitable(error_model=_OPTIONS["error_model"], **_INTERNAL)(func)  # type: ignore[no-any-return]
+
+
+#: Rough duration of the core's first compile on a 2-core machine, for the notice.
+COMPILE_SECONDS = 15
+
+
+def _notice_wanted() -> bool:
+    setting = os.environ.get("CARVING_COMPILE_NOTICE", "")
+    if setting in ("0", "1"):
+        return setting == "1"
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+class _CompileNotice(event.Listener):  # type: ignore[misc]
+    """Writes one line to standard error when the core is compiled for the first time."""
+
+    def __init__(self) -> None:
+        self.done = False
+
+    def on_start(self, ev: event.Event) -> None:
+        if self.done:
+            return
+        func = getattr(ev.data.get("dispatcher"), "py_func", None)
+        if not getattr(func, "__module__", "").startswith("carving."):
+            return
+        self.done = True
+        if not _notice_wanted():
+            return
+        if CACHE_LOCATION == "none":
+            later = "no cache directory is writable, so every run compiles (set NUMBA_CACHE_DIR)"
+        else:
+            later = "later runs load it from the cache"
+        sys.stderr.write(
+            f"carving: compiling the numeric core (about {COMPILE_SECONDS} s, once); {later}\n"
+        )
+        sys.stderr.flush()
+
+    def on_end(self, ev: event.Event) -> None:
+        pass
+
+
+event.register("numba:compile", _CompileNotice())
 
 
 def jit_parallel(func: F) -> F:

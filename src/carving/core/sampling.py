@@ -12,8 +12,8 @@ import math
 import numpy as np
 
 from carving.core.dopri5 import dense_state
-from carving.core.jit import jit
-from carving.core.system import N_STATE, P_COS_ALPHA, S_U, closure_at
+from carving.core.jit import internal, jit
+from carving.core.system import N_STATE, P_COS_ALPHA, S_U, closure_at, g_force
 
 # Columns of the sample table written by :func:`evaluate`.
 C_U, C_X, C_Y, C_T, C_R, C_TAN_PSI, C_TAN_PHI, C_G = range(8)
@@ -27,7 +27,7 @@ MAX_G_FORCE = 2
 _GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
 
 
-@jit
+@internal
 def _find_step(nodes_beta: np.ndarray, beta: float) -> int:
     """Index of the step whose β-interval contains β (clipped to the turn)."""
     n = nodes_beta.shape[0] - 1
@@ -48,30 +48,37 @@ def state_at(
     """State (first ``out.size`` components) at traverse angle β of the turn."""
     n = nodes_beta.shape[0] - 1
     if n == 0:
-        out[:] = nodes_y[0, : out.shape[0]]
+        _copy_node(nodes_y, 0, out)
         return
     i = _find_step(nodes_beta, beta)
     h = nodes_beta[i + 1] - nodes_beta[i]
     theta = (beta - nodes_beta[i]) / h if h > 0.0 else 0.0
     theta = min(max(theta, 0.0), 1.0)
     if theta == 1.0:
-        out[:] = nodes_y[i + 1, : out.shape[0]]
+        _copy_node(nodes_y, i + 1, out)
     elif theta == 0.0:
-        out[:] = nodes_y[i, : out.shape[0]]
+        _copy_node(nodes_y, i, out)
     else:
-        dense_state(dense[i, :, : out.shape[0]], theta, out)
+        # dense_state fills the first out.size components only.
+        dense_state(dense[i], theta, out)
 
 
-@jit
+@internal
+def _copy_node(nodes_y: np.ndarray, i: int, out: np.ndarray) -> None:
+    """The first ``out.size`` components of node i (a loop: see ``turn._copy_1d``)."""
+    for j in range(out.shape[0]):
+        out[j] = nodes_y[i, j]
+
+
+@internal
 def _quantity(which: int, beta: float, u: float, p: np.ndarray) -> float:
     """Quantity to maximise: −R, tan Φ or the g-force (R guarded away from zero)."""
     R, _b, rtphi, r_over_cos = closure_at(beta, u, p)
-    Rg = max(R, 1e-300)
     if which == MIN_RADIUS:
         return -R
     if which == MAX_TAN_PHI:
-        return rtphi / Rg
-    return p[P_COS_ALPHA] * r_over_cos / Rg
+        return rtphi / max(R, 1e-300)
+    return g_force(R, r_over_cos, p[P_COS_ALPHA])
 
 
 @jit
@@ -97,7 +104,7 @@ def evaluate(
         out[r, C_R] = R
         out[r, C_TAN_PSI] = math.sqrt(max(1.0 - R * R, 0.0)) / Rg
         out[r, C_TAN_PHI] = rtphi / Rg
-        out[r, C_G] = p[P_COS_ALPHA] * r_over_cos / Rg
+        out[r, C_G] = g_force(R, r_over_cos, p[P_COS_ALPHA])
     return out
 
 
@@ -154,3 +161,21 @@ def extremum(
     if fbest > fx:
         bx, fx = nodes_beta[best], fbest
     return bx, (-fx if which == MIN_RADIUS else fx)
+
+
+@jit
+def sample_turn(
+    nodes_beta: np.ndarray, nodes_y: np.ndarray, dense: np.ndarray, p: np.ndarray, betas: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Everything a run reports of a stored turn, in one compiled call (one entry point
+    to compile and load instead of two).
+
+    Returns the sample table of :func:`evaluate` at ``betas`` and the (3, 2) array of the
+    extrema of :func:`extremum`: rows :data:`MIN_RADIUS`, :data:`MAX_TAN_PHI` and
+    :data:`MAX_G_FORCE`, columns β [rad] and value.
+    """
+    table = evaluate(nodes_beta, nodes_y, dense, p, betas)
+    extrema = np.empty((3, 2))
+    for which in range(3):
+        extrema[which, 0], extrema[which, 1] = extremum(nodes_beta, nodes_y, dense, p, which)
+    return table, extrema

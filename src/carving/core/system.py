@@ -34,8 +34,8 @@ import math
 
 import numpy as np
 
-from carving.core.closure import radius
-from carving.core.jit import jit
+from carving.core.closure import effective_coefficients, radius
+from carving.core.jit import formula, internal, jit
 
 ArrayLike = float | np.ndarray
 
@@ -141,31 +141,56 @@ def pack_parameters(
     return p
 
 
-@jit
+@formula
 def coefficients(beta: float, u: float, p: np.ndarray) -> tuple[float, float, float]:
     """``(a', b', b)`` of the balance law at traverse angle β and squared speed u.
 
     ``b = −cos β tan α``; the law ``tan Ψ = η tan Φ + A + λ sec Ψ`` becomes
-    ``sqrt(ξ² − 1) = a'ξ + b'`` with ``a' = η u + λ`` and ``b' = η b + A``.
+    ``sqrt(ξ² − 1) = a'ξ + b'`` with ``a' = η u + λ`` and ``b' = η b + A``
+    (:func:`carving.core.closure.effective_coefficients`).
     """
     return coefficients_cos(math.cos(beta), u, p)
 
 
-@jit
+@formula
 def coefficients_cos(cos_beta: float, u: float, p: np.ndarray) -> tuple[float, float, float]:
     """:func:`coefficients` given ``cos β``."""
-    b = -cos_beta * p[P_TAN_ALPHA]
-    eta = p[P_ETA]
-    return eta * u + p[P_LOAD], eta * b + p[P_OFFSET], b
+    ap, bp = effective_coefficients(
+        u, cos_beta, p[P_TAN_ALPHA], p[P_ETA], p[P_OFFSET], p[P_LOAD]
+    )
+    return ap, bp, -cos_beta * p[P_TAN_ALPHA]
 
 
-@jit
-def closure_at(beta: float, u: float, p: np.ndarray) -> tuple[float, float, float, float]:
-    """``(R, b, R tan Φ, R / cos Φ)`` at traverse angle β and squared speed u."""
-    ap, bp, b = coefficients(beta, u, p)
+@formula
+def closure_cos(cos_beta: float, u: float, p: np.ndarray) -> tuple[float, float, float, float]:
+    """``(R, b, R tan Φ, R / cos Φ)`` given ``cos β`` and the squared speed u.
+
+    ``R tan Φ = u + b R`` (eq. turn-phi times R) and ``R / cos Φ = sqrt(R² + (R tan Φ)²)``
+    stay finite as ``R → 0``, where tan Φ and 1/cos Φ do not.
+    """
+    ap, bp, b = coefficients_cos(cos_beta, u, p)
     R = radius(ap, bp)
     rtphi = u + b * R
     return R, b, rtphi, math.sqrt(R * R + rtphi * rtphi)
+
+
+@formula
+def closure_at(beta: float, u: float, p: np.ndarray) -> tuple[float, float, float, float]:
+    """``(R, b, R tan Φ, R / cos Φ)`` at traverse angle β and squared speed u."""
+    return closure_cos(math.cos(beta), u, p)
+
+
+@formula
+def radius_times_g(r_over_cos: float, cos_alpha: float) -> float:
+    """``R g = cos α · R / cos Φ`` [R_sc · g]: the g-force ``g = cos α / cos Φ`` (eq. g-force,
+    the normal force ``m g cos α / cos Φ``) times R, finite as ``R → 0``."""
+    return cos_alpha * r_over_cos
+
+
+@formula
+def g_force(R: float, r_over_cos: float, cos_alpha: float) -> float:
+    """The g-force ``cos α / cos Φ`` [g] from R and ``R / cos Φ`` (R guarded away from 0)."""
+    return radius_times_g(r_over_cos, cos_alpha) / max(R, 1e-300)
 
 
 @jit
@@ -174,16 +199,12 @@ def rhs(beta: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     rhs_trig(math.cos(beta), math.sin(beta), y, p, dy)
 
 
-@jit
+@internal
 def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     """:func:`rhs` given ``cos β`` and ``sin β`` (the integrator reuses them across stages)."""
     u = y[S_U]
     ta = p[P_TAN_ALPHA]
-    b = -cb * ta
-    eta = p[P_ETA]
-    R = radius(eta * u + p[P_LOAD], eta * b + p[P_OFFSET])
-    rtphi = u + b * R  # R tan Φ
-    r_over_cos = math.sqrt(R * R + rtphi * rtphi)  # R / cos Φ
+    R, _b, _rtphi, r_over_cos = closure_cos(cb, u, p)
     mu = p[P_MU]
     K = p[P_K]
     dy[S_U] = 2.0 * (R * sb * ta - mu * r_over_cos - K * u * R)
@@ -197,15 +218,15 @@ def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray)
         # (the quadratures take no part in step control).
         Rg = max(R, 1e-300)
         xi = 1.0 / Rg
-        g = p[P_COS_ALPHA] * r_over_cos * xi
+        rg = radius_times_g(r_over_cos, p[P_COS_ALPHA])
         dy[Q_V] = v
         dy[Q_XI] = xi
-        dy[Q_G] = g
+        dy[Q_G] = rg * xi
         dy[Q_FRICTION] = mu * r_over_cos * xi
         dy[Q_DRAG] = K * u
         dy[Q_PATH] = R
         dy[Q_INV_V] = 1.0 / v
-        dy[Q_G_TIME] = p[P_COS_ALPHA] * r_over_cos / v
+        dy[Q_G_TIME] = rg / v
         dy[Q_GEOMETRIC_TIME] = sb * ta * R / v
         dy[Q_FRICTION_TIME] = mu * r_over_cos / v
         dy[Q_DRAG_TIME] = K * u * R / v

@@ -18,6 +18,7 @@ With the squared root policy it also measures, by the same root-finding, the
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,7 +42,8 @@ from carving.core.events import (
     margins,
     margins_cos,
 )
-from carving.core.jit import jit
+from carving.core.closure import lower_margin
+from carving.core.jit import formula, internal, jit
 from carving.core.system import P_PHYSICAL, S_U, coefficients, rhs
 
 SAFETY = 0.9
@@ -50,14 +52,14 @@ MAX_FACTOR = 10.0
 ROOT_XTOL = 1e-14  #: tolerance in θ (fraction of a step) of event location
 
 
-@jit
+@formula
 def raw_lower_margin(beta: float, u: float, p: np.ndarray) -> float:
     """``a' + b'`` regardless of the root policy (for counter-inclination)."""
     ap, bp, _b = coefficients(beta, u, p)
-    return ap + bp
+    return lower_margin(ap, bp)
 
 
-@jit
+@internal
 def _event_value(j: int, beta: float, u: float, p: np.ndarray, scratch: np.ndarray) -> float:
     """Margin j at (β, u); j = −1 is the raw lower margin."""
     if j < 0:
@@ -66,7 +68,7 @@ def _event_value(j: int, beta: float, u: float, p: np.ndarray, scratch: np.ndarr
     return scratch[j]
 
 
-@jit
+@internal
 def _locate(
     j: int,
     beta: float,
@@ -137,7 +139,7 @@ def _locate(
     return c
 
 
-@jit
+@internal
 def _dips(m_prev: float, m0: float, m1: float, h_prev: float, h: float) -> bool:
     """Whether the parabola through a margin at the last three step ends (β − h_prev, β,
     β + h) has its minimum inside the current step, below half the smaller end value."""
@@ -151,7 +153,7 @@ def _dips(m_prev: float, m0: float, m1: float, h_prev: float, h: float) -> bool:
     return m0 + xv * (c1 + c2 * xv) < 0.5 * min(m0, m1)
 
 
-@jit
+@internal
 def _interior_minimum(
     j: int,
     beta: float,
@@ -185,7 +187,7 @@ def _interior_minimum(
     return (x1, f1) if f1 <= f2 else (x2, f2)
 
 
-@jit
+@internal
 def _lower_crossing(
     beta: float, h: float, rc: np.ndarray, p: np.ndarray, tb: float, rising: bool
 ) -> float:
@@ -206,6 +208,179 @@ def _lower_crossing(
     return 0.5 * (lo + hi)
 
 
+class TurnOutcome(NamedTuple):
+    """What :func:`integrate_turn` returns (a named tuple, so compiled code can build it).
+
+    Attributes
+    ----------
+    status : int
+        A termination code of :mod:`carving.core.events`.
+    beta : float
+        Traverse angle where the turn ended [rad].
+    y : ndarray
+        State there.
+    n_steps : int
+        Accepted steps.
+    nodes_beta, nodes_y, dense : ndarray
+        With ``store``: β and state at the ``n_steps + 1`` step ends, and the
+        (n_steps, 5, n) continuous-extension coefficients; empty otherwise.
+    counter_inclined : float
+        β-length of the turn with ``a' + b' < 0`` [rad].
+    n_rhs, n_rejected : int
+        Right-hand-side evaluations and rejected steps.
+    """
+
+    status: int
+    beta: float
+    y: np.ndarray
+    n_steps: int
+    nodes_beta: np.ndarray
+    nodes_y: np.ndarray
+    dense: np.ndarray
+    counter_inclined: float
+    n_rhs: int
+    n_rejected: int
+
+
+# Element-wise copies: numba's slice assignment checks shapes with a formatted error
+# message, and compiling that formatting costs several seconds on the first run.
+@internal
+def _copy_1d(dst: np.ndarray, src: np.ndarray) -> None:
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@internal
+def _copy_2d(dst: np.ndarray, src: np.ndarray) -> None:
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            dst[i, j] = src[i, j]
+
+
+@internal
+def _start_event(beta: float, u: float, p: np.ndarray, m_start: np.ndarray) -> int:
+    """Code of the first margin already violated at the start (COMPLETED if none).
+
+    On the upper limit itself (zero balance margin: R = 0 or a double root) there is no
+    turn.  A margin that is NaN (parameters beyond what float64 represents) counts as
+    violated, so such a turn ends at once instead of stepping on NaN.
+    """
+    margins(beta, u, p, m_start)
+    for j in range(N_MARGINS):
+        if not m_start[j] >= 0.0 or (j == NO_BALANCE - 1 and m_start[j] <= BALANCE_MARGIN_MIN):
+            return j + 1
+    return COMPLETED
+
+
+@internal
+def _needs_screen(
+    m_prev: np.ndarray, m_start: np.ndarray, m_end: np.ndarray, h_prev: float, h: float
+) -> bool:
+    """Whether a step is looked at mid-step: always the first one, and any step where the
+    parabola through a margin at the last three step ends dips inside it."""
+    if h_prev == 0.0:
+        return True
+    for j in range(N_MARGINS):
+        if _dips(m_prev[j], m_start[j], m_end[j], h_prev, h):
+            return True
+    return False
+
+
+@internal
+def _first_event(
+    beta: float,
+    h: float,
+    rc: np.ndarray,
+    p: np.ndarray,
+    screen: bool,
+    m_start: np.ndarray,
+    m_mid: np.ndarray,
+    m_end: np.ndarray,
+    scratch: np.ndarray,
+) -> tuple[float, int]:
+    """θ and code of the earliest event inside an accepted step (θ = 2, COMPLETED: none).
+
+    A margin that is negative at the step's end is bracketed at once.  One that dips
+    below zero and recovers within the step (an interior peak of Φ or g, a trough of R)
+    is caught, on a screened step, by its value at mid-step, or, where the parabola
+    through the three values of this step dips deep enough, by a golden-section search
+    for the minimum.
+    """
+    if screen:
+        margins(beta + 0.5 * h, dense_component(rc, S_U, 0.5), p, m_mid)
+    theta_event = 2.0
+    code = COMPLETED
+    for j in range(N_MARGINS):
+        m0, mh, m1 = m_start[j], m_mid[j], m_end[j]
+        tb, fb = 2.0, 0.0
+        if screen and mh < 0.0:
+            tb, fb = 0.5, mh
+        elif m1 < 0.0:
+            tb, fb = 1.0, m1
+        elif screen:
+            c1 = 4.0 * mh - 3.0 * m0 - m1
+            c2 = 2.0 * (m0 + m1) - 4.0 * mh
+            if c2 > 0.0:
+                tv = -0.5 * c1 / c2
+                if 0.0 < tv < 1.0 and m0 + tv * (c1 + c2 * tv) < 0.25 * min(m0, m1):
+                    tmin, fmin = _interior_minimum(j, beta, h, rc, p, tv, scratch)
+                    if fmin < 0.0:
+                        tb, fb = tmin, fmin
+        if tb <= 1.0:
+            th = _locate(j, beta, h, rc, p, 0.0, tb, m0, fb, scratch)
+            if th < theta_event:
+                theta_event = th
+                code = j + 1
+    return theta_event, code
+
+
+@internal
+def _counter_inclined_part(
+    beta: float,
+    h: float,
+    rc: np.ndarray,
+    p: np.ndarray,
+    theta_stop: float,
+    low0: float,
+    low1: float,
+) -> float:
+    """β-length inside a step of the part with ``a' + b' < 0``, given the raw lower margin
+    at the step's start (``low0``) and where the step stops (``low1``)."""
+    if low0 < 0.0 and low1 < 0.0:
+        return theta_stop * h
+    if (low0 < 0.0) != (low1 < 0.0):
+        th = _lower_crossing(beta, h, rc, p, theta_stop, low0 < 0.0)
+        return th * h if low0 < 0.0 else (theta_stop - th) * h
+    return 0.0
+
+
+@internal
+def _grown(
+    nodes_beta: np.ndarray, nodes_y: np.ndarray, dense: np.ndarray, n_steps: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Copies of the stored steps with twice the room."""
+    cap = 2 * dense.shape[0]
+    n = nodes_y.shape[1]
+    nb = np.empty(cap + 1)
+    ny = np.empty((cap + 1, n))
+    nd = np.empty((cap, 5, n))
+    _copy_1d(nb, nodes_beta[: n_steps + 1])
+    _copy_2d(ny, nodes_y[: n_steps + 1])
+    for i in range(n_steps):
+        _copy_2d(nd[i], dense[i])
+    return nb, ny, nd
+
+
+@internal
+def _step_factor(err: float, previous_rejected: bool) -> float:
+    """Factor of the next step size after an accepted step with error norm ``err``."""
+    factor = SAFETY * err ** (-1.0 / (ERROR_ORDER + 1)) if err > 0.0 else MAX_FACTOR
+    factor = min(MAX_FACTOR, max(MIN_FACTOR, factor))
+    if previous_rejected:
+        factor = min(factor, 1.0)
+    return factor
+
+
 @jit
 def integrate_turn(
     p: np.ndarray,
@@ -217,8 +392,12 @@ def integrate_turn(
     h_max: float,
     max_steps: int,
     store: bool,
-) -> tuple[int, float, np.ndarray, int, np.ndarray, np.ndarray, np.ndarray, float, int, int]:
+) -> TurnOutcome:
     """Integrate one turn from β₀ to ``beta_end`` or to the first event.
+
+    The work is bounded: at most ``max_steps`` accepted steps (then ``STEP_LIMIT``), and
+    the rejected steps between two accepted ones shrink the step geometrically until it
+    falls below the resolution of β (then ``STEP_UNDERFLOW``).
 
     Parameters
     ----------
@@ -242,21 +421,8 @@ def integrate_turn(
 
     Returns
     -------
-    status : int
-        A termination code of :mod:`carving.core.events`.
-    beta : float
-        Traverse angle where the turn ended [rad].
-    y : ndarray
-        State there.
-    n_steps : int
-        Accepted steps.
-    nodes_beta, nodes_y, dense : ndarray
-        With ``store``: β and state at the ``n_steps + 1`` step ends, and the
-        (n_steps, 5, n) continuous-extension coefficients; empty otherwise.
-    counter_inclined : float
-        β-length of the turn with ``a' + b' < 0`` [rad].
-    n_rhs, n_rejected : int
-        Right-hand-side evaluations and rejected steps.
+    TurnOutcome
+        Termination code, end state, step counts and (with ``store``) the stored steps.
     """
     n = y0.shape[0]
     y = y0.copy()
@@ -280,7 +446,7 @@ def integrate_turn(
     dense = np.empty((cap, 5, n))
     if store:
         nodes_beta[0] = beta0
-        nodes_y[0, :] = y
+        _copy_1d(nodes_y[0], y)
 
     n_steps = 0
     n_rhs = 0
@@ -288,12 +454,9 @@ def integrate_turn(
     counter = 0.0
     beta = beta0
 
-    # An event that holds already at the start ends the turn before it begins; on the
-    # upper limit itself (zero balance margin: R = 0 or a double root) there is no turn.
-    margins(beta, y[S_U], p, m_start)
-    for j in range(N_MARGINS):
-        if m_start[j] < 0.0 or (j == NO_BALANCE - 1 and m_start[j] <= BALANCE_MARGIN_MIN):
-            return (j + 1, beta, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0)
+    status = _start_event(beta, y[S_U], p, m_start)
+    if status != COMPLETED:
+        return TurnOutcome(status, beta, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0)
     low0 = raw_lower_margin(beta, y[S_U], p)
     track_counter = p[P_PHYSICAL] == 0.0
 
@@ -303,7 +466,6 @@ def integrate_turn(
     n_rhs += 1
     h = min(h, h_max)
     previous_rejected = False
-    status = COMPLETED
 
     while True:
         if n_steps >= max_steps:
@@ -323,56 +485,25 @@ def integrate_turn(
             h *= factor
             n_rejected += 1
             previous_rejected = True
-            if h < 1e-13 * max(1.0, abs(beta)):
+            if not h >= 1e-13 * max(1.0, abs(beta)):  # also catches a NaN step
                 status = STEP_UNDERFLOW
                 break
             continue
 
-        # Accepted step: locate the earliest event inside it.  A margin that is
-        # negative at the step's end is bracketed at once.  One that dips below zero and
-        # recovers within the step (an interior peak of Φ or g, a trough of R) is caught
-        # by its value at mid-step, looked at where the parabola through the margin at
-        # the last three step ends has its vertex inside this step and dips towards zero
-        # (always on the first step); where the parabola through the three values of
-        # this step dips deep enough, a golden-section search finds the minimum.
+        # Accepted step: locate the earliest event inside it (see _first_event).
         beta_new = beta_end if last else beta + h
         margins_cos(cos_end, ynew[S_U], p, m_end)
-        screen = h_prev == 0.0
-        if not screen:
-            for j in range(N_MARGINS):
-                if _dips(m_prev[j], m_start[j], m_end[j], h_prev, h):
-                    screen = True
-                    break
+        screen = _needs_screen(m_prev, m_start, m_end, h_prev, h)
         need_rc = store or screen
         for j in range(N_MARGINS):
             need_rc = need_rc or m_end[j] < 0.0
         if need_rc:
             dense_coefficients(y, ynew, k, h, rc)
-        if screen:
-            margins(beta + 0.5 * h, dense_component(rc, S_U, 0.5), p, m_mid)
-        theta_event = 2.0
-        code = COMPLETED
-        for j in range(N_MARGINS):
-            m0, mh, m1 = m_start[j], m_mid[j], m_end[j]
-            tb, fb = 2.0, 0.0
-            if screen and mh < 0.0:
-                tb, fb = 0.5, mh
-            elif m1 < 0.0:
-                tb, fb = 1.0, m1
-            elif screen:
-                c1 = 4.0 * mh - 3.0 * m0 - m1
-                c2 = 2.0 * (m0 + m1) - 4.0 * mh
-                if c2 > 0.0:
-                    tv = -0.5 * c1 / c2
-                    if 0.0 < tv < 1.0 and m0 + tv * (c1 + c2 * tv) < 0.25 * min(m0, m1):
-                        tmin, fmin = _interior_minimum(j, beta, h, rc, p, tv, scratch)
-                        if fmin < 0.0:
-                            tb, fb = tmin, fmin
-            if tb <= 1.0:
-                th = _locate(j, beta, h, rc, p, 0.0, tb, m0, fb, scratch)
-                if th < theta_event:
-                    theta_event = th
-                    code = j + 1
+        theta_event, code = 2.0, COMPLETED
+        if need_rc:
+            theta_event, code = _first_event(
+                beta, h, rc, p, screen, m_start, m_mid, m_end, scratch
+            )
         theta_stop = min(theta_event, 1.0)
 
         if track_counter:
@@ -382,14 +513,9 @@ def integrate_turn(
                 )
             else:
                 low1 = raw_lower_margin(beta_new, ynew[S_U], p)
-            if low0 < 0.0 and low1 < 0.0:
-                counter += theta_stop * h
-            elif (low0 < 0.0) != (low1 < 0.0):
-                if not need_rc:
-                    dense_coefficients(y, ynew, k, h, rc)
-                    need_rc = True
-                th = _lower_crossing(beta, h, rc, p, theta_stop, low0 < 0.0)
-                counter += th * h if low0 < 0.0 else (theta_stop - th) * h
+            if (low0 < 0.0) != (low1 < 0.0) and not need_rc:
+                dense_coefficients(y, ynew, k, h, rc)
+            counter += _counter_inclined_part(beta, h, rc, p, theta_stop, low0, low1)
             low0 = low1
 
         if code != COMPLETED:
@@ -398,56 +524,32 @@ def integrate_turn(
             beta_new = beta + theta_event * h
             status = code
         if store:
-            if n_steps + 1 > cap:
-                cap2 = 2 * cap
-                nb = np.empty(cap2 + 1)
-                ny = np.empty((cap2 + 1, n))
-                nd = np.empty((cap2, 5, n))
-                nb[: n_steps + 1] = nodes_beta[: n_steps + 1]
-                ny[: n_steps + 1, :] = nodes_y[: n_steps + 1, :]
-                nd[:n_steps] = dense[:n_steps]
-                nodes_beta, nodes_y, dense = nb, ny, nd
-                cap = cap2
-            dense[n_steps] = rc
+            if n_steps + 1 > dense.shape[0]:
+                nodes_beta, nodes_y, dense = _grown(nodes_beta, nodes_y, dense, n_steps)
+            _copy_2d(dense[n_steps], rc)
             nodes_beta[n_steps + 1] = beta_new
-            nodes_y[n_steps + 1, :] = ynew
+            _copy_1d(nodes_y[n_steps + 1], ynew)
         n_steps += 1
-        y[:] = ynew
+        _copy_1d(y, ynew)
         beta = beta_new
         if code != COMPLETED or last:
             break
-        k[0, :] = k[6, :]
-        m_prev[:] = m_start
-        m_start[:] = m_end
+        _copy_1d(k[0], k[6])
+        _copy_1d(m_prev, m_start)
+        _copy_1d(m_start, m_end)
         h_prev = h
-        factor = SAFETY * err ** (-1.0 / (ERROR_ORDER + 1)) if err > 0.0 else MAX_FACTOR
-        factor = min(MAX_FACTOR, max(MIN_FACTOR, factor))
-        if previous_rejected:
-            factor = min(factor, 1.0)
+        h = min(h * _step_factor(err, previous_rejected), h_max)
         previous_rejected = False
-        h = min(h * factor, h_max)
 
-    if store:
-        return (
-            status,
-            beta,
-            y,
-            n_steps,
-            nodes_beta[: n_steps + 1],
-            nodes_y[: n_steps + 1],
-            dense[:n_steps],
-            counter,
-            n_rhs,
-            n_rejected,
-        )
-    return (
+    kept = n_steps if store else -1
+    return TurnOutcome(
         status,
         beta,
         y,
         n_steps,
-        nodes_beta[:0],
-        nodes_y[:0],
-        dense[:0],
+        nodes_beta[: kept + 1],
+        nodes_y[: kept + 1],
+        dense[: max(kept, 0)],
         counter,
         n_rhs,
         n_rejected,

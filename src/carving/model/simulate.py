@@ -30,7 +30,8 @@ from carving.core.system import (
     S_X,
     S_Y,
 )
-from carving.core.turn import integrate_turn, raw_lower_margin
+from carving.core.batch import start_of_turn
+from carving.core.turn import TurnOutcome, integrate_turn, raw_lower_margin
 from carving.model.reasons import Termination
 from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
 from carving.model.setup import RunSetup, SolverOptions
@@ -62,23 +63,18 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
     """
     solver = solver or SolverOptions()
     params = {True: setup.core_parameters(True), False: setup.core_parameters(False)}
+    beta_ini = math.radians(setup.initial_traverse_deg)
     beta_end = math.radians(setup.turn_end_deg)
-    beta = math.radians(setup.initial_traverse_deg)
-    restart = math.radians(setup.transition.restart_deg(setup.turn_end_deg))
-    speed_factor = setup.transition.speed_factor()
+    steering = setup.transition.steering
     # Each turn is integrated in its own x, y, t (starting at zero) and shifted by where
-    # the run is: the steps, and so the results, then do not depend on where on the slope
-    # a turn starts, and a run's turns are exactly those of simulate_turns.
+    # the run is (``origin``): a run's turns are exactly those of simulate_turns.
     state = np.zeros(N_FULL)
     state[S_U] = setup.initial_speed**2
     origin = np.zeros(3)  # x, y, t at the start of the turn
     turns: list[Turn] = []
     for i in range(setup.turns):
         right = i % 2 == 0
-        if i > 0:
-            beta = restart
-            state[S_U] *= speed_factor**2
-        state[1:] = 0.0
+        beta = start_of_turn(i, beta_ini, beta_end, steering, state)
         p = params[right]
         out = integrate_turn(
             p,
@@ -95,7 +91,7 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
         turns.append(turn)
         if not turn.completed:
             break
-        state = out[2].copy()
+        state = out.y.copy()
         origin = origin + state[S_X : S_T + 1]
     status = turns[-1].reason
     return RunResult(
@@ -131,15 +127,14 @@ def _build_turn(
     p: np.ndarray,
     beta0: float,
     start: np.ndarray,
-    out: tuple,
+    out: TurnOutcome,
     n_samples: int,
     origin: np.ndarray,
 ) -> Turn:
     """Samples and summary of one integrated turn."""
-    status, beta1, end, n_steps, nodes_beta, nodes_y, dense, counter, _nrhs, _nrej = out
-    span = beta1 - beta0
-    grid = np.linspace(beta0, beta1, n_samples) if span > 0.0 else np.array([beta0])
-    table = sampling.evaluate(nodes_beta, nodes_y, dense, p, grid)
+    span = out.beta - beta0
+    grid = np.linspace(beta0, out.beta, n_samples) if span > 0.0 else np.array([beta0])
+    table, extrema = sampling.sample_turn(out.nodes_beta, out.nodes_y, out.dense, p, grid)
     u = np.maximum(table[:, sampling.C_U], 0.0)
     samples = TurnSamples(
         beta=grid,
@@ -152,40 +147,88 @@ def _build_turn(
         phi=np.arctan(table[:, sampling.C_TAN_PHI]),
         g_force=table[:, sampling.C_G].copy(),
     )
-    b_r, r_min = sampling.extremum(nodes_beta, nodes_y, dense, p, sampling.MIN_RADIUS)
-    b_phi, tphi_max = sampling.extremum(nodes_beta, nodes_y, dense, p, sampling.MAX_TAN_PHI)
-    b_g, g_max = sampling.extremum(nodes_beta, nodes_y, dense, p, sampling.MAX_G_FORCE)
+    return Turn(
+        index=index,
+        direction="right" if right else "left",
+        reason=Termination.from_code(out.status),
+        samples=samples,
+        summary=_summary(p, beta0, start, out, table, extrema),
+    )
 
+
+def _beta_means(
+    p: np.ndarray, beta0: float, start: np.ndarray, out: TurnOutcome, table: np.ndarray
+) -> tuple[float, ...]:
+    """Means over β of v, 1/R, g and the three terms of the energy balance, and the
+    counter-inclined fraction of the turn."""
+    end, beta1 = out.y, out.beta
+    span = beta1 - beta0
     tan_alpha = float(p[P_TAN_ALPHA])
-    duration = float(end[S_T] - start[S_T])
-    v0 = math.sqrt(max(start[S_U], 0.0))
-    v1 = math.sqrt(max(end[S_U], 0.0))
     if span > 0.0:
-        mean_v, mean_xi, mean_g = end[Q_V] / span, end[Q_XI] / span, end[Q_G] / span
-        friction, drag = end[Q_FRICTION] / span, end[Q_DRAG] / span
-        geometric = tan_alpha * (math.cos(beta0) - math.cos(beta1)) / span
-        counter_fraction = counter / span
-    else:
-        # A turn that could not start: the mean over a vanishing range is the point value.
-        mean_v, mean_xi, mean_g = v0, 1.0 / table[0, sampling.C_R], table[0, sampling.C_G]
-        friction = float(p[P_MU]) * table[0, sampling.C_G] / float(p[P_COS_ALPHA])
-        drag = float(p[P_K]) * start[S_U]
-        geometric = tan_alpha * math.sin(beta0)
-        lower = raw_lower_margin(beta0, start[S_U], p)
-        counter_fraction = 1.0 if lower < 0.0 and p[P_PHYSICAL] == 0.0 else 0.0
+        return (
+            end[Q_V] / span,
+            end[Q_XI] / span,
+            end[Q_G] / span,
+            end[Q_FRICTION] / span,
+            end[Q_DRAG] / span,
+            tan_alpha * (math.cos(beta0) - math.cos(beta1)) / span,
+            out.counter_inclined / span,
+        )
+    # A turn that could not start: the mean over a vanishing range is the point value.
+    lower = raw_lower_margin(beta0, start[S_U], p)
+    return (
+        math.sqrt(max(start[S_U], 0.0)),
+        1.0 / table[0, sampling.C_R],
+        table[0, sampling.C_G],
+        float(p[P_MU]) * table[0, sampling.C_G] / float(p[P_COS_ALPHA]),
+        float(p[P_K]) * start[S_U],
+        tan_alpha * math.sin(beta0),
+        1.0 if lower < 0.0 and p[P_PHYSICAL] == 0.0 else 0.0,
+    )
+
+
+def _time_means(
+    out: TurnOutcome, duration: float, beta_means: tuple[float, ...]
+) -> tuple[float, ...]:
+    """Means over time of v, 1/R, g and the three terms of the energy balance."""
+    end = out.y
     if duration > 0.0:
-        t_v, t_xi, t_g = (end[Q_PATH] / duration, end[Q_INV_V] / duration, end[Q_G_TIME] / duration)
-        t_geo = end[Q_GEOMETRIC_TIME] / duration
-        t_fr = end[Q_FRICTION_TIME] / duration
-        t_dr = end[Q_DRAG_TIME] / duration
-    else:
-        t_v, t_xi, t_g = mean_v, mean_xi, mean_g
-        t_geo, t_fr, t_dr = geometric, friction, drag
-    summary = TurnSummary(
+        return (
+            end[Q_PATH] / duration,
+            end[Q_INV_V] / duration,
+            end[Q_G_TIME] / duration,
+            end[Q_GEOMETRIC_TIME] / duration,
+            end[Q_FRICTION_TIME] / duration,
+            end[Q_DRAG_TIME] / duration,
+        )
+    mean_v, mean_xi, mean_g, friction, drag, geometric, _counter = beta_means
+    return mean_v, mean_xi, mean_g, geometric, friction, drag
+
+
+def _summary(
+    p: np.ndarray,
+    beta0: float,
+    start: np.ndarray,
+    out: TurnOutcome,
+    table: np.ndarray,
+    extrema: np.ndarray,
+) -> TurnSummary:
+    """The summary of one integrated turn."""
+    end, beta1 = out.y, out.beta
+    (b_r, r_min), (b_phi, tphi_max), (b_g, g_max) = (
+        extrema[sampling.MIN_RADIUS],
+        extrema[sampling.MAX_TAN_PHI],
+        extrema[sampling.MAX_G_FORCE],
+    )
+    duration = float(end[S_T] - start[S_T])
+    means = _beta_means(p, beta0, start, out, table)
+    mean_v, mean_xi, mean_g, friction, drag, geometric, counter_fraction = means
+    t_v, t_xi, t_g, t_geo, t_fr, t_dr = _time_means(out, duration, means)
+    return TurnSummary(
         beta_start_deg=math.degrees(beta0),
         beta_end_deg=math.degrees(beta1),
-        v_start=v0,
-        v_end=v1,
+        v_start=math.sqrt(max(start[S_U], 0.0)),
+        v_end=math.sqrt(max(end[S_U], 0.0)),
         R_min=float(r_min),
         beta_at_R_min_deg=math.degrees(b_r),
         psi_max_deg=math.degrees(math.acos(min(max(r_min, -1.0), 1.0))),
@@ -211,12 +254,5 @@ def _build_turn(
         time_geometric_term=float(t_geo),
         time_friction_term=float(t_fr),
         time_drag_term=float(t_dr),
-        steps=int(n_steps),
-    )
-    return Turn(
-        index=index,
-        direction="right" if right else "left",
-        reason=Termination.from_code(status),
-        samples=samples,
-        summary=summary,
+        steps=int(out.n_steps),
     )
