@@ -10,7 +10,7 @@ import numpy as np
 from carving.core.batch import run_many
 from carving.core.system import pack_parameters
 from carving.model.balance import RootPolicy
-from carving.model.errors import ParameterError, as_real
+from carving.model.errors import ParameterError, as_real, check_range
 from carving.model.reasons import Termination
 from carving.model.setup import MAX_TURNS, SolverOptions
 from carving.model.transitions import Transition
@@ -55,6 +55,15 @@ class BatchResult:
         return [Termination.from_code(int(c)) for c in self.codes.ravel()]
 
 
+#: Largest initial speed accepted [V_sc]: far above every upper speed limit of a slope
+#: below 90°, and small enough that v² and every square of the closure stay finite.
+MAX_SPEED = 1e3
+#: Largest friction μ, sidecut parameter K, angulation ratio η and offset A accepted [-]:
+#: far beyond any skier (the paper's μ = 0.04, K = 0.0325, η ≤ 3), and small enough that
+#: the coefficients a', b' of the closure and their squares stay finite.
+MAX_COEFFICIENT = 1e3
+
+
 def _check_array(
     name: str,
     x: np.ndarray,
@@ -64,6 +73,12 @@ def _check_array(
     high_open: bool,
     unit: str,
 ) -> None:
+    """Validate every element of ``x`` against an interval.
+
+    The first element outside it (or not finite) is passed to
+    :func:`carving.model.errors.check_range`, the one home of the message, with its index
+    in the name (``initial_speed[3] must be > 0 [V_sc], got -1``).
+    """
     bad = ~np.isfinite(x)
     if low is not None:
         bad |= (x <= low) if low_open else (x < low)
@@ -72,16 +87,9 @@ def _check_array(
     if bad.any():
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         where = f"[{', '.join(map(str, idx))}]" if x.ndim else ""
-        lo = "" if low is None else ("(" if low_open else "[") + f"{low:g}"
-        hi = "" if high is None else f"{high:g}" + (")" if high_open else "]")
-        if low is not None and high is not None:
-            rng = f"in {lo}, {hi}"
-        elif low is not None:
-            rng = ("> " if low_open else ">= ") + f"{low:g}"
-        else:
-            rng = ("< " if high_open else "<= ") + f"{high:g}"
-        u = f" [{unit}]" if unit else ""
-        raise ParameterError(f"{name}{where}", f"must be finite and {rng}{u}, got {x[idx]:.6g}")
+        check_range(
+            f"{name}{where}", float(x[idx]), low, high, low_open=low_open, high_open=high_open, unit=unit
+        )
 
 
 def _as_array(name: str, value: ArrayLike) -> np.ndarray:
@@ -123,13 +131,13 @@ def simulate_turns(
     Parameters
     ----------
     initial_speed : array_like
-        v_ini [V_sc], > 0.
+        v_ini [V_sc], in (0, 1000] (:data:`MAX_SPEED`).
     slope_deg : array_like
         α [deg], in (0, 90).
     friction : array_like
-        μ [-], ≥ 0.
+        μ [-], in [0, 1000] (:data:`MAX_COEFFICIENT`).
     sidecut_parameter : array_like
-        K [-], ≥ 0.
+        K [-], in [0, 1000].
     initial_traverse_deg : array_like
         β_ini [deg], in (0, 180).
     turn_end_deg : array_like
@@ -140,8 +148,8 @@ def simulate_turns(
         Steering angle Δβ of the transitions [deg], in [0, 90), with
         180 − β_fin + Δβ < β_fin.
     eta, angulation_offset, inside_ski_load : array_like
-        Balance law tan Ψ = η tan Φ + A + λ sec Ψ: η ≥ 1, A ≥ 0, λ in [0, 1)
-        (see :class:`carving.BalanceLaw`).
+        Balance law tan Ψ = η tan Φ + A + λ sec Ψ: η in [1, 1000], A in [0, 1000],
+        λ in [0, 1) (see :class:`carving.BalanceLaw`).
     root_policy : {"physical", "squared"}
         See :class:`RootPolicy`.  Under ``"physical"`` an initial state below
         the lower speed limit ends at once with reason ``lower_speed_limit``
@@ -154,7 +162,16 @@ def simulate_turns(
     Returns
     -------
     BatchResult
-        End speeds, end traverse angles, completed turns and reasons.
+        End speeds, end traverse angles, completed turns and reasons (empty arrays for
+        empty inputs).  Every run is bounded: at most ``solver.max_steps`` steps a turn,
+        ending with a named reason (``step_limit``, ``step_underflow`` if the solver
+        gives up).
+
+    Raises
+    ------
+    ParameterError
+        For a value outside its range (the message names the parameter, the element
+        and the range), or arrays that do not broadcast.
 
     Examples
     --------
@@ -195,14 +212,15 @@ def simulate_turns(
     a = dict(zip(arrays, b, strict=True))
     shape = b[0].shape
 
-    _check_array("initial_speed", a["initial_speed"], 0.0, None, True, False, "V_sc")
+    top = MAX_COEFFICIENT
+    _check_array("initial_speed", a["initial_speed"], 0.0, MAX_SPEED, True, False, "V_sc")
     _check_array("slope_deg", a["slope_deg"], 0.0, 90.0, True, True, "deg")
-    _check_array("friction", a["friction"], 0.0, None, False, False, "")
-    _check_array("sidecut_parameter", a["sidecut_parameter"], 0.0, None, False, False, "")
+    _check_array("friction", a["friction"], 0.0, top, False, False, "")
+    _check_array("sidecut_parameter", a["sidecut_parameter"], 0.0, top, False, False, "")
     _check_array("initial_traverse_deg", a["initial_traverse_deg"], 0.0, 180.0, True, True, "deg")
     _check_array("steering_deg", a["steering_deg"], 0.0, 90.0, False, True, "deg")
-    _check_array("eta", a["eta"], 1.0, None, False, False, "")
-    _check_array("angulation_offset", a["angulation_offset"], 0.0, None, False, False, "")
+    _check_array("eta", a["eta"], 1.0, top, False, False, "")
+    _check_array("angulation_offset", a["angulation_offset"], 0.0, top, False, False, "")
     _check_array("inside_ski_load", a["inside_ski_load"], 0.0, 1.0, False, True, "")
     # A limit given (not None) is validated everywhere: 0 or inf is not a way to switch it
     # off element by element, since Limits rejects them too.
@@ -245,6 +263,9 @@ def simulate_turns(
                 raise ParameterError(f"{err.parameter}{where}", err.requirement) from None
 
     m = int(np.prod(shape)) if shape else 1
+    if m == 0:
+        empty = np.empty(shape)
+        return BatchResult(empty, empty.copy(), empty.astype(np.int64), empty.astype(np.int64))
     flat = {k: np.ascontiguousarray(v, dtype=float).reshape(m) for k, v in a.items()}
     inc = flat["max_inclination_deg"]
     finite = np.isfinite(inc)
