@@ -293,21 +293,21 @@ BATCH_BAD = [
         "speed",
         {"initial_speed": [0.5, -0.1]},
         "initial_speed[1]",
-        "> 0 [V_sc]",
+        "(0, 1000] [V_sc]",
     ),
     (
         "speed 2-d",
         {"initial_speed": [[0.5, 0.6], [0.7, math.nan]]},
         "initial_speed[1, 1]",
-        "> 0 [V_sc]",
+        "(0, 1000] [V_sc]",
     ),
     ("slope", {"initial_speed": 0.5, "slope_deg": [15.0, 95.0]}, "slope_deg[1]", "(0, 90)"),
-    ("friction", {"initial_speed": 0.5, "friction": [0.04, -1.0]}, "friction[1]", ">= 0"),
+    ("friction", {"initial_speed": 0.5, "friction": [0.04, -1.0]}, "friction[1]", "[0, 1000]"),
     (
         "K",
         {"initial_speed": 0.5, "sidecut_parameter": [0.0, 0.1, math.inf]},
         "sidecut_parameter[2]",
-        ">= 0",
+        "[0, 1000]",
     ),
     (
         "beta_ini",
@@ -339,7 +339,7 @@ BATCH_BAD = [
         "steering_deg[1]",
         "in [0, 60) [deg]",
     ),
-    ("eta", {"initial_speed": 0.5, "eta": [1.0, 0.5]}, "eta[1]", ">= 1"),
+    ("eta", {"initial_speed": 0.5, "eta": [1.0, 0.5]}, "eta[1]", "[1, 1000]"),
     (
         "inside-ski load",
         {"initial_speed": 0.5, "inside_ski_load": [0.0, 1.0]},
@@ -350,7 +350,7 @@ BATCH_BAD = [
         "offset",
         {"initial_speed": 0.5, "angulation_offset": [0.0, -1.0]},
         "angulation_offset[1]",
-        ">= 0",
+        "[0, 1000]",
     ),
     (
         "inclination",
