@@ -1,0 +1,156 @@
+"""Start-up cost of the README's main job: the first run (compiling the core) and a warm run.
+
+What is measured, each in fresh processes of the running interpreter:
+
+1. **cold**: ``carving run --plot PNG`` (the README's main job) with an empty numba cache
+   (``NUMBA_CACHE_DIR`` pointed at a new temporary directory) and an empty matplotlib
+   cache (``MPLCONFIGDIR`` likewise), as on a fresh install.  Wall-clock and CPU time
+   (user + system of the child), and whether the one-line compile notice came first on
+   standard error (``CARVING_COMPILE_NOTICE=1``, since standard error is not a terminal).
+2. **warm**: ``carving run`` (table only) with that now-filled cache, the median of
+   several runs.
+3. **references**, measured in the same session and interleaved with the warm runs:
+   ``python -c pass`` and ``python -c "import numpy"``.  Every time is also given as a
+   ratio to the numpy import, which carries most of the machine's speed and load.
+
+The machine (CPU model, cores, load average) is printed with the results: on a shared
+or busy machine the wall-clock times are inflated and the CPU times are the better guide.
+With ``--json-only`` the last (only) line is a JSON object; ``--quick`` runs fewer repeats.
+
+Run: ``.venv/bin/python benchmarks/startup.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTICE = "carving: compiling the numeric core"
+NUMPY_LABEL = 'reference: python -c "import numpy"'
+
+
+def machine() -> dict[str, Any]:
+    """CPU model, core count, load average and the software that the times depend on."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = -1.0  # not available
+    try:
+        import scipy  # noqa: F401  (numba imports scipy.linalg at start-up when present)
+
+        has_scipy = True
+    except ImportError:
+        has_scipy = False
+    return {
+        "cpu": model,
+        "cores": os.cpu_count(),
+        "load_average_1min": load,
+        "python": platform.python_version(),
+        "scipy_installed": has_scipy,
+    }
+
+
+def timed(args: list[str], env: dict[str, str]) -> tuple[float, float, subprocess.CompletedProcess]:
+    """Wall-clock and CPU seconds (user + system) of one child process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(args, env=env, capture_output=True, text=True, check=False, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)} failed:\n{proc.stderr}")
+    return wall, cpu, proc
+
+
+def measure(repeats: int) -> dict[str, Any]:
+    """Cold and warm ``carving run`` and the references, in fresh processes."""
+    py = sys.executable
+    carving = [py, "-m", "carving.cli.main", "run"]
+    with tempfile.TemporaryDirectory(prefix="carving-startup-") as tmp:
+        env = {
+            **os.environ,
+            "NUMBA_CACHE_DIR": str(Path(tmp) / "numba"),
+            "MPLCONFIGDIR": str(Path(tmp) / "mpl"),
+            "CARVING_COMPILE_NOTICE": "1",
+        }
+        env.pop("NUMBA_DISABLE_JIT", None)
+        png = str(Path(tmp) / "carving-run.png")
+        cold_wall, cold_cpu, proc = timed([*carving, "--plot", png], env)
+        first_line = proc.stderr.splitlines()[0] if proc.stderr else ""
+        warm, numpy_import, bare = [], [], []
+        warm_cpu = []
+        for _ in range(repeats):
+            w, c, _p = timed(carving, env)
+            warm.append(w)
+            warm_cpu.append(c)
+            numpy_import.append(timed([py, "-c", "import numpy"], env)[0])
+            bare.append(timed([py, "-c", "pass"], env)[0])
+    ref = statistics.median(numpy_import)
+    return {
+        "machine": machine(),
+        "cold_run_plot_seconds": cold_wall,
+        "cold_run_plot_cpu_seconds": cold_cpu,
+        "cold_notice_first_on_stderr": first_line.startswith(NOTICE),
+        "warm_run_seconds": statistics.median(warm),
+        "warm_run_cpu_seconds": statistics.median(warm_cpu),
+        "python_pass_seconds": statistics.median(bare),
+        "import_numpy_seconds": ref,
+        "cold_over_import_numpy": cold_wall / ref,
+        "warm_over_import_numpy": statistics.median(warm) / ref,
+        "repeats": repeats,
+    }
+
+
+def report(r: dict[str, Any]) -> str:
+    """A short human-readable table."""
+    m = r["machine"]
+    rows = [
+        f"machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average_1min']:.2f}, "
+        f"Python {m['python']}, scipy installed: {m['scipy_installed']}",
+        f"{'measurement':<44}{'wall [s]':>10}{'CPU [s]':>10}{'/ numpy':>10}",
+        f"{'cold: carving run --plot (empty caches)':<44}{r['cold_run_plot_seconds']:>10.2f}"
+        f"{r['cold_run_plot_cpu_seconds']:>10.2f}{r['cold_over_import_numpy']:>10.1f}",
+        f"{'warm: carving run (median)':<44}{r['warm_run_seconds']:>10.2f}"
+        f"{r['warm_run_cpu_seconds']:>10.2f}{r['warm_over_import_numpy']:>10.1f}",
+        f"{NUMPY_LABEL:<44}{r['import_numpy_seconds']:>10.3f}",
+        f"{'reference: python -c pass':<44}{r['python_pass_seconds']:>10.3f}",
+        f"compile notice first on stderr: {r['cold_notice_first_on_stderr']}",
+    ]
+    return "\n".join(rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the measurements and print them."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="3 warm repeats instead of 7")
+    parser.add_argument("--json-only", action="store_true", help="print only the JSON line")
+    args = parser.parse_args(argv)
+    results = measure(3 if args.quick else 7)
+    if not args.json_only:
+        print(report(results))
+    print(json.dumps(results, allow_nan=False))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
