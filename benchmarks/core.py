@@ -62,11 +62,16 @@ import scipy
 from scipy.integrate import solve_ivp
 
 from carving.core.batch import run_one
-from carving.core.events import LOWER_SPEED_LIMIT, N_MARGINS, NO_BALANCE, STOPPED, margins
+from carving.core.events import LOWER_SPEED_LIMIT, N_MARGINS, NO_BALANCE, STOPPED
+from carving.core.events import margins as _margins_formula
 from carving.core.system import N_STATE, pack_parameters, rhs
 from carving.core.turn import integrate_turn
 
-# --- the paper's 15° run (SPEC.md sec. 6) ---------------------------------------------------
+#: The core's margins are a formula (plain Python when called from Python); the scipy
+#: reference calls a compiled copy, as fast a call as its compiled right-hand side.
+margins = numba.njit(cache=False)(_margins_formula)
+
+# --- the paper's 15° run (sec. "Ideal carving solutions") ------------------------------------
 SLOPE_DEG = 15.0
 MU = 0.04
 K = 0.0325

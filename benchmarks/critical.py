@@ -6,7 +6,7 @@ Run from the repository root::
     .venv/bin/python benchmarks/critical.py --quick      # smoke mode, about 10 s
     .venv/bin/python benchmarks/critical.py --json-only  # only the JSON line
 
-What is measured (Komissarov 2018, sec. "sec:gradient", fig-cgrad; SPEC.md sec. 5):
+What is measured (Komissarov 2018, sec. "sec:gradient", fig-cgrad):
 :func:`carving.analysis.critical.critical_table` for K ∈ {0.0325, 0.125} ×
 μ ∈ {0.04, 0.07, 0.10} with Φ_c = 70°, i.e. six root-finds of
 ``Φ_max(α) − Φ_c`` over asymptotic turns (β_fin = 162°, ideal transition,
@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 
 try:
@@ -72,12 +73,25 @@ from carving.analysis.cycle import (
     fixed_points,
     turns_to_converge,
 )
-from carving.core.events import N_MARGINS, margins
-from carving.core.system import closure_at, pack_parameters
+from carving.core.events import N_MARGINS
+from carving.core.system import closure_at as _closure_at_formula
+from carving.core.system import pack_parameters
 
 # The timing and report helpers of the core benchmark, so that both measure alike.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from core import _seconds, json_safe, machine, measure, scipy_problem, with_threads
+from core import (
+    _seconds,
+    json_safe,
+    machine,
+    margins,
+    measure,
+    scipy_problem,
+    with_threads,
+)
+
+#: A compiled copy of the core's closure formula for the scipy reference's Python loop
+#: (called from Python, the formula itself runs as plain Python).
+closure_at = numba.njit(cache=False)(_closure_at_formula)
 
 # --- the table (fig-cgrad) ----------------------------------------------------------------------
 SIDECUTS = (0.0325, 0.125)

@@ -9,7 +9,11 @@ What is measured, each in fresh processes of the running interpreter:
    standard error (``CARVING_COMPILE_NOTICE=1``, since standard error is not a terminal).
 2. **warm**: ``carving run`` (table only) with that now-filled cache, the median of
    several runs.
-3. **references**, measured in the same session and interleaved with the warm runs:
+3. **warm without scipy**: the same with scipy hidden from the process, as after the
+   README's ``pip install -e .`` (scipy is in the test extra): numba imports
+   ``scipy.linalg`` on its first compiled call whenever scipy is installed.  Left out
+   (null) when the run needs scipy.
+4. **references**, measured in the same session and interleaved with the warm runs:
    ``python -c pass`` and ``python -c "import numpy"``.  Every time is also given as a
    ratio to the numpy import, which carries most of the machine's speed and load.
 
@@ -37,6 +41,11 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTICE = "carving: compiling the numeric core"
+#: ``carving run`` with scipy hidden (``import scipy`` then raises ImportError).
+WITHOUT_SCIPY = (
+    "import sys; sys.modules['scipy'] = None; "
+    "from carving.cli.main import main; sys.exit(main(['run']))"
+)
 NUMPY_LABEL = 'reference: python -c "import numpy"'
 
 
@@ -98,11 +107,17 @@ def measure(repeats: int) -> dict[str, Any]:
         cold_wall, cold_cpu, proc = timed([*carving, "--plot", png], env)
         first_line = proc.stderr.splitlines()[0] if proc.stderr else ""
         warm, numpy_import, bare = [], [], []
-        warm_cpu = []
+        warm_cpu: list[float] = []
+        no_scipy: list[float] | None = []
         for _ in range(repeats):
             w, c, _p = timed(carving, env)
             warm.append(w)
             warm_cpu.append(c)
+            if no_scipy is not None:
+                try:
+                    no_scipy.append(timed([py, "-c", WITHOUT_SCIPY], env)[0])
+                except RuntimeError:
+                    no_scipy = None
             numpy_import.append(timed([py, "-c", "import numpy"], env)[0])
             bare.append(timed([py, "-c", "pass"], env)[0])
     ref = statistics.median(numpy_import)
@@ -113,12 +128,17 @@ def measure(repeats: int) -> dict[str, Any]:
         "cold_notice_first_on_stderr": first_line.startswith(NOTICE),
         "warm_run_seconds": statistics.median(warm),
         "warm_run_cpu_seconds": statistics.median(warm_cpu),
+        "warm_run_without_scipy_seconds": statistics.median(no_scipy) if no_scipy else None,
         "python_pass_seconds": statistics.median(bare),
         "import_numpy_seconds": ref,
         "cold_over_import_numpy": cold_wall / ref,
         "warm_over_import_numpy": statistics.median(warm) / ref,
         "repeats": repeats,
     }
+
+
+def _fmt(seconds: float | None) -> str:
+    return f"{seconds:>10.2f}" if seconds is not None else f"{'n/a':>10}"
 
 
 def report(r: dict[str, Any]) -> str:
@@ -132,6 +152,7 @@ def report(r: dict[str, Any]) -> str:
         f"{r['cold_run_plot_cpu_seconds']:>10.2f}{r['cold_over_import_numpy']:>10.1f}",
         f"{'warm: carving run (median)':<44}{r['warm_run_seconds']:>10.2f}"
         f"{r['warm_run_cpu_seconds']:>10.2f}{r['warm_over_import_numpy']:>10.1f}",
+        f"{'warm, scipy hidden (median)':<44}{_fmt(r['warm_run_without_scipy_seconds'])}",
         f"{NUMPY_LABEL:<44}{r['import_numpy_seconds']:>10.3f}",
         f"{'reference: python -c pass':<44}{r['python_pass_seconds']:>10.3f}",
         f"compile notice first on stderr: {r['cold_notice_first_on_stderr']}",

@@ -1,7 +1,8 @@
 """The closure of the model (``carving.core.closure``) against mpmath at 50 digits.
 
 The balance laws of the paper (ICE, eq. DICE; angulation, eqs. ang-1 and ang-2) are all
-``sqrt(ξ² − 1) = a'ξ + b'`` with ``a' = η a``, ``b' = η b + A`` (SPEC.md sec. 2), ``ξ = 1/R``.
+``sqrt(ξ² − 1) = a'ξ + b'`` with ``a' = η a``, ``b' = η b + A``, ``ξ = 1/R`` (docs/model.md,
+"The closure").
 The references here solve that equation afresh in 50-digit arithmetic from the exact binary
 values of ``a'`` and ``b'``: both roots of the squared quadratic, keeping those that solve the
 unsquared equation (``ξ ≥ 1`` and ``a'ξ + b' ≥ 0``), and the one with the larger R.
@@ -108,7 +109,8 @@ def mp_quadratic_condition(ap: float, bp: float, xi):
 
 
 def feasible(ap: float, bp: float) -> bool:
-    """Both margins hold: the followed root is a balance (SPEC.md sec. 2)."""
+    """Both margins hold: the followed root is a balance (docs/model.md, "The root and its
+    margins")."""
     return lower_margin(ap, bp) >= 0.0 and upper_margin(ap, bp) > 0.0
 
 
@@ -142,8 +144,8 @@ def physical_samples() -> list[tuple[float, float]]:
     out = []
     for i in range(n):
         ap, bp = effective_coefficients(
-                v[i] ** 2, math.cos(beta[i]), tan_alpha[i], eta[i], offset[i], 0.0
-            )
+            v[i] ** 2, math.cos(beta[i]), tan_alpha[i], eta[i], offset[i], 0.0
+        )
         if feasible(ap, bp):
             out.append((ap, bp))
     assert len(out) > 1000
@@ -223,7 +225,8 @@ def test_radius_matches_mpmath_solve_hypothesis(ap, bp):
 @pytest.mark.parametrize("bp", [-0.95, -0.7, -0.2])
 def test_branch_continuous_through_a_equal_one_upper_c(bp):
     """For b' < 0 the followed root is smooth through a' = 1, where the textbook form
-    (a'b' + sqrt D)/(1 − a'²) is 0/0 (SPEC.md sec. 2); the code stays accurate there.
+    (a'b' + sqrt D)/(1 − a'²) is 0/0 (docs/model.md, "The root and its margins"); the code
+    stays accurate there.
 
     At a' = 1 exactly the squared equation is linear, ξ = −(1 + b'²)/(2b').
     """
@@ -347,7 +350,7 @@ def test_lower_margin_zero_gives_unit_radius():
 @pytest.mark.parametrize("ap", [0.1, 0.5, 0.9, 0.999])
 def test_below_lower_limit_followed_root_is_counter_inclined(ap):
     """For a' < 1 and a' + b' < 0 (below eq. s3) the followed root solves only the squared
-    equation: a'ξ + b' < 0, the skier counter-inclined (SPEC.md sec. 2, root policy)."""
+    equation: a'ξ + b' < 0, the skier counter-inclined (docs/ambiguities.md, "The root policy")."""
     for m in (1e-6, 1e-3, 0.1, 0.5):
         bp = -ap - m
         assert lower_margin(ap, bp) < 0.0

@@ -278,8 +278,9 @@ def test_inclination_never_exceeds_limit(limited_run, dop853):
 
 def test_no_balance_at_35_degrees_located(dop853):
     """35° under the squared policy (sec. sslope): the first turn starts counter-inclined
-    (a + b ≈ −0.20, SPEC.md sec. 2) yet completes; balance is lost before the fall line of
-    the second turn, where the upper margin is ~0 (eqs. b-dissapear, cc2da)."""
+    (a + b ≈ −0.20, docs/ambiguities.md, "The root policy") yet completes; balance is lost
+    before the fall line of the second turn, where the upper margin is ~0 (eqs. b-dissapear,
+    cc2da)."""
     setup = carving.run_preset("35deg")
     tan_alpha = setup.parameters.tan_alpha
     a_plus_b = 0.46**2 - math.cos(BETA_INI) * tan_alpha

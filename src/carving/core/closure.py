@@ -159,6 +159,8 @@ def balance_radius(
     out = np.empty(v.shape)
     for i in np.ndindex(v.shape):
         vi = float(v[i])
-        ap, bp = effective_coefficients(vi * vi, math.cos(float(beta[i])), tan_alpha, eta, offset, load)
+        ap, bp = effective_coefficients(
+            vi * vi, math.cos(float(beta[i])), tan_alpha, eta, offset, load
+        )
         out[i] = radius(ap, bp)
     return out

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from carving.core.jit import internal, jit
+from carving.core.jit import internal
 from carving.core.system import N_STATE, rhs, rhs_trig
 
 # Nodes c_i and coupling coefficients a_ij.

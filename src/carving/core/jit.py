@@ -169,7 +169,7 @@ def formula(func: F) -> F:
     a call from Python runs the Python source, so an analysis that evaluates a formula
     of the core at one point compiles and loads nothing.
     """
-    return register_jitable(error_model=_OPTIONS["error_model"], **_INTERNAL)(func)  # type: ignore[no-any-return]
+    return register_jitable(error_model=_OPTIONS["error_model"], **_INTERNAL)(func)
 
 
 #: Rough duration of the core's first compile on a 2-core machine, for the notice.
@@ -186,7 +186,7 @@ def _notice_wanted() -> bool:
         return False
 
 
-class _CompileNotice(event.Listener):  # type: ignore[misc]
+class _CompileNotice(event.Listener):
     """Writes one line to standard error when the core is compiled for the first time."""
 
     def __init__(self) -> None:

@@ -155,9 +155,7 @@ def coefficients(beta: float, u: float, p: np.ndarray) -> tuple[float, float, fl
 @formula
 def coefficients_cos(cos_beta: float, u: float, p: np.ndarray) -> tuple[float, float, float]:
     """:func:`coefficients` given ``cos β``."""
-    ap, bp = effective_coefficients(
-        u, cos_beta, p[P_TAN_ALPHA], p[P_ETA], p[P_OFFSET], p[P_LOAD]
-    )
+    ap, bp = effective_coefficients(u, cos_beta, p[P_TAN_ALPHA], p[P_ETA], p[P_OFFSET], p[P_LOAD])
     return ap, bp, -cos_beta * p[P_TAN_ALPHA]
 
 

@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from carving.core.closure import lower_margin
 from carving.core.dopri5 import (
     ERROR_ORDER,
     dense_coefficients,
@@ -42,7 +43,6 @@ from carving.core.events import (
     margins,
     margins_cos,
 )
-from carving.core.closure import lower_margin
 from carving.core.jit import formula, internal, jit
 from carving.core.system import P_PHYSICAL, S_U, coefficients, rhs
 
@@ -280,7 +280,7 @@ def _needs_screen(
     parabola through a margin at the last three step ends dips inside it."""
     if h_prev == 0.0:
         return True
-    for j in range(N_MARGINS):
+    for j in range(N_MARGINS):  # noqa: SIM110 - numba compiles no generator for any()
         if _dips(m_prev[j], m_start[j], m_end[j], h_prev, h):
             return True
     return False
@@ -501,9 +501,7 @@ def integrate_turn(
             dense_coefficients(y, ynew, k, h, rc)
         theta_event, code = 2.0, COMPLETED
         if need_rc:
-            theta_event, code = _first_event(
-                beta, h, rc, p, screen, m_start, m_mid, m_end, scratch
-            )
+            theta_event, code = _first_event(beta, h, rc, p, screen, m_start, m_mid, m_end, scratch)
         theta_stop = min(theta_event, 1.0)
 
         if track_counter:

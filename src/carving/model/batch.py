@@ -88,7 +88,13 @@ def _check_array(
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         where = f"[{', '.join(map(str, idx))}]" if x.ndim else ""
         check_range(
-            f"{name}{where}", float(x[idx]), low, high, low_open=low_open, high_open=high_open, unit=unit
+            f"{name}{where}",
+            float(x[idx]),
+            low,
+            high,
+            low_open=low_open,
+            high_open=high_open,
+            unit=unit,
         )
 
 
@@ -212,15 +218,15 @@ def simulate_turns(
     a = dict(zip(arrays, b, strict=True))
     shape = b[0].shape
 
-    top = MAX_COEFFICIENT
+    most = MAX_COEFFICIENT
     _check_array("initial_speed", a["initial_speed"], 0.0, MAX_SPEED, True, False, "V_sc")
     _check_array("slope_deg", a["slope_deg"], 0.0, 90.0, True, True, "deg")
-    _check_array("friction", a["friction"], 0.0, top, False, False, "")
-    _check_array("sidecut_parameter", a["sidecut_parameter"], 0.0, top, False, False, "")
+    _check_array("friction", a["friction"], 0.0, most, False, False, "")
+    _check_array("sidecut_parameter", a["sidecut_parameter"], 0.0, most, False, False, "")
     _check_array("initial_traverse_deg", a["initial_traverse_deg"], 0.0, 180.0, True, True, "deg")
     _check_array("steering_deg", a["steering_deg"], 0.0, 90.0, False, True, "deg")
-    _check_array("eta", a["eta"], 1.0, top, False, False, "")
-    _check_array("angulation_offset", a["angulation_offset"], 0.0, top, False, False, "")
+    _check_array("eta", a["eta"], 1.0, most, False, False, "")
+    _check_array("angulation_offset", a["angulation_offset"], 0.0, most, False, False, "")
     _check_array("inside_ski_load", a["inside_ski_load"], 0.0, 1.0, False, True, "")
     # A limit given (not None) is validated everywhere: 0 or inf is not a way to switch it
     # off element by element, since Limits rejects them too.

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from carving.core import sampling
+from carving.core.batch import start_of_turn
 from carving.core.system import (
     N_FULL,
     P_COS_ALPHA,
@@ -30,7 +31,6 @@ from carving.core.system import (
     S_X,
     S_Y,
 )
-from carving.core.batch import start_of_turn
 from carving.core.turn import TurnOutcome, integrate_turn, raw_lower_margin
 from carving.model.reasons import Termination
 from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
