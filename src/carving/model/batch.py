@@ -12,7 +12,7 @@ from carving.core.system import pack_parameters
 from carving.model.balance import RootPolicy
 from carving.model.errors import ParameterError, as_real, check_range
 from carving.model.reasons import Termination
-from carving.model.setup import MAX_TURNS, SolverOptions
+from carving.model.setup import MAX_COEFFICIENT, MAX_SPEED, MAX_TURNS, SolverOptions
 from carving.model.transitions import Transition
 
 ArrayLike = float | int | np.ndarray | list[float] | tuple[float, ...]
@@ -53,15 +53,6 @@ class BatchResult:
     def reasons(self) -> list[Termination]:
         """The termination of each run, flattened, as enumeration members."""
         return [Termination.from_code(int(c)) for c in self.codes.ravel()]
-
-
-#: Largest initial speed accepted [V_sc]: far above every upper speed limit of a slope
-#: below 90°, and small enough that v² and every square of the closure stay finite.
-MAX_SPEED = 1e3
-#: Largest friction μ, sidecut parameter K, angulation ratio η and offset A accepted [-]:
-#: far beyond any skier (the paper's μ = 0.04, K = 0.0325, η ≤ 3), and small enough that
-#: the coefficients a', b' of the closure and their squares stay finite.
-MAX_COEFFICIENT = 1e3
 
 
 def _check_array(
@@ -137,11 +128,11 @@ def simulate_turns(
     Parameters
     ----------
     initial_speed : array_like
-        v_ini [V_sc], in (0, 1000] (:data:`MAX_SPEED`).
+        v_ini [V_sc], in (0, 1000] (:data:`carving.model.setup.MAX_SPEED`).
     slope_deg : array_like
         α [deg], in (0, 90).
     friction : array_like
-        μ [-], in [0, 1000] (:data:`MAX_COEFFICIENT`).
+        μ [-], in [0, 1000] (:data:`carving.model.setup.MAX_COEFFICIENT`).
     sidecut_parameter : array_like
         K [-], in [0, 1000].
     initial_traverse_deg : array_like

@@ -18,6 +18,13 @@ from carving.model.transitions import Transition
 
 #: Most turns a run may have.
 MAX_TURNS = 10_000
+#: Largest initial speed accepted [V_sc]: far above every upper speed limit of a slope
+#: below 90°, and small enough that v² and every square of the closure stay finite.
+MAX_SPEED = 1e3
+#: Largest friction μ, sidecut parameter K, angulation ratio η and offset A accepted [-]:
+#: far beyond any skier (the paper's μ = 0.04, K = 0.0325, η ≤ 3), and small enough that
+#: the coefficients a', b' of the closure and their squares stay finite.
+MAX_COEFFICIENT = 1e3
 
 
 @dataclass(frozen=True)
@@ -84,7 +91,7 @@ class RunSetup:
     initial_traverse_deg : float
         β_ini [deg], in (0, 180).
     initial_speed : float
-        v_ini [V_sc], > 0.
+        v_ini [V_sc], in (0, 1000] (:data:`MAX_SPEED`).
     turn_end_deg : float
         β_fin [deg]: in (β_ini, 180) for linked turns, in (β_ini, β_ini + 360]
         for a single turn.
@@ -94,7 +101,8 @@ class RunSetup:
         Ideal (Δβ = 0) or steered.  The steered restart angle 180° − β_fin + Δβ
         must be below β_fin.
     balance : BalanceLaw
-        Stacked, angulation ratio η or angulation offset A.
+        Stacked, angulation ratio η or angulation offset A.  For a run, μ, K, η and A
+        must also be at most 1000 (:data:`MAX_COEFFICIENT`).
     root_policy : RootPolicy
         ``PHYSICAL`` (default) or ``SQUARED``.
     limits : Limits
@@ -156,6 +164,7 @@ class RunSetup:
             self.transition.check_turn_end(b1)
         if self.skier is not None:
             self.skier.check_consistent(self.parameters)
+        check_representable(self)
         check_initial_state(self)
 
     # --- derived quantities ---------------------------------------------------------------
@@ -209,6 +218,20 @@ def upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg
     bp = -balance.eta * math.cos(math.radians(beta_deg)) * parameters.tan_alpha + balance.offset
     m = min(bp, 0.0)
     return math.sqrt(max(math.sqrt(1.0 + m * m) - balance.load, 0.0) / balance.eta)
+
+
+def check_representable(setup: RunSetup) -> None:
+    """Raise :class:`ParameterError` for a setup whose numbers the compiled core cannot square.
+
+    The setup's own classes check the physics (η ≥ 1, μ ≥ 0, ...); this adds the upper
+    ends of :func:`carving.simulate_turns`, beyond which ``a'²`` or ``b'²`` overflow.
+    """
+    p, law = setup.parameters, setup.balance
+    check_range("initial_speed", setup.initial_speed, 0.0, MAX_SPEED, low_open=True, unit="V_sc")
+    check_range("friction", p.friction, 0.0, MAX_COEFFICIENT)
+    check_range("sidecut_parameter", p.sidecut_parameter, 0.0, MAX_COEFFICIENT)
+    check_range("eta", law.eta, 1.0, MAX_COEFFICIENT)
+    check_range("angulation_offset", law.offset, 0.0, MAX_COEFFICIENT)
 
 
 def check_initial_state(setup: RunSetup) -> None:

@@ -50,7 +50,9 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
     Returns
     -------
     RunResult
-        Turns with samples and summaries, and how the run ended.
+        Turns with samples and summaries, and how the run ended.  Every run is bounded:
+        at most ``solver.max_steps`` steps a turn and ``setup.turns`` turns, ending with
+        a named reason (``step_limit``, ``step_underflow`` if the solver gives up).
 
     Examples
     --------
