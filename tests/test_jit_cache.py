@@ -37,22 +37,45 @@ def test_user_cache_directory_is_outside_the_package():
 
 
 def test_environment_cache_directory_is_used(tmp_path):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    """With an empty cache the first run compiles, says so once on standard error, and
+    fills $NUMBA_CACHE_DIR; the next run loads it and says nothing."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "CARVING_COMPILE_NOTICE": "1"}
+    env.pop("NUMBA_DISABLE_JIT", None)
     code = (
         "import carving\n"
         "from carving.core.jit import CACHE_LOCATION\n"
         "r = carving.simulate_turns([0.6], slope_deg=15)\n"
         "print(CACHE_LOCATION, r.reason[0])\n"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600
-    )
+
+    def run() -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600
+        )
+
+    out = run()
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["env", "completed"]
+    notices = [line for line in out.stderr.splitlines() if "compiling the numeric core" in line]
+    assert len(notices) == 1, out.stderr
     files = list(tmp_path.rglob("*.nbi"))
     assert files, "no cache index written"
     stamps = list(tmp_path.rglob(jit._STAMP))
     assert len(stamps) == 1 and stamps[0].read_text().strip() == jit._sources_hash()
+    again = run()
+    assert again.returncode == 0, again.stderr
+    assert "compiling" not in again.stderr
+
+
+def test_compile_notice_only_where_wanted(monkeypatch):
+    """The notice goes to a terminal, or wherever CARVING_COMPILE_NOTICE=1 asks."""
+    monkeypatch.setenv("CARVING_COMPILE_NOTICE", "0")
+    assert not jit._notice_wanted()
+    monkeypatch.setenv("CARVING_COMPILE_NOTICE", "1")
+    assert jit._notice_wanted()
+    monkeypatch.delenv("CARVING_COMPILE_NOTICE")
+    monkeypatch.setattr(sys, "stderr", open(os.devnull, "w"))  # noqa: SIM115 - closed by GC
+    assert not jit._notice_wanted()
 
 
 def test_stale_cache_is_purged(tmp_path, monkeypatch):

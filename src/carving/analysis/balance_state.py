@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from carving.core.closure import lower_margin, radius, upper_margin
+from carving.core.closure import effective_coefficients, lower_margin, radius, upper_margin
 from carving.model.balance import BalanceLaw
 from carving.model.errors import check_range
 from carving.model.parameters import ModelParameters
@@ -65,8 +65,9 @@ def balance_state(
     beta = math.radians(check_range("traverse_deg", traverse_deg, unit="deg"))
     u = v * v
     b = -math.cos(beta) * parameters.tan_alpha
-    ap = law.eta * u + law.load
-    bp = law.eta * b + law.offset
+    ap, bp = effective_coefficients(
+        u, math.cos(beta), parameters.tan_alpha, law.eta, law.offset, law.load
+    )
     R = radius(ap, bp)
     lm, um = lower_margin(ap, bp), upper_margin(ap, bp)
     if R <= 0.0:
