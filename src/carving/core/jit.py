@@ -173,7 +173,7 @@ def formula(func: F) -> F:
 
 
 #: Rough duration of the core's first compile on a 2-core machine, for the notice.
-COMPILE_SECONDS = 15
+COMPILE_SECONDS = 20
 
 
 def _notice_wanted() -> bool:
