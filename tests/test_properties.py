@@ -113,7 +113,7 @@ def test_left_turn_mirrors_right_turn(setup):
     status, beta1, _end, _n, nodes_beta, nodes_y, dense, *_ = out
     assert carving.Termination.from_code(status) is right.reason
     assert beta1 == right.samples.beta[-1]
-    table = sampling.evaluate(nodes_beta, nodes_y, dense, p_left, right.samples.beta)
+    table, _extrema = sampling.sample_turn(nodes_beta, nodes_y, dense, p_left, right.samples.beta)
     s = right.samples
     np.testing.assert_array_equal(table[:, sampling.C_X], -s.x)
     np.testing.assert_array_equal(table[:, sampling.C_Y], s.y)

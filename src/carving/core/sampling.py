@@ -81,7 +81,7 @@ def _quantity(which: int, beta: float, u: float, p: np.ndarray) -> float:
     return g_force(R, r_over_cos, p[P_COS_ALPHA])
 
 
-@jit
+@internal
 def evaluate(
     nodes_beta: np.ndarray,
     nodes_y: np.ndarray,
@@ -108,7 +108,7 @@ def evaluate(
     return out
 
 
-@jit
+@internal
 def extremum(
     nodes_beta: np.ndarray, nodes_y: np.ndarray, dense: np.ndarray, p: np.ndarray, which: int
 ) -> tuple[float, float]:
