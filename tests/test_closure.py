@@ -1,7 +1,8 @@
 """The closure of the model (``carving.core.closure``) against mpmath at 50 digits.
 
 The balance laws of the paper (ICE, eq. DICE; angulation, eqs. ang-1 and ang-2) are all
-``sqrt(ξ² − 1) = a'ξ + b'`` with ``a' = η a``, ``b' = η b + A`` (docs/model.md), ``ξ = 1/R``.
+``sqrt(ξ² − 1) = a'ξ + b'`` with ``a' = η a``, ``b' = η b + A``, ``ξ = 1/R`` (docs/model.md,
+"The closure").
 The references here solve that equation afresh in 50-digit arithmetic from the exact binary
 values of ``a'`` and ``b'``: both roots of the squared quadratic, keeping those that solve the
 unsquared equation (``ξ ≥ 1`` and ``a'ξ + b' ≥ 0``), and the one with the larger R.
@@ -108,7 +109,8 @@ def mp_quadratic_condition(ap: float, bp: float, xi):
 
 
 def feasible(ap: float, bp: float) -> bool:
-    """Both margins hold: the followed root is a balance (eqs. s3, b-dissapear)."""
+    """Both margins hold: the followed root is a balance (docs/model.md, "The root and its
+    margins")."""
     return lower_margin(ap, bp) >= 0.0 and upper_margin(ap, bp) > 0.0
 
 
@@ -141,7 +143,9 @@ def physical_samples() -> list[tuple[float, float]]:
     offset = np.where(rng.random(n) < 0.5, 0.0, rng.uniform(0.0, 1.0, n))
     out = []
     for i in range(n):
-        ap, bp = effective_coefficients(v[i] ** 2, beta[i], tan_alpha[i], eta[i], offset[i])
+        ap, bp = effective_coefficients(
+            v[i] ** 2, math.cos(beta[i]), tan_alpha[i], eta[i], offset[i], 0.0
+        )
         if feasible(ap, bp):
             out.append((ap, bp))
     assert len(out) > 1000
@@ -221,7 +225,8 @@ def test_radius_matches_mpmath_solve_hypothesis(ap, bp):
 @pytest.mark.parametrize("bp", [-0.95, -0.7, -0.2])
 def test_branch_continuous_through_a_equal_one_upper_c(bp):
     """For b' < 0 the followed root is smooth through a' = 1, where the textbook form
-    (a'b' + sqrt D)/(1 − a'²) is 0/0 (docs/model.md); the code stays accurate there.
+    (a'b' + sqrt D)/(1 − a'²) is 0/0 (docs/model.md, "The root and its margins"); the code
+    stays accurate there.
 
     At a' = 1 exactly the squared equation is linear, ξ = −(1 + b'²)/(2b').
     """
@@ -345,7 +350,7 @@ def test_lower_margin_zero_gives_unit_radius():
 @pytest.mark.parametrize("ap", [0.1, 0.5, 0.9, 0.999])
 def test_below_lower_limit_followed_root_is_counter_inclined(ap):
     """For a' < 1 and a' + b' < 0 (below eq. s3) the followed root solves only the squared
-    equation: a'ξ + b' < 0, the skier counter-inclined (the root policy of docs/ambiguities.md)."""
+    equation: a'ξ + b' < 0, the skier counter-inclined (docs/ambiguities.md, "The root policy")."""
     for m in (1e-6, 1e-3, 0.1, 0.5):
         bp = -ap - m
         assert lower_margin(ap, bp) < 0.0
@@ -429,7 +434,7 @@ def test_squared_roots_outside_two_root_region():
 
 
 def test_balance_radius_equals_radius_elementwise():
-    """balance_radius (numpy ufunc) equals the scalar radius element by element."""
+    """balance_radius equals the scalar radius element by element."""
     rng = np.random.default_rng(11)
     v = rng.uniform(0.0, 1.4, (40, 25))
     beta = rng.uniform(0.0, 2.0 * math.pi, (40, 25))
@@ -441,20 +446,26 @@ def test_balance_radius_equals_radius_elementwise():
         expected = np.array(
             [radius(float(a), float(b)) for a, b in zip(ap.ravel(), bp.ravel(), strict=True)]
         )
-        np.testing.assert_array_equal(out.ravel(), expected)
-        # and through the compiled coefficients of the scalar path
+        np.testing.assert_allclose(out.ravel(), expected, rtol=1e-13, atol=1e-15)
+        # and exactly the scalar path (the same formula, element by element)
         scalar = np.array(
             [
-                radius(*effective_coefficients(float(x) ** 2, float(y), tan_alpha, eta, offset))
+                radius(
+                    *effective_coefficients(
+                        float(x) * float(x), math.cos(float(y)), tan_alpha, eta, offset, 0.0
+                    )
+                )
                 for x, y in zip(v.ravel(), beta.ravel(), strict=True)
             ]
         )
-        np.testing.assert_allclose(out.ravel(), scalar, rtol=1e-13, atol=1e-15)
+        np.testing.assert_array_equal(out.ravel(), scalar)
     # Scalars broadcast to a 0-d array; broadcasting follows numpy.
     beta0 = 0.3 * math.pi
     r0 = balance_radius(0.57, beta0, math.tan(math.radians(15.0)))
     assert r0.shape == ()
-    ap, bp = effective_coefficients(0.57**2, beta0, math.tan(math.radians(15.0)), 1.0, 0.0)
+    ap, bp = effective_coefficients(
+        0.57 * 0.57, math.cos(beta0), math.tan(math.radians(15.0)), 1.0, 0.0, 0.0
+    )
     assert float(r0) == pytest.approx(radius(ap, bp), rel=1e-15)
     row = balance_radius(np.array([0.3, 0.6, 0.9]), np.array([[0.5], [1.5]]), 0.3)
     assert row.shape == (2, 3)

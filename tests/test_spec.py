@@ -302,8 +302,8 @@ COMBINATIONS = [
      "0.25 [m]", ["--edge-to-cm", "--inside-load", "--stance-width"]),
     ({"inside_load": 1, "stance_width": 1}, "stance_width must be < edge_to_cm / inside_load = 1 "
      "[m]", ["--stance-width", "--inside-load"]),
-    ({"critical_shear": 1e300, "hardness": 0.2}, "critical_shear = 1e+300 N/mm^2 with hardness = "
-     "0.2 N/mm^3 gives a snow-shear constant C", ["--critical-shear", "--hardness"]),
+    ({"critical_shear": 1e300, "hardness": 0.2}, "critical_shear must be in [1e-06, 1000] "
+     "[N/mm^2]", ["--critical-shear"]),
     ({"ski_bending": True, "sidecut_radius": 1.0}, "ski_bending needs a ski shorter than R_sc",
      ["--ski-bending"]),
     ({"beta_end": 200}, "beta_end must be in (54, 180)", ["--beta-end"]),
