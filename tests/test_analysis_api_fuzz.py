@@ -54,8 +54,8 @@ params = st.builds(
 )
 laws = st.builds(
     carving.BalanceLaw,
-    st.floats(min_value=1.0, max_value=1e6),
-    st.floats(min_value=0.0, max_value=1e6),
+    st.floats(min_value=1.0, max_value=1e3),
+    st.floats(min_value=0.0, max_value=1e3),
     st.floats(min_value=0.0, max_value=0.999),
 )
 
@@ -263,8 +263,8 @@ def test_critical_search_arguments(phic, tol, start):
 @pytest.mark.parametrize(
     "search",
     [
-        critical.SlopeSearch(0.0325, 0.04, balance=carving.BalanceLaw(1e6)),
-        critical.SlopeSearch(0.0325, 0.04, balance=carving.BalanceLaw(1.0, 1e6)),
+        critical.SlopeSearch(0.0325, 0.04, balance=carving.BalanceLaw(1e3)),
+        critical.SlopeSearch(0.0325, 0.04, balance=carving.BalanceLaw(1.0, 1e3)),
         critical.SlopeSearch(10.0, 10.0),
         critical.SlopeSearch(0.0, 0.0, root_policy="squared"),
         critical.SlopeSearch(0.0325, 0.04, turn_end_deg=179.999, transition=carving.Transition(89)),
@@ -273,7 +273,7 @@ def test_critical_search_arguments(phic, tol, start):
 )
 def test_critical_slopes_end_at_the_edges_of_the_ranges(search):
     """The searches end, with a finite answer or None, at the extremes of every range
-    (issue 7: η up to 1e308 used to hang critical_slopes; now η ≤ 1e6)."""
+    (issue 7: η up to 1e308 used to hang critical_slopes; now η ≤ 1000)."""
     result = outcome(critical.critical_slopes, search)
     assert isinstance(result, critical.CriticalSlopes)
 

@@ -18,6 +18,7 @@ import pytest
 
 import carving
 from carving.core import events
+from carving.model.balance import MAX_OFFSET_DEG as MAX_THETA
 from carving.model.presets import lind_sanders_downhill
 
 # --- validation ----------------------------------------------------------------------------------
@@ -135,16 +136,16 @@ BAD_INPUTS = [
     ("steering < 0", lambda: carving.Transition(-1.0), "steering_deg", "[0, 90) [deg]"),
     ("steering 90", lambda: carving.Transition(90.0), "steering_deg", "[0, 90) [deg]"),
     ("steered_transition", lambda: carving.steered_transition(95.0), "steering_deg", "[0, 90)"),
-    ("eta < 1", lambda: carving.BalanceLaw(eta=0.99), "eta", "[1, 1e+06]"),
-    ("eta > 1e6", lambda: carving.BalanceLaw(eta=1.1e6), "eta", "[1, 1e+06]"),
-    ("angulation_ratio < 1", lambda: carving.angulation_ratio(0.5), "eta", "[1, 1e+06]"),
-    ("offset < 0", lambda: carving.BalanceLaw(offset=-0.1), "angulation_offset", "[0, 1e+06]"),
-    ("offset > 1e6", lambda: carving.BalanceLaw(offset=2e6), "angulation_offset", "[0, 1e+06]"),
+    ("eta < 1", lambda: carving.BalanceLaw(eta=0.99), "eta", "[1, 1000]"),
+    ("eta > 1000", lambda: carving.BalanceLaw(eta=1001.0), "eta", "[1, 1000]"),
+    ("angulation_ratio < 1", lambda: carving.angulation_ratio(0.5), "eta", "[1, 1000]"),
+    ("offset < 0", lambda: carving.BalanceLaw(offset=-0.1), "angulation_offset", "[0, 1000]"),
+    ("offset > 1000", lambda: carving.BalanceLaw(offset=1001.0), "angulation_offset", "[0, 1000]"),
     (
         "angulation_offset < 0",
         lambda: carving.angulation_offset(-1.0),
         "angulation_offset",
-        "[0, 1e+06]",
+        "[0, 1000]",
     ),
     (
         "inside-ski load 1",
@@ -156,7 +157,7 @@ BAD_INPUTS = [
         "offset angle 90",
         lambda: carving.angulation_offset_from_angle(90.0),
         "angulation_offset_deg",
-        "[0, 89.9999] [deg]",
+        "[0, 89.9427] [deg]",
     ),
     (
         "max inclination 0",
@@ -250,12 +251,12 @@ def test_valid_edges_are_accepted():
     assert carving.angulation_offset_from_angle(0.0).offset == 0.0
     assert carving.RootPolicy.parse("SQUARED") is carving.RootPolicy.SQUARED
     # The upper ends of the balance law's ranges are included; one ulp beyond is refused.
-    assert carving.BalanceLaw(1e6, 1e6).eta == 1e6
-    theta = carving.angulation_offset_from_angle(89.9999).offset_deg
-    assert theta == pytest.approx(89.9999, abs=1e-12)
+    assert carving.BalanceLaw(1e3, 1e3).eta == 1e3
+    theta = carving.angulation_offset_from_angle(MAX_THETA).offset_deg
+    assert theta == pytest.approx(MAX_THETA, abs=1e-12)
     for kwargs, name in (
-        ({"eta": math.nextafter(1e6, 2e6)}, "eta"),
-        ({"offset": math.nextafter(1e6, 2e6)}, "angulation_offset"),
+        ({"eta": math.nextafter(1e3, 2e3)}, "eta"),
+        ({"offset": math.nextafter(1e3, 2e3)}, "angulation_offset"),
     ):
         with pytest.raises(carving.ParameterError, match=f"^{name} must be in"):
             carving.BalanceLaw(**kwargs)

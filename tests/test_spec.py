@@ -106,6 +106,14 @@ def test_snow_names_are_the_snow_presets():
     assert tuple(SNOW_PRESETS) == SNOW_NAMES
 
 
+def test_snow_strength_range_is_the_analysis_layers():
+    """The table's S_c and H ranges are those the snow-shear analysis accepts."""
+    from carving.analysis.inclination_limits import STRENGTH_RANGE
+    from carving.model.spec_options import SNOW_STRENGTH_RANGE
+
+    assert SNOW_STRENGTH_RANGE == STRENGTH_RANGE
+
+
 def test_docs_option_reference_is_the_table():
     """docs/cli.md's "Run options" section is generated from the table, so it cannot drift:
     regenerate it with `python -c "from carving.cli.setup_args import
@@ -290,7 +298,8 @@ COMBINATIONS = [
     ({"K": 0.05, "sidecut_radius": 13, "drag_length": 400}, "K must equal R_sc/L_g = 0.0325",
      ["--K", "--sidecut-radius", "--drag-length"]),
     # a value derived from an option is reported against that option
-    ({"K": 1e308}, "K = 1e+308 gives R_sc = K L_g = inf m", ["--K"]),
+    ({"K": 1e308}, "K must be in [0, 1000]", ["--K"]),
+    ({"K": 1e3, "drag_length": 1e308}, "K = 1000 gives R_sc = K L_g = inf m", ["--K"]),
     ({"K": 1e-308, "sidecut_radius": 13}, "K = 1e-308 gives L_g = R_sc/K = inf m", ["--K"]),
     ({"drag_area": 1e-308},
      "drag_area = 1e-308 m^2 with mass = 70 kg and air_density = 1.2 kg/m^3 gives L_g = 2m/"
@@ -425,9 +434,9 @@ def test_save_spec_is_checked_before_the_run(capsys, tmp_path):
 
 NEGATIVE = [
     ("run", ["--slope", "-1e308"], "--slope must be in (0, 90)"),
-    ("run", ["--mu", "-1E-3"], "--mu must be >= 0"),
-    ("run", ["--v0", "-.5e2"], "--v0 must be > 0"),
-    ("cycle", ["--K", "-inf"], "--K must be a finite number >= 0"),
+    ("run", ["--mu", "-1E-3"], "--mu must be in [0, 1000]"),
+    ("run", ["--v0", "-.5e2"], "--v0 must be in (0, 1000]"),
+    ("cycle", ["--K", "-inf"], "--K must be a finite number in [0, 1000]"),
     ("critical", ["--mu", "0.04", "-1e308"], "--mu must be >= 0"),
     ("limits", ["--slope", "-1e308"], "--slope must be in (0, 90)"),
 ]

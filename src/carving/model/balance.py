@@ -16,13 +16,14 @@ from enum import Enum
 
 from carving.model.errors import ParameterError, check_choice, check_range
 
-#: Largest angulation ratio η [-]: tan Ψ = 10⁶ tan Φ is Ψ = 89.99994° at Φ = 45°, far past
-#: any skier, and it keeps V_sc(η) = V_sc/sqrt(η) ≥ 10⁻³ V_sc, a speed the analyses resolve.
-MAX_ETA = 1e6
-#: Largest angulation offset A = tan Θ(0) [-] (Θ(0) = 89.99994°).
-MAX_OFFSET = 1e6
-#: Largest Θ(0) [deg] (tan Θ(0) = 5.7e5, below :data:`MAX_OFFSET`).
-MAX_OFFSET_DEG = 89.9999
+#: Largest angulation ratio η [-]: tan Ψ = 1000 tan Φ is Ψ = 89.94° at Φ = 45°, far past any
+#: skier (the paper's η ≤ 3), and small enough that the closure's coefficients a' = η a,
+#: b' = η b + A and their squares stay finite in the compiled core.
+MAX_ETA = 1e3
+#: Largest angulation offset A = tan Θ(0) [-] (Θ(0) = 89.94°), for the same reason.
+MAX_OFFSET = 1e3
+#: Largest Θ(0) [deg]: the angle whose tangent is :data:`MAX_OFFSET`.
+MAX_OFFSET_DEG = math.degrees(math.atan(MAX_OFFSET))
 
 
 @dataclass(frozen=True)
@@ -32,9 +33,9 @@ class BalanceLaw:
     Parameters
     ----------
     eta : float
-        Angulation ratio η = tan Ψ / tan Φ [-], in [1, 1e6] (eq. ang-1).
+        Angulation ratio η = tan Ψ / tan Φ [-], in [1, 1000] (eq. ang-1).
     offset : float
-        Angulation offset A = tan Θ(0) [-], in [0, 1e6] (eq. ang-2), Θ the angulation
+        Angulation offset A = tan Θ(0) [-], in [0, 1000] (eq. ang-2), Θ the angulation
         angle.
     load : float
         Inside-ski loading term λ = a w / L [-], in [0, 1) (appendix LIS; see
@@ -111,12 +112,12 @@ def stacked() -> BalanceLaw:
 
 
 def angulation_ratio(eta: float) -> BalanceLaw:
-    """Angulation with constant ratio ``tan Ψ = η tan Φ``, η in [1, 1e6] (eq. ang-1)."""
+    """Angulation with constant ratio ``tan Ψ = η tan Φ``, η in [1, 1000] (eq. ang-1)."""
     return BalanceLaw(eta, 0.0)
 
 
 def angulation_offset(offset: float) -> BalanceLaw:
-    """Angulation ``tan Ψ = A + tan Φ`` with A = tan Θ(0) in [0, 1e6] (eq. ang-2)."""
+    """Angulation ``tan Ψ = A + tan Φ`` with A = tan Θ(0) in [0, 1000] (eq. ang-2)."""
     return BalanceLaw(1.0, offset)
 
 
@@ -163,7 +164,7 @@ def inside_ski_loading(
 
 
 def angulation_offset_from_angle(theta0_deg: float) -> BalanceLaw:
-    """The offset law with A = tan Θ(0) for an angulation Θ(0) [deg] in [0, 89.9999]."""
+    """The offset law with A = tan Θ(0) for an angulation Θ(0) [deg] in [0, 89.94] (tan Θ(0) at most :data:`MAX_OFFSET`)."""
     t = check_range("angulation_offset_deg", theta0_deg, 0.0, MAX_OFFSET_DEG, unit="deg")
     return BalanceLaw(1.0, math.tan(math.radians(t)))
 

@@ -101,8 +101,9 @@ class RunSetup:
         Ideal (Δβ = 0) or steered.  The steered restart angle 180° − β_fin + Δβ
         must be below β_fin.
     balance : BalanceLaw
-        Stacked, angulation ratio η or angulation offset A.  For a run, μ, K, η and A
-        must also be at most 1000 (:data:`MAX_COEFFICIENT`).
+        Stacked, angulation ratio η or angulation offset A (each at most 1000, see
+        :class:`BalanceLaw`).  For a run, μ and K must also be at most 1000
+        (:data:`MAX_COEFFICIENT`).
     root_policy : RootPolicy
         ``PHYSICAL`` (default) or ``SQUARED``.
     limits : Limits
@@ -240,12 +241,10 @@ def check_representable(setup: RunSetup) -> None:
     The setup's own classes check the physics (η ≥ 1, μ ≥ 0, ...); this adds the upper
     ends of :func:`carving.simulate_turns`, beyond which ``a'²`` or ``b'²`` overflow.
     """
-    p, law = setup.parameters, setup.balance
+    p = setup.parameters
     check_range("initial_speed", setup.initial_speed, 0.0, MAX_SPEED, low_open=True, unit="V_sc")
     check_range("friction", p.friction, 0.0, MAX_COEFFICIENT)
     check_range("sidecut_parameter", p.sidecut_parameter, 0.0, MAX_COEFFICIENT)
-    check_range("eta", law.eta, 1.0, MAX_COEFFICIENT)
-    check_range("angulation_offset", law.offset, 0.0, MAX_COEFFICIENT)
 
 
 def check_initial_state(setup: RunSetup) -> None:

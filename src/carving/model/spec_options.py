@@ -16,7 +16,14 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from carving.model.balance import MAX_ETA, MAX_OFFSET_DEG
 from carving.model.errors import ParameterError, check_choice, check_range, check_whole
+from carving.model.setup import MAX_COEFFICIENT, MAX_SPEED
+
+#: Valid range of the snow's critical shear stress S_c [N/mm²] and hardness H [N/mm³]: the
+#: analysis layer's ``carving.analysis.inclination_limits.STRENGTH_RANGE`` (which this layer
+#: may not import; tests/test_spec.py checks that the two agree).
+SNOW_STRENGTH_RANGE = (1e-6, 1e3)
 
 #: The preset of a specification that names none (the paper's 15° slalom run).
 DEFAULT_PRESET = "15deg"
@@ -257,11 +264,14 @@ OPTIONS: tuple[Option, ...] = (
         "slope", "float", "slope angle", "α", "deg", 15.0, 0.0, 90.0, True, True,
         group="slope", metavar="DEG",
     ),
-    Option("mu", "float", "coefficient of dynamic friction", "μ", "", 0.04, 0.0, group="slope"),
+    Option(
+        "mu", "float", "coefficient of dynamic friction", "μ", "", 0.04, 0.0, MAX_COEFFICIENT,
+        group="slope",
+    ),
     # --- skier and skis
     Option(
         "K", "float", "dynamic sidecut parameter R_sc/L_g (eq. K-number); 0: no drag", "K",
-        "", 0.0325, 0.0, group="skier",
+        "", 0.0325, 0.0, MAX_COEFFICIENT, group="skier",
     ),
     Option(
         "sidecut_radius", "float", "ski sidecut radius", "R_sc", "m", 13.0, 0.0, None, True,
@@ -292,7 +302,7 @@ OPTIONS: tuple[Option, ...] = (
         0.0, None, True, group="skier", metavar="M",
     ),
     # --- the run
-    Option("v0", "float", "initial speed", "v_ini", "V_sc", 0.57, 0.0, None, True),
+    Option("v0", "float", "initial speed", "v_ini", "V_sc", 0.57, 0.0, MAX_SPEED, True),
     Option(
         "v0_kmh", "float", "initial speed in km/h, instead of `v0`", "v_ini", "km/h", None, 0.0,
         None, True,
@@ -312,11 +322,11 @@ OPTIONS: tuple[Option, ...] = (
         "Δβ", "deg", 0.0, 0.0, 90.0, False, True, metavar="DEG",
     ),
     Option(
-        "eta", "float", "angulation ratio tan Ψ / tan Φ (eq. ang-1)", "η", "", 1.0, 1.0,
+        "eta", "float", "angulation ratio tan Ψ / tan Φ (eq. ang-1)", "η", "", 1.0, 1.0, MAX_ETA,
     ),
     Option(
         "angulation_offset", "float", "angulation offset: tan Ψ = tan Θ(0) + tan Φ (eq. ang-2)",
-        "Θ(0)", "deg", 0.0, 0.0, 90.0, False, True, metavar="DEG",
+        "Θ(0)", "deg", 0.0, 0.0, MAX_OFFSET_DEG, metavar="DEG",
     ),
     Option(
         "inside_load", "float", "fraction of the load on the inside ski (appendix LIS)", "a",
@@ -357,11 +367,11 @@ OPTIONS: tuple[Option, ...] = (
     ),
     Option(
         "critical_shear", "float", "snow critical shear stress, with `hardness`, instead of `snow`",
-        "S_c", "N/mm^2", None, 0.0, None, True, group="limits", metavar="N/MM2",
+        "S_c", "N/mm^2", None, *SNOW_STRENGTH_RANGE, group="limits", metavar="N/MM2",
     ),
     Option(
-        "hardness", "float", "snow hardness, with `critical_shear`", "H", "N/mm^3", None, 0.0,
-        None, True, group="limits", metavar="N/MM3",
+        "hardness", "float", "snow hardness, with `critical_shear`", "H", "N/mm^3", None,
+        *SNOW_STRENGTH_RANGE, group="limits", metavar="N/MM3",
     ),
     # --- solver
     Option(
