@@ -232,6 +232,6 @@ def check_outputs(args: argparse.Namespace, spec: dict[str, tuple[str, ...]]) ->
     """Validate every output path option before any work (``spec``: dest -> suffixes)."""
     for dest, suffixes in spec.items():
         value = getattr(args, dest, None)
-        if value is None or value == "-":
-            continue
+        if value is None or (value == "-" and dest in ("json", "csv")):
+            continue  # json and csv may go to standard output; a file is needed otherwise
         check_output_path("--" + dest.replace("_", "-"), value, suffixes)

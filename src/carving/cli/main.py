@@ -1,52 +1,254 @@
-"""The ``carving`` command: subcommands and their error handling."""
+"""The ``carving`` command: subcommands, their error handling and signals.
+
+Start-up is light: this module imports only the standard library, installs the
+handling of Ctrl-C (SIGINT) and SIGTERM first, and then imports the one
+subcommand module that was asked for (so ``carving --help`` imports no numerical
+code).  Every command runs inside one output transaction (all its files appear,
+or none), and every way it can end gives one line on standard error at most:
+
+* bad input: ``carving CMD: error: --option ...``, exit 2, before any work;
+* a failed write (full disk, standard output to a full device): exit 1, every
+  target left as it was;
+* Ctrl-C: exit 130; SIGTERM: exit 143; temporary files removed in both cases.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import importlib
+import os
+import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from types import FrameType, ModuleType
+from typing import NoReturn
 
-from carving import __version__
-from carving.cli import critical, cycle, figures, limits, presets, run
-from carving.cli.common import EXIT_USAGE, Parser, UsageError, fail, option_message
-from carving.io.files import OutputError
-from carving.model.errors import ParameterError
+#: Exit code for bad input (the same as :data:`carving.cli.common.EXIT_USAGE`).
+EXIT_USAGE = 2
+#: Exit code when writing an output failed.
+EXIT_OUTPUT = 1
+#: Exit codes after SIGINT and SIGTERM (128 + the signal number, as shells report them).
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 
-#: Subcommand modules; each has ``add_parser(subparsers)``.
-COMMANDS = [run, cycle, critical, limits, figures, presets]
+#: Subcommands: the module that implements each (with ``add_parser(subparsers)``) and
+#: its one-line help, so that the list needs no import.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "run": ("carving.cli.run", "simulate a run and report it"),
+    "cycle": ("carving.cli.cycle", "the asymptotic turn of a run (fixed point of the turn map)"),
+    "critical": ("carving.cli.critical", "critical slope angles of pure carving"),
+    "limits": ("carving.cli.limits", "speed and inclination limits of carving"),
+    "figures": ("carving.cli.figures", "draw the paper's figures"),
+    "presets": ("carving.cli.presets", "list the presets"),
+}
+
+DESCRIPTION = (
+    "Simulate and analyse carving turns in alpine skiing "
+    "(Komissarov's model, doi:10.31236/osf.io/u4ryc)."
+)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The parser of the ``carving`` command with every subcommand."""
-    parser = Parser(
-        prog="carving",
-        description="Simulate and analyse carving turns in alpine skiing "
-        "(Komissarov's model, doi:10.31236/osf.io/u4ryc).",
-    )
-    parser.add_argument("--version", action="version", version=f"carving {__version__}")
+class Terminated(BaseException):
+    """Raised in the main thread on SIGTERM, so that writers remove their temporary
+    files on the way out (like KeyboardInterrupt for SIGINT)."""
+
+
+class _TopParser(argparse.ArgumentParser):
+    """The top-level parser: one-line errors with exit code 2, like the subcommands'."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("carving")
+    except Exception:  # not installed as a distribution (e.g. PYTHONPATH=src)
+        from carving import __version__
+
+        return str(__version__)
+
+
+def _chosen_command(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv`` (the first word that is not an option)."""
+    for word in argv:
+        if word == "--":
+            return None
+        if not word.startswith("-"):
+            return word if word in COMMANDS else None
+    return None
+
+
+def command_module(name: str) -> ModuleType:
+    """The module implementing subcommand ``name``."""
+    return importlib.import_module(COMMANDS[name][0])
+
+
+def build_parser(command: str | None = None, *, all_commands: bool = True) -> argparse.ArgumentParser:
+    """The parser of the ``carving`` command.
+
+    With ``all_commands`` every subcommand is fully registered (for documentation);
+    otherwise only ``command`` is, and the others appear in the list by name and
+    help only, so that their modules are not imported.
+    """
+    from carving.cli.common import Parser
+
+    parser = _TopParser(prog="carving", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"carving {_version()}")
     sub = parser.add_subparsers(title="commands", metavar="COMMAND", parser_class=Parser)
-    for module in COMMANDS:
-        module.add_parser(sub)
+    for name, (_module, help_text) in COMMANDS.items():
+        if all_commands or name == command:
+            command_module(name).add_parser(sub)
+        else:
+            sub.add_parser(name, help=help_text)
     return parser
+
+
+def _light_parser() -> argparse.ArgumentParser:
+    """The top-level parser without any subcommand module (for ``carving --help``)."""
+    parser = _TopParser(prog="carving", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"carving {_version()}")
+    sub = parser.add_subparsers(title="commands", metavar="COMMAND")
+    for name, (_module, help_text) in COMMANDS.items():
+        sub.add_parser(name, help=help_text, add_help=False)
+    return parser
+
+
+@contextlib.contextmanager
+def _signal_handling() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated`; SIGINT keeps raising KeyboardInterrupt.
+    Restored on exit (the command may run in-process, e.g. in tests)."""
+
+    def terminate(signum: int, frame: FrameType | None) -> None:
+        raise Terminated
+
+    try:
+        old_term = signal.signal(signal.SIGTERM, terminate)
+        old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+    except ValueError:  # not the main thread: signals stay as they are
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+        signal.signal(signal.SIGINT, old_int)
+
+
+def _remove_temporaries() -> None:
+    files = sys.modules.get("carving.io.files")
+    if files is not None:
+        files.remove_temporaries()
+
+
+def _silence_stdout() -> None:
+    """Point standard output at /dev/null, so that the interpreter's final flush of a
+    broken or full stream cannot print a second error."""
+    with contextlib.suppress(Exception):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _output_failure(prog: str, err: OSError) -> int:
+    where = f" {err.filename}" if getattr(err, "filename", None) else " standard output"
+    reason = err.strerror or str(err)
+    sys.stderr.write(f"{prog}: error: cannot write{where}: {reason}; no file was changed\n")
+    return EXIT_OUTPUT
+
+
+def _check_run_request(args: argparse.Namespace) -> None:
+    """Refuse a ``carving run`` that would not fit in memory or on disk, before it starts
+    (other bad input is left to the command, which reports it in its own order)."""
+    from carving.cli.common import UsageError
+    from carving.cli.setup_args import build_setup
+    from carving.io.budget import check_run_resources
+    from carving.model.errors import ParameterError, ResourceError
+
+    try:
+        setup, solver = build_setup(args)
+    except ResourceError:
+        raise
+    except (ParameterError, UsageError):
+        return
+    check_run_resources(
+        setup.turns,
+        solver.samples_per_turn,
+        scales=setup.skier is not None,
+        outputs={"csv": args.csv, "parquet": args.parquet, "json": args.json},
+        plot=bool(args.plot or args.trajectory_plot or args.panels_plot),
+    )
+
+
+#: Checks run before a command starts, by command.
+PREFLIGHT = {"run": _check_run_request}
+
+
+def _run(argv: list[str]) -> int:
+    command = _chosen_command(argv)
+    if command is None:
+        parser = _light_parser()
+        parser.parse_args(argv)  # --help, --version or an error exit here
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    prog = f"carving {command}"
+    from carving.cli.common import OPTION_NAMES, UsageError, fail, option_message
+    from carving.io.files import OutputError, output_transaction
+    from carving.model.errors import ParameterError, ResourceError
+
+    args = build_parser(command, all_commands=False).parse_args(argv)
+    try:
+        with output_transaction():
+            if command in PREFLIGHT:
+                PREFLIGHT[command](args)
+            code = int(args.handler(args))
+            sys.stdout.flush()  # a full device fails here, before the files are renamed
+        return code
+    except ResourceError as err:
+        return fail(prog, err.cli_message(OPTION_NAMES))
+    except (ParameterError, OutputError, UsageError) as err:
+        return fail(prog, option_message(err))
+    except BrokenPipeError:
+        _silence_stdout()
+        return 0
+    except OSError as err:
+        _silence_stdout()
+        return _output_failure(prog, err)
+    except MemoryError:
+        sys.stderr.write(
+            f"{prog}: error: out of memory; ask for less (fewer --turns or --samples)\n"
+        )
+        return EXIT_OUTPUT
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``carving`` command; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not hasattr(args, "handler"):
-        parser.print_help(sys.stderr)
-        return EXIT_USAGE
-    prog = f"carving {args.command_name}" if hasattr(args, "command_name") else "carving"
+    words = list(sys.argv[1:] if argv is None else argv)
+    prog = "carving" if _chosen_command(words) is None else f"carving {_chosen_command(words)}"
     try:
-        return int(args.handler(args))
-    except (ParameterError, OutputError, UsageError) as err:
-        return fail(prog, option_message(err))
-    except KeyboardInterrupt:
-        sys.stderr.write(f"{prog}: interrupted; no file was left half-written\n")
-        return 130
-    except BrokenPipeError:
-        return 0
+        with _signal_handling():
+            try:
+                return _run(words)
+            except KeyboardInterrupt:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C is ignored
+                _remove_temporaries()
+                sys.stderr.write(f"{prog}: interrupted; no file was left half-written\n")
+                return EXIT_INTERRUPTED
+            except Terminated:
+                _remove_temporaries()
+                sys.stderr.write(f"{prog}: terminated; no file was left half-written\n")
+                return EXIT_TERMINATED
+    except (KeyboardInterrupt, Terminated):  # in the handlers above: stop quietly
+        _remove_temporaries()
+        return EXIT_INTERRUPTED
+
+
+def console_main() -> NoReturn:  # pragma: no cover - the installed script
+    """``sys.exit(main())``."""
+    sys.exit(main())
 
 
 if __name__ == "__main__":  # pragma: no cover

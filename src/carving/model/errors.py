@@ -109,3 +109,34 @@ def check_choice(name: str, value: str, choices: Iterable[str]) -> str:
         if str(value).lower() == c.lower():
             return c
     raise ParameterError(name, f"must be one of {', '.join(options)}, got {value!r}")
+
+
+class ResourceError(ParameterError):
+    """A request needs more memory or disk than the machine has.
+
+    Attributes
+    ----------
+    parameter : str
+        The first parameter to change (e.g. ``"samples_per_turn"``).
+    parameters : tuple of str
+        Every parameter whose reduction helps, in the API's names.
+    need : str
+        What the request needs, e.g. ``"about 720 GiB of memory"``.
+    have : str
+        What there is, e.g. ``"5.9 GiB available"``.
+    """
+
+    def __init__(self, parameters: tuple[str, ...], need: str, have: str) -> None:
+        self.parameters = parameters
+        self.need = need
+        self.have = have
+        super().__init__(parameters[0], self._text(parameters))
+
+    def _text(self, names: Iterable[str]) -> str:
+        return f"asks for {self.need}, more than the {self.have}: lower {' or '.join(names)}"
+
+    def cli_message(self, options: dict[str, str] | None = None) -> str:
+        """The message with the parameters named by their command-line options."""
+        from_api = options or {}
+        names = [from_api.get(n, n) for n in self.parameters]
+        return f"{names[0]} {self._text(names)}"

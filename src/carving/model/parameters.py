@@ -23,6 +23,54 @@ PAPER_DRAG_LENGTH = 400.0
 #: Conversion factor from m/s to km/h.
 KMH_PER_MS = 3.6
 
+# Ranges accepted at the API's edge.  They are far wider than any skier, ski, snow or
+# planet, and narrow enough that every scale and every dimensional twin of a result
+# (R_sc, V_sc, T_sc, V_g, T_g, 1/R_sc, ...) is a finite, non-zero double.
+#: Largest coefficient of friction μ [-] (snow has 0.01-0.2).
+MAX_FRICTION = 10.0
+#: Smallest non-zero and largest dynamic sidecut parameter K [-] (the paper's 0.003-0.1).
+SIDECUT_PARAMETER_RANGE = (1e-12, 1e3)
+#: Accepted ranges of the skier's dimensional parameters, with their units.
+SKIER_RANGES: dict[str, tuple[float, float, str]] = {
+    "sidecut_radius": (1e-3, 1e4, "m"),
+    "drag_length": (1e-3, 1e9, "m"),
+    "mass": (1e-3, 1e6, "kg"),
+    "ski_length": (1e-3, 100.0, "m"),
+    "gravity": (1e-3, 1e4, "m/s^2"),
+    "drag_area": (1e-6, 100.0, "m^2"),
+    "air_density": (1e-6, 100.0, "kg/m^3"),
+}
+
+
+def check_positive_in(name: str, value: object, low: float, high: float, unit: str = "") -> float:
+    """A finite number > 0 (the physical requirement, checked first so that its message
+    comes first) within the representable range [low, high]; return it as a float."""
+    x = check_range(name, value, 0.0, low_open=True, unit=unit)
+    return check_range(name, x, low, high, unit=unit)
+
+
+def check_friction(value: object) -> float:
+    """μ: a finite number in [0, :data:`MAX_FRICTION`]."""
+    x = check_range("friction", value, 0.0)
+    return check_range("friction", x, 0.0, MAX_FRICTION)
+
+
+def check_sidecut_parameter(value: object) -> float:
+    """K: 0 (no drag) or in :data:`SIDECUT_PARAMETER_RANGE`."""
+    x = check_range("sidecut_parameter", value, 0.0)
+    low, high = SIDECUT_PARAMETER_RANGE
+    if x == 0.0 or low <= x <= high:
+        return x
+    raise ParameterError(
+        "sidecut_parameter", f"must be 0 (no drag) or in [{low:g}, {high:g}], got {x:.6g}"
+    )
+
+
+def check_skier_value(name: str, value: object) -> float:
+    """A dimensional parameter of the skier in its range of :data:`SKIER_RANGES`."""
+    low, high, unit = SKIER_RANGES[name]
+    return check_positive_in(name, value, low, high, unit)
+
 
 @dataclass(frozen=True)
 class ModelParameters:
@@ -33,10 +81,15 @@ class ModelParameters:
     slope_deg : float
         Slope angle α [deg], in (0, 90).
     friction : float
-        Coefficient of dynamic snow friction μ [-], ≥ 0.
+        Coefficient of dynamic snow friction μ [-], in [0, 10].
     sidecut_parameter : float
-        Dynamic sidecut parameter K = R_sc/L_g (eq. K-number) [-], ≥ 0.
-        It is the coefficient of the drag term of eq. DVDB.
+        Dynamic sidecut parameter K = R_sc/L_g (eq. K-number) [-], 0 (no drag) or
+        in [1e-12, 1000].  It is the coefficient of the drag term of eq. DVDB.
+
+    Raises
+    ------
+    ParameterError
+        When a value is not a finite number in its range.
     """
 
     slope_deg: float
@@ -51,11 +104,9 @@ class ModelParameters:
                 "slope_deg", self.slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg"
             ),
         )
-        object.__setattr__(self, "friction", check_range("friction", self.friction, 0.0))
+        object.__setattr__(self, "friction", check_friction(self.friction))
         object.__setattr__(
-            self,
-            "sidecut_parameter",
-            check_range("sidecut_parameter", self.sidecut_parameter, 0.0),
+            self, "sidecut_parameter", check_sidecut_parameter(self.sidecut_parameter)
         )
 
     @property
@@ -177,20 +228,28 @@ class SkierSki:
     Parameters
     ----------
     sidecut_radius : float
-        Sidecut radius of the skis R_sc [m], > 0.
+        Sidecut radius of the skis R_sc [m], in [0.001, 10000].
     drag_length : float
-        Aerodynamic length L_g = m/κ with κ = C_d A ρ / 2 (eqs. i5, Lg) [m], > 0.
+        Aerodynamic length L_g = m/κ with κ = C_d A ρ / 2 (eqs. i5, Lg) [m], in
+        [0.001, 1e9], such that K = R_sc/L_g is in [1e-12, 1000].
         Use :meth:`from_drag` to compute it from mass, drag area and air density.
     mass : float
-        Skier mass m [kg], > 0 (needed for forces and snow limits only).
+        Skier mass m [kg], in [0.001, 1e6] (needed for forces and snow limits only).
     ski_length : float
-        Ski length l_ski [m], > 0 (needed for the ski-bending and snow limits only).
+        Ski length l_ski [m], in [0.001, 100] (needed for the ski-bending and snow
+        limits only).
     gravity : float
-        Gravitational acceleration g [m/s²], > 0.
+        Gravitational acceleration g [m/s²], in [0.001, 10000].
     name : str
         Short label, e.g. ``"SL"``.
     citation : str
         Where the values come from.
+
+    Raises
+    ------
+    ParameterError
+        When a value is not a finite number in its range (the ranges, far wider
+        than any skier's, keep every scale a finite, non-zero number).
     """
 
     sidecut_radius: float
@@ -203,9 +262,14 @@ class SkierSki:
 
     def __post_init__(self) -> None:
         for name in ("sidecut_radius", "drag_length", "mass", "ski_length", "gravity"):
-            unit = {"mass": "kg", "gravity": "m/s^2"}.get(name, "m")
-            object.__setattr__(
-                self, name, check_range(name, getattr(self, name), 0.0, low_open=True, unit=unit)
+            object.__setattr__(self, name, check_skier_value(name, getattr(self, name)))
+        low, high = SIDECUT_PARAMETER_RANGE
+        K = self.sidecut_radius / self.drag_length
+        if not low <= K <= high:
+            raise ParameterError(
+                "drag_length",
+                f"must give K = R_sc/L_g in [{low:g}, {high:g}], got L_g = "
+                f"{self.drag_length:g} m with R_sc = {self.sidecut_radius:g} m (K = {K:.3g})",
             )
 
     @classmethod
@@ -225,20 +289,34 @@ class SkierSki:
         Parameters
         ----------
         sidecut_radius : float
-            R_sc [m].
+            R_sc [m], in [0.001, 10000].
         mass : float
-            m [kg], > 0.
+            m [kg], in [0.001, 1e6].
         drag_area : float
-            Drag area C_d·A [m²], > 0.
+            Drag area C_d·A [m²], in [1e-6, 100].
         air_density : float
-            ρ [kg/m³], > 0.
+            ρ [kg/m³], in [1e-6, 100].
+
+        Raises
+        ------
+        ParameterError
+            When a value is out of its range, or L_g is outside the range of
+            ``drag_length`` (the message names ``drag_area``).
         """
-        m = check_range("mass", mass, 0.0, low_open=True, unit="kg")
-        cda = check_range("drag_area", drag_area, 0.0, low_open=True, unit="m^2")
-        rho = check_range("air_density", air_density, 0.0, low_open=True, unit="kg/m^3")
+        m = check_skier_value("mass", mass)
+        cda = check_skier_value("drag_area", drag_area)
+        rho = check_skier_value("air_density", air_density)
+        L = 2.0 * m / (cda * rho)
+        low, high, _ = SKIER_RANGES["drag_length"]
+        if not low <= L <= high:
+            raise ParameterError(
+                "drag_area",
+                f"must give L_g = 2m/(C_d A rho) in [{low:g}, {high:g}] [m], got {L:.3g} m "
+                f"(m = {m:g} kg, C_d A = {cda:g} m^2, rho = {rho:g} kg/m^3)",
+            )
         return cls(
             sidecut_radius=sidecut_radius,
-            drag_length=2.0 * m / (cda * rho),
+            drag_length=L,
             mass=m,
             ski_length=ski_length,
             gravity=gravity,
@@ -257,25 +335,47 @@ class SkierSki:
         return self.mass / self.drag_length
 
     def scales(self, slope_deg: float) -> Scales:
-        """The characteristic scales on a slope of angle α = ``slope_deg`` [deg]."""
-        a = math.radians(
-            check_range(
-                "slope_deg", slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg"
-            )
+        """The characteristic scales on a slope of angle α = ``slope_deg`` [deg].
+
+        Raises
+        ------
+        ParameterError
+            When α is not in (0, 90) deg, or so close to 0 or 90 deg that a scale
+            (V_g, T_g or V_sc, T_sc) is not a finite, non-zero number.
+        """
+        deg = check_range(
+            "slope_deg", slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg"
         )
+        a = math.radians(deg)
         g = self.gravity
-        v_sc = math.sqrt(g * self.sidecut_radius * math.cos(a))
-        v_g = math.sqrt(g * self.drag_length * math.sin(a))
-        return Scales(
+        sin_a, cos_a = math.sin(a), math.cos(a)
+        v_sc = math.sqrt(g * self.sidecut_radius * cos_a)
+        v_g = math.sqrt(g * self.drag_length * sin_a)
+        values = (v_sc, v_g)
+        if not all(math.isfinite(x) and x > 0.0 for x in values):
+            raise ParameterError(
+                "slope_deg",
+                f"must be in (0, 90) [deg] far enough from 0 and 90 for the scales "
+                f"V_sc, V_g of this skier to be non-zero, got {deg:.6g}",
+            )
+        scales = Scales(
             sidecut_radius=self.sidecut_radius,
             carving_speed=v_sc,
             carving_time=self.sidecut_radius / v_sc,
             drag_speed=v_g,
-            drag_time=v_g / (g * math.sin(a)),
+            # T_g = V_g/(g sin α) = sqrt(L_g/(g sin α)), without forming g sin α alone
+            drag_time=math.sqrt(self.drag_length / g) / math.sqrt(sin_a),
             drag_length=self.drag_length,
             speed_ratio=v_g / v_sc,
             gravity=g,
         )
+        if not all(math.isfinite(x) and x > 0.0 for x in scales.as_dict().values()):
+            raise ParameterError(
+                "slope_deg",
+                f"must be in (0, 90) [deg] far enough from 0 and 90 for the scales "
+                f"of this skier to be finite, got {deg:.6g}",
+            )
+        return scales
 
     def parameters(self, slope_deg: float, friction: float = 0.04) -> ModelParameters:
         """The dimensionless parameters (α, μ, K) of this skier on a slope."""

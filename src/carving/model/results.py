@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -288,13 +289,32 @@ class RunResult:
     def columns(self) -> dict[str, np.ndarray]:
         """All samples of all turns as columns, with ``turn`` and ``direction`` first,
         and dimensional twins when the run has scales."""
-        parts = [t.samples.columns() for t in self.turns]
+        return self._columns_of(self.turns)
+
+    def column_chunks(self, max_rows: int) -> Iterator[dict[str, np.ndarray]]:
+        """The columns of :meth:`columns`, in chunks of whole turns of about
+        ``max_rows`` rows (at least one turn each), for writers that stream."""
+        group: list[Turn] = []
+        rows = 0
+        for turn in self.turns:
+            if group and rows + len(turn.samples) > max_rows:
+                yield self._columns_of(group)
+                group, rows = [], 0
+            group.append(turn)
+            rows += len(turn.samples)
+        if group or not self.turns:
+            yield self._columns_of(group)
+
+    def _columns_of(self, turns: Sequence[Turn]) -> dict[str, np.ndarray]:
+        parts = [t.samples.columns() for t in turns]
         cols: dict[str, np.ndarray] = {
-            "turn": np.concatenate([np.full(len(t.samples), t.index) for t in self.turns]),
-            "direction": np.concatenate([np.full(len(t.samples), t.direction) for t in self.turns]),
+            "turn": np.concatenate([np.full(len(t.samples), t.index) for t in turns] or [[]]),
+            "direction": np.concatenate(
+                [np.full(len(t.samples), t.direction) for t in turns] or [np.array([], str)]
+            ),
         }
         for key in SAMPLE_COLUMNS:
-            cols[key] = np.concatenate([p[key] for p in parts])
+            cols[key] = np.concatenate([p[key] for p in parts] or [np.array([])])
         if self.scales is not None:
             s = self.scales
             cols["t_s"] = cols["t"] * s.carving_time
@@ -337,11 +357,15 @@ class RunResult:
             "V_sc": 1.0,
             "R_sc": 1.0,
             "T_sc": 1.0,
-            "Sr": p.speed_ratio if math.isfinite(p.speed_ratio) else None,
         }
+        omitted: dict[str, str] = {}
+        if math.isfinite(p.speed_ratio):
+            scales["Sr"] = p.speed_ratio
+        else:
+            omitted["scales.Sr"] = "V_g/V_sc is infinite without drag (K = 0)"
         if self.scales is not None:
             scales.update(self.scales.as_dict())
-        return {
+        data: dict[str, Any] = {
             "status": self.status.value,
             "message": self.message,
             "completed": self.completed,
@@ -362,3 +386,6 @@ class RunResult:
             },
             "turns": [t.as_dict(self.scales) for t in self.turns],
         }
+        if omitted:
+            data["omitted"] = omitted
+        return data
