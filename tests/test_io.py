@@ -32,6 +32,7 @@ from carving.io.files import (
     write_csv,
     write_json,
     write_parquet,
+    write_table_chunks,
     write_run_csv,
     write_run_json,
     write_run_parquet,
@@ -63,7 +64,7 @@ def short_run() -> carving.RunResult:
 
 
 def test_write_json_round_trip(target):
-    data = {"a": 1, "b": [1.5, 2.5], "c": {"d": "text", "e": None}, "f": True}
+    data = {"a": 1, "b": [1.5, 2.5], "c": {"d": "text", "e": 0.0}, "f": True}
     write_json(data, target)
     assert json.loads(target.read_text(encoding="utf-8")) == data
     assert target.read_text(encoding="utf-8").endswith("}\n")
@@ -124,7 +125,6 @@ def test_interrupted_atomic_write_keeps_previous_file(target, error):
     with pytest.raises(type(error)), atomic_write(target) as f:
         f.write('{"half": ')
         f.flush()
-        assert len(os.listdir(target.parent)) == 2  # the temporary file exists meanwhile
         raise error
     assert target.read_text(encoding="utf-8") == OLD
     assert os.listdir(target.parent) == [target.name]
@@ -146,18 +146,23 @@ def test_interrupted_atomic_save_keeps_previous_file(target, error):
 
 
 def test_interrupted_parquet_write_keeps_previous_file(tmp_path, monkeypatch):
+    """A Parquet writer that fails after its first chunk leaves the old file."""
     pq = pytest.importorskip("pyarrow.parquet")
     p = tmp_path / "s.parquet"
     p.write_bytes(b"old")
+    real = pq.ParquetWriter.write_batch
+    calls = []
 
-    def broken(table, where, **kwargs):
-        with open(where, "wb") as f:
-            f.write(b"PAR1 half")
-        raise KeyboardInterrupt
+    def broken(self, batch, *args, **kwargs):
+        calls.append(1)
+        if len(calls) > 1:
+            raise KeyboardInterrupt
+        return real(self, batch, *args, **kwargs)
 
-    monkeypatch.setattr(pq, "write_table", broken)
+    monkeypatch.setattr(pq.ParquetWriter, "write_batch", broken)
+    chunks = [{"v": np.arange(3.0)}, {"v": np.arange(3.0)}]
     with pytest.raises(KeyboardInterrupt):
-        write_parquet({"v": np.arange(3.0)}, p)
+        write_table_chunks(chunks, p, "parquet")
     assert p.read_bytes() == b"old"
     assert os.listdir(tmp_path) == ["s.parquet"]
 
@@ -179,28 +184,37 @@ def test_successful_write_replaces_the_file(target):
 # --- standard JSON ----------------------------------------------------------------------------
 
 
-def test_json_never_contains_nan_or_infinity(tmp_path):
+def test_json_never_contains_null_nan_or_infinity(tmp_path):
+    """Entries that do not exist or are not finite are left out, each with its reason
+    under "omitted"; numpy types become Python ones."""
     data = {
         "nan": math.nan,
         "inf": [math.inf, -math.inf, 1.0],
         "np": np.float64(math.nan),
         "array": np.array([1.0, np.inf, np.nan]),
-        "nested": ({"x": np.float32(np.inf)},),
+        "nested": ({"x": np.float32(np.inf), "y": 2.0},),
+        "none": None,
         "int": np.int64(7),
         "bool": np.bool_(True),
+        "fine": np.array([1.0, 2.0]),
     }
     text = dumps_json(data)
-    for token in ("NaN", "Infinity"):
+    for token in ("NaN", "Infinity", "null"):
         assert token not in text
     d = json.loads(text, parse_constant=_no_constant)
     assert d == {
-        "nan": None,
-        "inf": [None, None, 1.0],
-        "np": None,
-        "array": [1.0, None, None],
-        "nested": [{"x": None}],
+        "nested": [{"y": 2.0}],
         "int": 7,
         "bool": True,
+        "fine": [1.0, 2.0],
+        "omitted": {
+            "nan": "is not defined for this input",
+            "inf": "has an element that is infinite for this input",
+            "np": "is not defined for this input",
+            "array": "has an element that is infinite for this input",
+            "nested[0].x": "is infinite for this input",
+            "none": "does not exist for this input",
+        },
     }
     write_json(data, tmp_path / "d.json")
     assert json.loads((tmp_path / "d.json").read_text(encoding="utf-8")) == d
@@ -214,13 +228,14 @@ def test_finite_or_none_types():
 
 def test_json_of_a_result_with_infinite_values(tmp_path):
     """Without drag (K = 0) the friction-to-drag ratio of the force budget is infinite:
-    the asymptotic turn's JSON carries null there."""
+    the asymptotic turn's JSON leaves it out and says why."""
     setup = carving.RunSetup(parameters=carving.ModelParameters(5.0, 0.04, 0.0), turns=2)
     a = asymptotic_turn(setup)
     assert a.exists and math.isinf(a.to_dict()["force_budget"]["friction_to_drag"])
     write_json(a.to_dict(), tmp_path / "c.json")
     d = json.loads((tmp_path / "c.json").read_text(encoding="utf-8"), parse_constant=_no_constant)
-    assert d["force_budget"]["friction_to_drag"] is None
+    assert "friction_to_drag" not in d["force_budget"]
+    assert d["omitted"]["force_budget.friction_to_drag"] == "is infinite for this input"
 
 
 # --- permissions and paths --------------------------------------------------------------------

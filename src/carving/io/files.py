@@ -31,6 +31,7 @@ import json
 import math
 import os
 import re
+import secrets
 import signal
 import sys
 import tempfile
@@ -244,6 +245,31 @@ def _rename(name: str, target: Path) -> None:
         _NAMED_TEMPS.discard(name)
 
 
+def _random_name(target: Path) -> str:
+    letters = "abcdefghijklmnopqrstuvwxyz0123456789_"
+    rand = "".join(secrets.choice(letters) for _ in range(8))
+    return os.path.join(target.parent, f"{_temp_prefix(target)}{rand}.tmp")
+
+
+def _link_unnamed(fd: int, target: Path) -> str:
+    """Give the unnamed file ``fd`` a temporary name beside ``target`` (``linkat`` with
+    ``AT_SYMLINK_FOLLOW`` on /proc/self/fd/FD, which needs no privilege)."""
+    proc = os.open("/proc/self/fd", os.O_RDONLY)
+    try:
+        for _attempt in range(100):
+            name = _random_name(target)
+            with _signals_blocked():
+                try:
+                    os.link(str(fd), name, src_dir_fd=proc, follow_symlinks=True)
+                except FileExistsError:
+                    continue
+                _NAMED_TEMPS.add(name)
+            return name
+        raise FileExistsError(errno.EEXIST, "no free temporary name", str(target))
+    finally:
+        os.close(proc)
+
+
 @dataclass
 class _Staged:
     """One output written to a temporary file and waiting for its rename."""
@@ -255,13 +281,7 @@ class _Staged:
     def commit(self) -> None:
         if self.fd is not None:
             # linkat cannot replace a file: link under a temporary name, then rename.
-            with _signals_blocked():
-                name = tempfile.mktemp(
-                    prefix=_temp_prefix(self.target), suffix=".tmp", dir=self.target.parent
-                )
-                os.link(f"/proc/self/fd/{self.fd}", name, follow_symlinks=True)
-                _NAMED_TEMPS.add(name)
-            self.name = name
+            self.name = _link_unnamed(self.fd, self.target)
             self.close()
         assert self.name is not None
         _rename(self.name, self.target)
@@ -529,15 +549,18 @@ Columns = Mapping[str, np.ndarray]
 
 
 def _batch(columns: Columns, schema: Any = None) -> Any:
+    """A pyarrow record batch of equal-length columns; NaN and ±inf become nulls
+    (empty CSV cells, Parquet nulls)."""
     import pyarrow as pa
 
     lengths = {len(np.asarray(v)) for v in columns.values()}
     if len(lengths) > 1:
         raise ValueError(f"columns must have equal lengths, got {sorted(lengths)}")
-    arrays = {k: np.asarray(v) for k, v in columns.items()}
-    for k, a in arrays.items():
-        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
-            raise ValueError(f"column {k!r} has values that are not finite")
+    arrays = {}
+    for k, v in columns.items():
+        a = np.asarray(v)
+        mask = ~np.isfinite(a) if a.dtype.kind == "f" else None
+        arrays[k] = pa.array(a, mask=mask if mask is not None and mask.any() else None)
     return pa.RecordBatch.from_pydict(arrays, schema=schema)
 
 
@@ -556,18 +579,32 @@ def _stream(chunks: Iterable[Columns], sink: Any, kind: str) -> None:
     writer: Any = None
     try:
         for chunk in chunks:
-            batch = _batch(chunk, None if writer is None else writer_schema)
+            batch = _batch(chunk, None if writer is None else writer.schema)
             if writer is None:
-                writer_schema = batch.schema
                 if kind == "csv":
                     options = pcsv.WriteOptions(quoting_style="needed")
                     writer = pcsv.CSVWriter(sink, batch.schema, write_options=options)
                 else:
                     writer = pq.ParquetWriter(sink, batch.schema)
-            writer.write_batch(batch) if kind == "csv" else writer.write_batch(batch)
+            writer.write_batch(batch)
     finally:
         if writer is not None:
             writer.close()
+
+
+class _TextSink:
+    """A binary sink for a text stream without a buffer (e.g. a captured stdout)."""
+
+    def __init__(self, stream: IO[str]) -> None:
+        self.stream = stream
+        self.closed = False
+
+    def write(self, data: bytes) -> int:
+        self.stream.write(bytes(data).decode("utf-8"))
+        return len(data)
+
+    def flush(self) -> None:
+        self.stream.flush()
 
 
 def write_table_chunks(chunks: Iterable[Columns], path: str | os.PathLike[str], kind: str) -> None:
@@ -580,8 +617,9 @@ def write_table_chunks(chunks: Iterable[Columns], path: str | os.PathLike[str], 
         if kind != "csv":
             raise OutputError("--parquet", "cannot write to standard output ('-'); give a file name")
         sys.stdout.flush()
-        _stream(chunks, sys.stdout.buffer, kind)
-        sys.stdout.buffer.flush()
+        sink: Any = getattr(sys.stdout, "buffer", None) or _TextSink(sys.stdout)
+        _stream(chunks, sink, kind)
+        sink.flush()
         return
     with atomic_write(path, "wb") as f:
         _stream(chunks, f, kind)
