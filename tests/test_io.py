@@ -11,10 +11,15 @@ labelled axes, one curve per turn, and files in the format of their suffix.
 from __future__ import annotations
 
 import csv
+import errno
 import json
 import math
 import os
+import signal
 import stat
+import tempfile
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,13 +27,17 @@ from matplotlib.figure import Figure
 
 import carving
 from carving.analysis.cycle import asymptotic_turn
+from carving.io import files
 from carving.io.files import (
+    STALE_AFTER_S,
     OutputError,
+    StagedOutputs,
     atomic_save,
     atomic_write,
     check_output_path,
     dumps_json,
     finite_or_none,
+    output_transaction,
     write_csv,
     write_json,
     write_parquet,
@@ -375,3 +384,117 @@ def test_save_figure(short_run, tmp_path, suffix, magic):
     if suffix == ".svg":
         assert b"<svg" in data
     assert os.listdir(tmp_path) == [p.name]
+
+
+# --- all or nothing, links, temporary files ---------------------------------------------------
+
+
+def test_staged_outputs_write_all_or_nothing(tmp_path):
+    """A failure on the second file leaves neither: the first target keeps its old
+    content, the second never appears, and no temporary file stays."""
+    a, b = tmp_path / "a.json", tmp_path / "b.csv"
+    a.write_text(OLD, encoding="utf-8")
+    with pytest.raises(OSError, match="No space"), output_transaction():
+        write_json({"x": 1.0}, a)
+        with atomic_write(b) as f:
+            f.write("half,")
+            raise OSError(errno.ENOSPC, "No space left on device")
+    assert a.read_text(encoding="utf-8") == OLD
+    assert sorted(os.listdir(tmp_path)) == ["a.json"]
+    with StagedOutputs() as out:
+        with out.open(a) as f:
+            f.write("new a\n")
+        out.save(b, lambda tmp: Path(tmp).write_text("new b\n", encoding="utf-8"))
+        assert a.read_text(encoding="utf-8") == OLD  # nothing renamed before the end
+    assert a.read_text(encoding="utf-8") == "new a\n"
+    assert b.read_text(encoding="utf-8") == "new b\n"
+    assert sorted(os.listdir(tmp_path)) == ["a.json", "b.csv"]
+
+
+def test_write_through_a_symbolic_link(tmp_path):
+    """Writing to a link replaces the file it points to and keeps the link."""
+    real = tmp_path / "data" / "real.json"
+    real.parent.mkdir()
+    real.write_text(OLD, encoding="utf-8")
+    link = tmp_path / "link.json"
+    link.symlink_to(real)
+    write_json({"x": 2.0}, link)
+    assert link.is_symlink() and os.readlink(link) == str(real)
+    assert json.loads(real.read_text(encoding="utf-8")) == {"x": 2.0}
+    atomic_save(link, lambda tmp: Path(tmp).write_text("saved\n", encoding="utf-8"))
+    assert link.is_symlink() and real.read_text(encoding="utf-8") == "saved\n"
+    assert sorted(os.listdir(real.parent)) == ["real.json"]
+
+
+@pytest.mark.skipif(not hasattr(os, "O_TMPFILE"), reason="no O_TMPFILE on this system")
+def test_unnamed_temporary_file_while_writing(target):
+    """Where the system has O_TMPFILE the file being written has no name, so a kill -9
+    cannot leave one behind."""
+    with atomic_write(target) as f:
+        f.write("new\n")
+        f.flush()
+        assert os.listdir(target.parent) == [target.name]
+    assert target.read_text(encoding="utf-8") == "new\n"
+
+
+def test_stale_temporary_files_are_removed(target):
+    """Temporary files of this naming pattern whose writer died long ago are removed
+    when the target is written again; recent ones and other files stay."""
+    d = target.parent
+    stale = [d / f".{target.name}.ab12cd_9.tmp", d / ".result.k3j4h5g6.json"]
+    fresh = d / f".{target.name}.zz99yy88.tmp"
+    other = [d / f".{target.name}.notes", d / f".{target.name}.toolongname.tmp"]
+    old = time.time() - 2 * STALE_AFTER_S
+    for p in [*stale, fresh, *other]:
+        p.write_text("x", encoding="utf-8")
+    for p in [*stale, *other]:
+        os.utime(p, (old, old))
+    write_json({"a": 1}, target)
+    assert sorted(os.listdir(d)) == sorted([target.name, fresh.name, *(p.name for p in other)])
+
+
+def test_interrupt_when_the_temporary_file_appears(target, monkeypatch):
+    """SIGINT the moment a named temporary file is created (no O_TMPFILE) interrupts
+    the write and leaves no empty temporary file."""
+    monkeypatch.setattr(files, "_unnamed_temp", lambda directory: None)
+    real = tempfile.mkstemp
+
+    def mkstemp_then_sigint(*args, **kwargs):
+        made = real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGINT)
+        return made
+
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp_then_sigint)
+    with pytest.raises(KeyboardInterrupt), atomic_write(target) as f:
+        f.write("never\n")
+    assert os.listdir(target.parent) == [target.name]
+    assert target.read_text(encoding="utf-8") == OLD
+    assert not files._NAMED_TEMPS
+
+
+def test_streamed_csv_equals_the_whole_table(short_run, tmp_path, monkeypatch):
+    """The run's CSV written in chunks of a few rows is the table of all samples."""
+    monkeypatch.setattr(files, "CHUNK_ROWS", 50)
+    write_run_csv(short_run, tmp_path / "r.csv")
+    with (tmp_path / "r.csv").open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    cols = short_run.columns()
+    assert rows[0] == list(cols) and len(rows) == 1 + len(cols["v"])
+    np.testing.assert_array_equal([float(r[rows[0].index("v")]) for r in rows[1:]], cols["v"])
+    assert [r[1] for r in rows[1:]] == list(cols["direction"])
+
+
+# --- output paths -----------------------------------------------------------------------------
+
+
+def test_output_path_too_long_or_standard_output(tmp_path):
+    long = tmp_path / ("x" * 300 + ".json")
+    with pytest.raises(OutputError, match=r"^--json file name is 305 bytes, longer than the 255"):
+        check_output_path("--json", long, (".json",))
+    with pytest.raises(OutputError, match=r"^--parquet cannot write to standard output"):
+        check_output_path("--parquet", "-", (".parquet",))
+    # the longest name the file system takes still works: its temporary name is shortened
+    longest = tmp_path / ("y" * 250 + ".json")
+    check_output_path("--json", longest, (".json",))
+    write_json({"a": 1}, longest)
+    assert os.listdir(tmp_path) == [longest.name]

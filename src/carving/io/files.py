@@ -35,6 +35,7 @@ import secrets
 import signal
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -114,13 +115,12 @@ def check_output_path(
     p = Path(text)
     if suffixes and p.suffix.lower() not in suffixes:
         raise OutputError(name, f"must end in {', '.join(suffixes)}, got {text!r}")
-    target = resolve_target(p)
-    parent = target.parent if str(target.parent) else Path(".")
+    parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise OutputError(name, f"must be in an existing directory, got {text!r}")
     # The temporary file ".NAME.XXXXXXXX.tmp" must fit too; the name is truncated in it
     # only as far as the file system requires, so the limit is that of NAME itself.
-    size = len(os.fsencode(target.name))
+    size = len(os.fsencode(p.name))
     limit = _name_max(parent)
     if size > limit:
         raise OutputError(
@@ -128,8 +128,10 @@ def check_output_path(
             f"file name is {size} bytes, longer than the {limit} this file system allows, "
             f"got {text[:40]!r}...",
         )
-    if len(os.fsencode(os.path.abspath(target))) >= _path_max(parent):
+    if len(os.fsencode(os.path.abspath(p))) >= _path_max(parent):
         raise OutputError(name, f"path is longer than the system allows, got {text[:40]!r}...")
+    target = resolve_target(p)
+    parent = target.parent
     if not os.access(parent, os.W_OK):
         raise OutputError(name, f"must be in a writable directory, got {text!r}")
     if target.is_dir():
@@ -147,15 +149,28 @@ _BLOCKED = {signal.SIGINT, signal.SIGTERM}
 @contextlib.contextmanager
 def _signals_blocked() -> Iterator[None]:
     """Hold SIGINT/SIGTERM while a named temporary file is created and registered (or
-    renamed and unregistered), so that an interrupt cannot fall between the two."""
-    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - Windows
+    renamed and unregistered), so that an interrupt cannot fall between the two.
+
+    In the main thread the Python handlers are swapped for ones that only note the
+    signal (another thread may receive it at the C level, so a signal mask alone would
+    not do); the noted signals are handled, in order, once the block is done.
+    """
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED)
+    noted: list[int] = []
+    old = {s: signal.signal(s, lambda signum, frame: noted.append(signum)) for s in _BLOCKED}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for s, handler in old.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
+        for signum in noted:
+            handler = old[signum]
+            if callable(handler):
+                handler(signum, None)
+            elif handler == signal.SIG_DFL:
+                os.kill(os.getpid(), signum)
 
 
 def remove_temporaries() -> None:
@@ -221,13 +236,18 @@ def _unnamed_temp(directory: Path) -> int | None:
         raise
 
 
-def _named_temp(target: Path, suffix: str = "") -> tuple[int, str]:
+def _named_temp(item: _Staged, suffix: str = "") -> int:
+    """Create a named temporary file beside ``item.target`` and record it in ``item``
+    (and in the registry) with SIGINT/SIGTERM held, so that a signal arriving
+    meanwhile finds it recorded and the caller's cleanup removes it; return its fd."""
+    target = item.target
     with _signals_blocked():
         fd, name = tempfile.mkstemp(
             prefix=_temp_prefix(target), suffix=".tmp" + suffix, dir=target.parent
         )
         _NAMED_TEMPS.add(name)
-    return fd, name
+        item.name = name
+    return fd
 
 
 def _discard(name: str | None) -> None:
@@ -339,22 +359,20 @@ class StagedOutputs:
         ``"wb"``); it is staged when the ``with`` block ends without an exception."""
         target = resolve_target(path)
         remove_stale_temporaries(target)
-        fd = _unnamed_temp(target.parent)
-        item = _Staged(target, fd=fd) if fd is not None else None
-        if item is None:
-            fd, name = _named_temp(target)
-            item = _Staged(target, name=name)
+        item = _Staged(target)
         try:
+            item.fd = _unnamed_temp(target.parent)
+            if item.fd is not None:
+                fd = os.dup(item.fd)
+            else:
+                fd = _named_temp(item)
             text = "b" not in mode
-            f = os.fdopen(
-                os.dup(fd),
+            with os.fdopen(
+                fd,
                 "w" + ("" if text else "b"),
                 encoding="utf-8" if text else None,
                 newline="" if text else None,
-            )
-            if item.name is not None:
-                os.close(fd)
-            with f:
+            ) as f:
                 yield f
                 f.flush()
                 os.fsync(f.fileno())
@@ -369,14 +387,14 @@ class StagedOutputs:
         target's suffix (for savers that need a path, e.g. matplotlib's)."""
         target = resolve_target(path)
         remove_stale_temporaries(target)
-        fd, name = _named_temp(target, target.suffix)
-        item = _Staged(target, name=name)
+        item = _Staged(target)
         try:
-            os.close(fd)
-            save(name)
-            with open(name, "rb") as f:
+            os.close(_named_temp(item, target.suffix))
+            assert item.name is not None
+            save(item.name)
+            with open(item.name, "rb") as f:
                 os.fsync(f.fileno())
-            os.chmod(name, file_mode())
+            os.chmod(item.name, file_mode())
         except BaseException:
             item.discard()
             raise
@@ -577,10 +595,12 @@ def _stream(chunks: Iterable[Columns], sink: Any, kind: str) -> None:
     import pyarrow.parquet as pq
 
     writer: Any = None
+    schema: Any = None
     try:
         for chunk in chunks:
-            batch = _batch(chunk, None if writer is None else writer.schema)
+            batch = _batch(chunk, schema)
             if writer is None:
+                schema = batch.schema
                 if kind == "csv":
                     options = pcsv.WriteOptions(quoting_style="needed")
                     writer = pcsv.CSVWriter(sink, batch.schema, write_options=options)
