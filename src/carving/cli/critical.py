@@ -16,6 +16,7 @@ from carving.cli.common import UsageError, check_outputs
 from carving.io.files import write_json
 from carving.model.balance import BalanceLaw, RootPolicy
 from carving.model.errors import check_range
+from carving.model.parameters import MAX_ETA, check_friction, check_sidecut_parameter
 from carving.model.presets import SKIER_PRESETS, slalom
 from carving.model.transitions import Transition
 
@@ -38,8 +39,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--preset", metavar="NAME", help="skier+ski set giving K: SL, GS or DH")
-    p.add_argument("--K", metavar="X", help="dynamic sidecut parameter (default 0.0325)")
-    p.add_argument("--mu", nargs="+", metavar="X", help="friction coefficient(s) (default: 0.04)")
+    p.add_argument(
+        "--K", metavar="X", help="dynamic sidecut parameter, 0 or in [1e-12, 1000] (default 0.0325)"
+    )
+    p.add_argument(
+        "--mu", nargs="+", metavar="X", help="friction coefficient(s), in [0, 10] (default: 0.04)"
+    )
     p.add_argument(
         "--phi-c",
         metavar="DEG",
@@ -47,13 +52,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--beta-end", metavar="DEG", help="turn end angle (default 162)")
     p.add_argument("--steering", metavar="DEG", help="steering angle (default 0)")
-    p.add_argument("--eta", metavar="X", help="angulation ratio (default 1)")
+    p.add_argument("--eta", metavar="X", help=f"angulation ratio, in [1, {MAX_ETA:g}] (default 1)")
     p.add_argument("--root", choices=[r.value for r in RootPolicy], help="root policy")
     p.add_argument(
         "--no-pure-carving", action="store_true", help="skip alpha_ct (faster for tables)"
     )
     p.add_argument("--json", metavar="FILE", help="write the result as JSON ('-': stdout)")
     p.set_defaults(handler=main, command_name="critical")
+
+
+def check_eta(value: object) -> float:
+    """The angulation ratio η of the command line: in [1, :data:`MAX_ETA`]."""
+    return check_range("eta", check_range("eta", value, 1.0), 1.0, MAX_ETA)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -69,12 +79,8 @@ def main(args: argparse.Namespace) -> int:
             )
         K = SKIER_PRESETS[names[args.preset.lower()]]().sidecut_parameter
     else:
-        K = (
-            slalom().sidecut_parameter
-            if args.K is None
-            else check_range("sidecut_parameter", args.K, 0.0)
-        )
-    mus = [0.04] if args.mu is None else [check_range("friction", m, 0.0) for m in args.mu]
+        K = slalom().sidecut_parameter if args.K is None else check_sidecut_parameter(args.K)
+    mus = [0.04] if args.mu is None else [check_friction(m) for m in args.mu]
     phic = (
         DEFAULT_CRITICAL_INCLINATION_DEG
         if args.phi_c is None
@@ -94,7 +100,7 @@ def main(args: argparse.Namespace) -> int:
     search_kw: dict[str, Any] = {
         "turn_end_deg": beta_end,
         "transition": transition,
-        "balance": BalanceLaw(1.0 if args.eta is None else args.eta),
+        "balance": BalanceLaw(1.0 if args.eta is None else check_eta(args.eta)),
         "root_policy": RootPolicy.parse(args.root or "physical"),
     }
     rows = [

@@ -32,8 +32,16 @@ from carving.cli.common import (
 )
 from carving.io.files import write_json
 from carving.model.balance import BalanceLaw
-from carving.model.errors import check_range
-from carving.model.parameters import KMH_PER_MS, ModelParameters
+from carving.cli.critical import check_eta
+from carving.model.errors import ParameterError, check_range
+from carving.model.parameters import (
+    KMH_PER_MS,
+    MAX_SPEED,
+    ModelParameters,
+    SkierSki,
+    check_sidecut_parameter_with,
+    check_skier_value,
+)
 from carving.model.presets import skier_preset
 
 DESCRIPTION = """Speed limits of carving (paper sec. "SL") and limits on the inclination
@@ -87,9 +95,10 @@ def main(args: argparse.Namespace) -> int:
             "--preset", f"must be a skier+ski set (SL, GS, DH) here, got {args.preset!r}"
         )
     base = skier_preset(args.preset or "SL")
+    _check_K_dimensions(args, base)
     skier = build_skier(args, base)
     params = build_parameters(args, ModelParameters(15.0, 0.04, base.sidecut_parameter), skier)
-    law = BalanceLaw(1.0 if args.eta is None else args.eta)
+    law = BalanceLaw(1.0 if args.eta is None else check_eta(args.eta))
     sl = speed_limits(params, law)
     scales = skier.scales(params.slope_deg) if skier is not None else None
     data: dict[str, Any] = {
@@ -105,15 +114,15 @@ def main(args: argparse.Namespace) -> int:
         "min_speed_kmh": None if scales is None else scales.speed_kmh(sl.upper_c_speed(beta)),
     }
     data["half_circle_closes_at_deg"] = half_circle_closing_slope_deg(law)
-    speed = args.speed
+    speed = None if args.speed is None else _check_speed("speed", args.speed)
     if args.speed_kmh is not None:
         if scales is None:
             raise UsageError("--speed-kmh", "needs the dimensional scales")
-        speed = (
-            check_range("--speed-kmh", args.speed_kmh, 0.0, low_open=True, unit="km/h")
-            / KMH_PER_MS
-            / scales.carving_speed
-        )
+        kmh = check_range("--speed-kmh", args.speed_kmh, 0.0, low_open=True, unit="km/h")
+        top = MAX_SPEED * scales.carving_speed_kmh
+        if kmh > top:
+            raise ParameterError("--speed-kmh", f"must be in (0, {top:.6g}] [km/h], got {kmh:.6g}")
+        speed = kmh / scales.carving_speed_kmh
     if speed is not None:
         ct = critical_traverse(params, speed, law)
         data["critical_traverse"] = {
@@ -163,6 +172,27 @@ def main(args: argparse.Namespace) -> int:
     if args.json != "-":
         sys.stdout.write(format_limits(data))
     return 0
+
+
+def _check_K_dimensions(args: argparse.Namespace, base: SkierSki) -> None:
+    """--K with one dimension (given or the preset's L_g): the other it implies must be
+    in range; the error names --K, the option the user gave."""
+    if args.K is None or args.drag_area is not None or args.air_density is not None:
+        return
+    if args.sidecut_radius is None:
+        L = base.drag_length if args.drag_length is None else args.drag_length
+        check_sidecut_parameter_with(args.K, drag_length=check_skier_value("drag_length", L))
+    elif args.drag_length is None:
+        R = check_skier_value("sidecut_radius", args.sidecut_radius)
+        check_sidecut_parameter_with(args.K, sidecut_radius=R)
+
+
+def _check_speed(name: str, value: object) -> float:
+    """A speed above 0 and at most :data:`MAX_SPEED` [V_sc]."""
+    v = check_range(name, value, 0.0, low_open=True, unit="V_sc")
+    if v > MAX_SPEED:
+        raise ParameterError(name, f"must be in (0, {MAX_SPEED:g}] [V_sc], got {v:.6g}")
+    return v
 
 
 def format_limits(d: dict[str, Any]) -> str:

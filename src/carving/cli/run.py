@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from carving.cli.common import UsageError, check_outputs
@@ -96,7 +97,9 @@ def main(args: argparse.Namespace) -> int:
 
 
 def format_run(result: RunResult) -> str:
-    """A readable report: the setup, the scales, a table of the turns and the outcome."""
+    """A readable report: the setup, the scales, a table of the turns with the unit of
+    every column (km/h and metres beside V_sc and R_sc when the skier is known), a
+    legend of the averages, and the outcome."""
     st = result.setup
     p = st.parameters
     lines = [
@@ -117,20 +120,13 @@ def format_run(result: RunResult) -> str:
             f" -> V_sc = {sc.carving_speed_kmh:.1f} km/h, T_sc = {sc.carving_time:.3g} s, "
             f"V_g = {sc.drag_speed_kmh:.1f} km/h, V_g/V_sc = {sc.speed_ratio:.3g}"
         )
-    head = (
-        f"{'turn':>4} {'dir':<5} {'beta start':>10} {'beta end':>8} {'v start':>8} "
-        f"{'v end':>7} {'km/h':>6} {'R min':>7} {'Phi max':>7} {'g max':>7} {'<v>':>6} "
-        f"{'<1/R>':>6}  reason"
+    else:
+        lines.append("  no skier (K = 0): speeds in V_sc and lengths in R_sc only")
+    lines += ["", *_turn_table(result)]
+    lines.append(
+        "  <v>, <1/R>: the turn's mean speed and mean curvature, averaged over beta "
+        "(the paper's mean turn values, eq. s5)"
     )
-    lines += ["", head, "-" * len(head)]
-    for t in result.turns:
-        s = t.summary
-        kmh = f"{sc.speed_kmh(s.v_end):6.1f}" if sc is not None else f"{'-':>6}"
-        lines.append(
-            f"{t.index:>4} {t.direction:<5} {s.beta_start_deg:>10.2f} {s.beta_end_deg:>8.2f} "
-            f"{s.v_start:>8.4f} {s.v_end:>7.4f} {kmh} {s.R_min:>7.4f} {s.phi_max_deg:>7.2f} "
-            f"{_short(s.g_max):>7} {s.mean_v:>6.3f} {_short(s.mean_inv_R):>6}  {t.reason.value}"
-        )
     lines += ["", f"status: {result.status.value}: {result.message}"]
     last = result.turns[-1].summary
     lines.append(
@@ -140,8 +136,74 @@ def format_run(result: RunResult) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _short(x: float) -> str:
-    return f"{x:.3f}" if abs(x) < 1e4 else f"{x:.2e}"
+def _turn_table(result: RunResult) -> list[str]:
+    """The table of turns: a header of names over their units (``v end`` over
+    ``[V_sc]``), a rule and one row a turn."""
+    sc = result.scales
+    columns: list[tuple[str, str, str]] = [  # name, unit, alignment
+        ("turn", "", ">"),
+        ("dir", "", "<"),
+        ("beta start", "[deg]", ">"),
+        ("beta end", "[deg]", ">"),
+        ("v start", "[V_sc]", ">"),
+        ("v end", "[V_sc]", ">"),
+    ]
+    if sc is not None:
+        columns.append(("v end", "[km/h]", ">"))
+    columns.append(("R min", "[R_sc]", ">"))
+    if sc is not None:
+        columns.append(("R min", "[m]", ">"))
+    columns += [
+        ("Phi max", "[deg]", ">"),
+        ("g max", "[g]", ">"),
+        ("<v>", "[V_sc]", ">"),
+        ("<1/R>", "[1/R_sc]", ">"),
+        ("reason", "", "<"),
+    ]
+    rows = []
+    for t in result.turns:
+        s = t.summary
+        row = [
+            str(t.index),
+            t.direction,
+            _num(s.beta_start_deg, ".2f"),
+            _num(s.beta_end_deg, ".2f"),
+            _num(s.v_start, ".4f"),
+            _num(s.v_end, ".4f"),
+        ]
+        if sc is not None:
+            row.append(_num(sc.speed_kmh(s.v_end), ".1f"))
+        row.append(_num(s.R_min, ".4f"))
+        if sc is not None:
+            row.append(_num(sc.length_m(s.R_min), ".2f"))
+        row += [
+            _num(s.phi_max_deg, ".2f"),
+            _num(s.g_max, ".3f"),
+            _num(s.mean_v, ".3f"),
+            _num(s.mean_inv_R, ".3f"),
+            t.reason.value,
+        ]
+        rows.append(row)
+    widths = [
+        max(len(name), len(unit), *(len(r[i]) for r in rows))
+        for i, (name, unit, _) in enumerate(columns)
+    ]
+
+    def line(cells: list[str]) -> str:
+        return " ".join(
+            f"{cell:{c[2]}{w}}" for cell, c, w in zip(cells, columns, widths, strict=True)
+        ).rstrip()
+
+    names = line([c[0] for c in columns])
+    units = line([c[1] for c in columns])
+    return [names, units, "-" * len(names), *(line(r) for r in rows)]
+
+
+def _num(x: float, spec: str) -> str:
+    """``x`` in format ``spec``; large values in exponent form, non-finite ones as "-"."""
+    if not math.isfinite(x):
+        return "-"
+    return format(x, spec) if abs(x) < 1e5 else f"{x:.3e}"
 
 
 __all__ = ["add_parser", "build_setup", "format_run", "main"]

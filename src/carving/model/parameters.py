@@ -28,6 +28,10 @@ KMH_PER_MS = 3.6
 # (R_sc, V_sc, T_sc, V_g, T_g, 1/R_sc, ...) is a finite, non-zero double.
 #: Largest coefficient of friction μ [-] (snow has 0.01-0.2).
 MAX_FRICTION = 10.0
+#: Largest angulation ratio η the command line accepts [-] (the paper's is 1-2).
+MAX_ETA = 1e6
+#: Largest speed [V_sc] an analysis of the command line accepts.
+MAX_SPEED = 1e6
 #: Smallest non-zero and largest dynamic sidecut parameter K [-] (the paper's 0.003-0.1).
 SIDECUT_PARAMETER_RANGE = (1e-12, 1e3)
 #: Accepted ranges of the skier's dimensional parameters, with their units.
@@ -64,6 +68,32 @@ def check_sidecut_parameter(value: object) -> float:
     raise ParameterError(
         "sidecut_parameter", f"must be 0 (no drag) or in [{low:g}, {high:g}], got {x:.6g}"
     )
+
+
+def check_sidecut_parameter_with(
+    K: object, *, drag_length: float | None = None, sidecut_radius: float | None = None
+) -> float:
+    """K, checked also for the dimension it implies with the other one given:
+    R_sc = K L_g (or L_g = R_sc / K) must be in its range of :data:`SKIER_RANGES`.
+    The error names ``sidecut_parameter``, the value the user gave."""
+    k = check_sidecut_parameter(K)
+    if k == 0.0:
+        return k
+    if drag_length is not None:
+        name, value, formula = "sidecut_radius", k * drag_length, f"K L_g (L_g = {drag_length:g} m)"
+    elif sidecut_radius is not None:
+        name, value, formula = "drag_length", sidecut_radius / k, f"R_sc/K (R_sc = {sidecut_radius:g} m)"
+    else:
+        return k
+    low, high, unit = SKIER_RANGES[name]
+    if not low <= value <= high:
+        symbol = "R_sc" if name == "sidecut_radius" else "L_g"
+        raise ParameterError(
+            "sidecut_parameter",
+            f"must give {symbol} = {formula} in [{low:g}, {high:g}] [{unit}], got K = {k:.6g} "
+            f"({symbol} = {value:.3g} {unit})",
+        )
+    return k
 
 
 def check_skier_value(name: str, value: object) -> float:
