@@ -41,10 +41,10 @@ from carving.io.files import (
     write_csv,
     write_json,
     write_parquet,
-    write_table_chunks,
     write_run_csv,
     write_run_json,
     write_run_parquet,
+    write_table_chunks,
 )
 from carving.plotting.run import plot_run, plot_trajectory, plot_turn_panels, save_figure
 

@@ -30,12 +30,11 @@ from carving.cli.common import (
     check_preset_name,
     is_skier_preset,
 )
+from carving.cli.critical import check_eta
 from carving.io.files import write_json
 from carving.model.balance import BalanceLaw
-from carving.cli.critical import check_eta
 from carving.model.errors import ParameterError, check_range
 from carving.model.parameters import (
-    KMH_PER_MS,
     MAX_SPEED,
     ModelParameters,
     SkierSki,

@@ -87,7 +87,9 @@ def command_module(name: str) -> ModuleType:
     return importlib.import_module(COMMANDS[name][0])
 
 
-def build_parser(command: str | None = None, *, all_commands: bool = True) -> argparse.ArgumentParser:
+def build_parser(
+    command: str | None = None, *, all_commands: bool = True
+) -> argparse.ArgumentParser:
     """The parser of the ``carving`` command.
 
     With ``all_commands`` every subcommand is fully registered (for documentation);

@@ -51,12 +51,11 @@ def available_memory() -> int | None:
     """Memory the process can still use [bytes]: ``MemAvailable`` of /proc/meminfo
     (or the free pages), capped by the address-space limit; None when unknown."""
     found: int | None = None
-    with contextlib.suppress(OSError, ValueError):
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    found = int(line.split()[1]) * 1024
-                    break
+    with contextlib.suppress(OSError, ValueError), open("/proc/meminfo", encoding="ascii") as f:
+        for line in f:
+            if line.startswith("MemAvailable:"):
+                found = int(line.split()[1]) * 1024
+                break
     if found is None:
         with contextlib.suppress(ValueError, OSError, AttributeError):
             found = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")

@@ -158,8 +158,11 @@ def _signals_blocked() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    noted: list[int] = []
-    old = {s: signal.signal(s, lambda signum, frame: noted.append(signum)) for s in _BLOCKED}
+    noted: list[signal.Signals] = []
+    old = {
+        s: signal.signal(s, lambda signum, frame: noted.append(signal.Signals(signum)))
+        for s in _BLOCKED
+    }
     try:
         yield
     finally:
@@ -201,14 +204,16 @@ def _stale_pattern(target: Path) -> re.Pattern[str]:
     return re.compile(rf"^\.(?:{base}\.{_RANDOM}\.tmp(?:{suffix})?|{stem}\.{_RANDOM}{suffix})$")
 
 
-def remove_stale_temporaries(target: str | os.PathLike[str], older_than_s: float = STALE_AFTER_S) -> list[Path]:
+def remove_stale_temporaries(
+    target: str | os.PathLike[str], older_than_s: float = STALE_AFTER_S
+) -> list[Path]:
     """Remove temporary files of writes to ``target`` whose writer died (older than
     ``older_than_s`` seconds); return what was removed."""
     t = Path(target)
     directory = t.parent if str(t.parent) else Path(".")
     pattern = _stale_pattern(t)
     cutoff = time.time() - older_than_s
-    removed = []
+    removed: list[Path] = []
     try:
         entries = list(os.scandir(directory))
     except OSError:
@@ -226,7 +231,7 @@ def remove_stale_temporaries(target: str | os.PathLike[str], older_than_s: float
 def _unnamed_temp(directory: Path) -> int | None:
     """An unnamed file in ``directory`` (``O_TMPFILE``), or None where unsupported."""
     flag = getattr(os, "O_TMPFILE", None)
-    if flag is None or not os.path.isdir(f"/proc/self/fd"):
+    if flag is None or not os.path.isdir("/proc/self/fd"):
         return None
     try:
         return os.open(directory, flag | os.O_RDWR, 0o600)
@@ -362,10 +367,7 @@ class StagedOutputs:
         item = _Staged(target)
         try:
             item.fd = _unnamed_temp(target.parent)
-            if item.fd is not None:
-                fd = os.dup(item.fd)
-            else:
-                fd = _named_temp(item)
+            fd = os.dup(item.fd) if item.fd is not None else _named_temp(item)
             text = "b" not in mode
             with os.fdopen(
                 fd,
@@ -635,7 +637,9 @@ def write_table_chunks(chunks: Iterable[Columns], path: str | os.PathLike[str], 
         raise ValueError(f"kind must be 'csv' or 'parquet', got {kind!r}")
     if os.fspath(path) == STDOUT:
         if kind != "csv":
-            raise OutputError("--parquet", "cannot write to standard output ('-'); give a file name")
+            raise OutputError(
+                "--parquet", "cannot write to standard output ('-'); give a file name"
+            )
         sys.stdout.flush()
         sink: Any = getattr(sys.stdout, "buffer", None) or _TextSink(sys.stdout)
         _stream(chunks, sink, kind)

@@ -26,6 +26,8 @@ KMH_PER_MS = 3.6
 # Ranges accepted at the API's edge.  They are far wider than any skier, ski, snow or
 # planet, and narrow enough that every scale and every dimensional twin of a result
 # (R_sc, V_sc, T_sc, V_g, T_g, 1/R_sc, ...) is a finite, non-zero double.
+#: Slope angles α accepted [deg]: (0, 90) without the last micro-degree at each end.
+SLOPE_RANGE_DEG = (1e-6, 90.0 - 1e-6)
 #: Largest coefficient of friction μ [-] (snow has 0.01-0.2).
 MAX_FRICTION = 10.0
 #: Largest angulation ratio η the command line accepts [-] (the paper's is 1-2).
@@ -51,6 +53,18 @@ def check_positive_in(name: str, value: object, low: float, high: float, unit: s
     comes first) within the representable range [low, high]; return it as a float."""
     x = check_range(name, value, 0.0, low_open=True, unit=unit)
     return check_range(name, x, low, high, unit=unit)
+
+
+def check_slope(value: object) -> float:
+    """α [deg]: in (0, 90), and within :data:`SLOPE_RANGE_DEG` so that tan α, cos α
+    and the scales are normal doubles."""
+    x = check_range("slope_deg", value, 0.0, 90.0, low_open=True, high_open=True, unit="deg")
+    low, high = SLOPE_RANGE_DEG
+    if not low <= x <= high:
+        raise ParameterError(
+            "slope_deg", f"must be in [{low:g}, 90 - {90.0 - high:.0e}] [deg], got {x:.10g}"
+        )
+    return x
 
 
 def check_friction(value: object) -> float:
@@ -82,7 +96,11 @@ def check_sidecut_parameter_with(
     if drag_length is not None:
         name, value, formula = "sidecut_radius", k * drag_length, f"K L_g (L_g = {drag_length:g} m)"
     elif sidecut_radius is not None:
-        name, value, formula = "drag_length", sidecut_radius / k, f"R_sc/K (R_sc = {sidecut_radius:g} m)"
+        name, value, formula = (
+            "drag_length",
+            sidecut_radius / k,
+            f"R_sc/K (R_sc = {sidecut_radius:g} m)",
+        )
     else:
         return k
     low, high, unit = SKIER_RANGES[name]
@@ -109,7 +127,8 @@ class ModelParameters:
     Parameters
     ----------
     slope_deg : float
-        Slope angle α [deg], in (0, 90).
+        Slope angle α [deg], in [1e-6, 90 − 1e-6] (within (0, 90), away from the
+        ends by a micro-degree so that tan α and cos α are normal doubles).
     friction : float
         Coefficient of dynamic snow friction μ [-], in [0, 10].
     sidecut_parameter : float
@@ -127,13 +146,7 @@ class ModelParameters:
     sidecut_parameter: float = 0.0325
 
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self,
-            "slope_deg",
-            check_range(
-                "slope_deg", self.slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg"
-            ),
-        )
+        object.__setattr__(self, "slope_deg", check_slope(self.slope_deg))
         object.__setattr__(self, "friction", check_friction(self.friction))
         object.__setattr__(
             self, "sidecut_parameter", check_sidecut_parameter(self.sidecut_parameter)
@@ -163,9 +176,10 @@ class ModelParameters:
     @property
     def saturation_speed(self) -> float | None:
         """Fall-line saturation speed v_s = Sr sqrt(1 − μ cot α) [V_sc]
-        (eq. saturation-speed), or None when α ≤ α_min (no gliding at all)."""
+        (eq. saturation-speed), or None when α ≤ α_min (no gliding at all) or
+        K = 0 (no drag: the speed grows without bound)."""
         c = 1.0 - self.friction / self.tan_alpha
-        if c <= 0.0:
+        if c <= 0.0 or self.sidecut_parameter == 0.0:
             return None
         return self.speed_ratio * math.sqrt(c)
 
@@ -373,9 +387,7 @@ class SkierSki:
             When α is not in (0, 90) deg, or so close to 0 or 90 deg that a scale
             (V_g, T_g or V_sc, T_sc) is not a finite, non-zero number.
         """
-        deg = check_range(
-            "slope_deg", slope_deg, 0.0, 90.0, low_open=True, high_open=True, unit="deg"
-        )
+        deg = check_slope(slope_deg)
         a = math.radians(deg)
         g = self.gravity
         sin_a, cos_a = math.sin(a), math.cos(a)

@@ -10,8 +10,8 @@ a :class:`~carving.model.parameters.SkierSki`.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
 from collections.abc import Iterator, Sequence
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -308,7 +308,9 @@ class RunResult:
     def _columns_of(self, turns: Sequence[Turn]) -> dict[str, np.ndarray]:
         parts = [t.samples.columns() for t in turns]
         cols: dict[str, np.ndarray] = {
-            "turn": np.concatenate([np.full(len(t.samples), t.index) for t in turns] or [[]]),
+            "turn": np.concatenate(
+                [np.full(len(t.samples), t.index) for t in turns] or [np.array([], int)]
+            ),
             "direction": np.concatenate(
                 [np.full(len(t.samples), t.direction) for t in turns] or [np.array([], str)]
             ),
