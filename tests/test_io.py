@@ -15,8 +15,12 @@ import errno
 import json
 import math
 import os
+import re
+import shutil
 import signal
 import stat
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -27,7 +31,9 @@ from matplotlib.figure import Figure
 
 import carving
 from carving.analysis.cycle import asymptotic_turn
-from carving.io import files
+from carving.cli.main import main as cli_main
+from carving.io import budget, files
+from carving.io.budget import check_run_resources, run_size
 from carving.io.files import (
     STALE_AFTER_S,
     OutputError,
@@ -46,6 +52,7 @@ from carving.io.files import (
     write_run_parquet,
     write_table_chunks,
 )
+from carving.model.errors import ResourceError
 from carving.plotting.run import plot_run, plot_trajectory, plot_turn_panels, save_figure
 
 OLD = "the previous content\n"
@@ -498,3 +505,142 @@ def test_output_path_too_long_or_standard_output(tmp_path):
     check_output_path("--json", longest, (".json",))
     write_json({"a": 1}, longest)
     assert os.listdir(tmp_path) == [longest.name]
+
+
+# --- the command line: outputs, resources, signals --------------------------------------------
+
+
+def _carving(*argv: str, **kwargs) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": str(Path(carving.__file__).parents[1])}
+    kwargs.setdefault("stdout", subprocess.PIPE)
+    return subprocess.run(
+        [sys.executable, "-m", "carving.cli.main", *argv],
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        timeout=300,
+        **kwargs,
+    )
+
+
+def _in_process(argv: list[str], capsys) -> tuple[int, str, str]:
+    try:
+        code = cli_main(argv)
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+def test_standard_output_to_a_full_device():
+    """`carving run --json - >/dev/full`: one line, exit 1, no traceback."""
+    with open("/dev/full", "w") as full:
+        done = _carving("run", "--turns", "2", "--samples", "11", "--json", "-", stdout=full)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 1, done.stderr
+    assert len(lines) == 1 and "No space left on device" in lines[0], done.stderr
+
+
+def test_a_full_disk_on_the_second_output_writes_nothing(tmp_path, monkeypatch, capsys):
+    """--json and --csv: the CSV fails (full disk), so the JSON is not written either."""
+    import pyarrow.csv as pcsv
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(pcsv, "CSVWriter", full)
+    a, b = tmp_path / "a.json", tmp_path / "b.csv"
+    argv = ["run", "--turns", "2", "--samples", "11", "--quiet"]
+    code, _out, err = _in_process([*argv, "--json", str(a), "--csv", str(b)], capsys)
+    assert code == 1 and len(err.strip().splitlines()) == 1 and "No space" in err
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--parquet", "-", "--parquet cannot write to standard output"),
+        ("--plot", "-", "--plot cannot write to standard output"),
+        ("--json", "x" * 300 + ".json", "--json file name is 305 bytes"),
+    ],
+)
+def test_outputs_refused_before_any_work(tmp_path, monkeypatch, capsys, option, value, message):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = _in_process(["run", "--turns", "2", option, value], capsys)
+    assert code == 2 and out == ""
+    assert err.startswith(f"carving run: error: {message}") and err.count("\n") == 1
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_run_too_large_for_memory_is_refused(capsys):
+    """10,000 turns of a million samples would need about 1.3 TiB: refused at once,
+    saying how much and which options to lower."""
+    code, _out, err = _in_process(["run", "--turns", "10000", "--samples", "1000000"], capsys)
+    assert code == 2 and err.count("\n") == 1
+    assert re.match(
+        r"carving run: error: --samples asks for about [0-9.]+ TiB of memory \(10000 turns x "
+        r"1000000 samples\), more than the [0-9.]+ [GMT]iB available: lower --samples or --turns",
+        err,
+    ), err
+
+
+def test_run_size_estimates_grow_with_the_request(tmp_path, monkeypatch):
+    """Memory and file sizes grow as turns x samples; files that do not fit in the free
+    space are refused, naming the options."""
+    small = run_size(20, 201, scales=True)
+    big = run_size(200, 201, scales=True)
+    assert big.memory - budget.BASE_MEMORY == 10 * (small.memory - budget.BASE_MEMORY)
+    assert big.csv == 10 * small.csv and big.parquet == 10 * small.parquet
+    assert run_size(20, 201, scales=False).csv < small.csv
+    monkeypatch.setattr(budget, "_free_space", lambda path: 10**6)
+    check_run_resources(2, 11, scales=True, outputs={"csv": tmp_path / "r.csv"})
+    with pytest.raises(ResourceError, match=r"of disk .* more than the 977 KiB free") as info:
+        check_run_resources(20, 201, scales=True, outputs={"csv": tmp_path / "r.csv"})
+    assert info.value.cli_message({"samples_per_turn": "--samples", "turns": "--turns"}).endswith(
+        "lower --samples or --turns"
+    )
+    check_run_resources(20, 201, scales=True, outputs={"csv": "-"})  # stdout needs no disk
+
+
+def _start(tmp_path: Path, *argv: str) -> subprocess.Popen[str]:
+    env = {**os.environ, "PYTHONPATH": str(Path(carving.__file__).parents[1])}
+    return subprocess.Popen(
+        [sys.executable, "-m", "carving.cli.main", *argv],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
+
+
+@pytest.mark.parametrize(("sig", "code", "word"), [(signal.SIGINT, 130, "interrupted"),
+                                                   (signal.SIGTERM, 143, "terminated")])  # fmt: skip
+def test_signal_during_a_long_run(tmp_path, sig, code, word):
+    """Ctrl-C or SIGTERM in the middle of a long run: one line, exit 130/143, no file
+    and no temporary file left."""
+    proc = _start(tmp_path, "run", "--turns", "10000", "--samples", "201", "--csv", "r.csv")
+    time.sleep(4.0)  # past start-up: the run is being computed or written
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == code, err
+    assert err.strip().splitlines() == [f"carving run: {word}; no file was left half-written"]
+    assert os.listdir(tmp_path) == []
+
+
+def test_help_imports_no_numerical_code():
+    """`carving --help` lists the commands without importing a subcommand module or
+    numba (the package's own __init__ must be light as well: see wip-core)."""
+    code = (
+        "import sys; from carving.cli import main as m; "
+        "sys.argv = ['carving', '--help']\n"
+        "try:\n    m.main()\nexcept SystemExit:\n    pass\n"
+        "print(sorted(k for k in sys.modules if k.startswith('carving.cli.') and k != "
+        "'carving.cli.main'))"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(carving.__file__).parents[1])}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]"
+    assert "run" in done.stdout and "presets" in done.stdout

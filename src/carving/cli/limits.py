@@ -107,11 +107,9 @@ def main(args: argparse.Namespace) -> int:
         "speed_limits": sl.to_dict(scales),
     }
     beta = 54.0 if args.beta is None else check_range("--beta", args.beta, 0.0, 180.0, unit="deg")
-    data["upper_c"] = {
-        "beta_deg": beta,
-        "min_speed": sl.upper_c_speed(beta),
-        "min_speed_kmh": None if scales is None else scales.speed_kmh(sl.upper_c_speed(beta)),
-    }
+    data["upper_c"] = {"beta_deg": beta, "min_speed": sl.upper_c_speed(beta)}
+    if scales is not None:
+        data["upper_c"]["min_speed_kmh"] = scales.speed_kmh(sl.upper_c_speed(beta))
     data["half_circle_closes_at_deg"] = half_circle_closing_slope_deg(law)
     speed = None if args.speed is None else _check_speed("speed", args.speed)
     if args.speed_kmh is not None:
@@ -147,14 +145,27 @@ def main(args: argparse.Namespace) -> int:
     phi_g = inclination_for_g_force(params.slope_deg, gmax)
     incl: dict[str, Any] = {"max_g": float(gmax), "phi_at_max_g_deg": phi_g}
     if skier is not None:
-        bend = ski_bending_limit(skier.ski_length, skier.sidecut_radius)
+        incl["ski_length_m"] = skier.ski_length
+        try:
+            bend = ski_bending_limit(skier.ski_length, skier.sidecut_radius)
+        except ParameterError as err:
+            # the skis bend to their length only when they are shorter than the sidecut
+            # circle allows; otherwise the limit does not exist: say so, leave it out
+            data.setdefault("omitted", {})["inclination_limits.ski_bending"] = (
+                f"no ski-bending limit for l_ski = {skier.ski_length:g} m and R_sc = "
+                f"{skier.sidecut_radius:g} m: {err.requirement}"
+            )
+        else:
+            incl.update(
+                {
+                    "ski_bending_psi_max_exact_deg": bend.psi_max_exact_deg,
+                    "ski_bending_psi_max_approx_deg": bend.psi_max_approx_deg,
+                    "ski_bending_min_radius": bend.min_radius,
+                }
+            )
         snow = snow_preset(args.snow or "race-track")
         incl.update(
             {
-                "ski_length_m": skier.ski_length,
-                "ski_bending_psi_max_exact_deg": bend.psi_max_exact_deg,
-                "ski_bending_psi_max_approx_deg": bend.psi_max_approx_deg,
-                "ski_bending_min_radius": bend.min_radius,
                 "snow": snow.name,
                 "penetration_limit_mm": penetration_limit_mm(snow),
                 "snow_shear_phi_max_deg": shear_inclination_limit_deg(
@@ -244,6 +255,9 @@ def format_limits(d: dict[str, Any]) -> str:
             f"{i['ski_bending_psi_max_exact_deg']:.2f} deg (exact), "
             f"{i['ski_bending_psi_max_approx_deg']:.2f} deg (R = R_sc cos Psi)"
         )
+    elif "inclination_limits.ski_bending" in d.get("omitted", {}):
+        out.append(f"  {d['omitted']['inclination_limits.ski_bending']}")
+    if "snow" in i:
         out.append(
             f"  snow ({i['snow']}): penetration < {i['penetration_limit_mm']:.2f} mm, "
             f"Phi < {i['snow_shear_phi_max_deg']:.2f} deg (eqs. e-cond, Phi-cond)"
