@@ -16,7 +16,6 @@ import json
 import math
 import os
 import re
-import shutil
 import signal
 import stat
 import subprocess
@@ -615,15 +614,17 @@ def _start(tmp_path: Path, *argv: str) -> subprocess.Popen[str]:
     )
 
 
-@pytest.mark.parametrize(("sig", "code", "word"), [(signal.SIGINT, 130, "interrupted"),
-                                                   (signal.SIGTERM, 143, "terminated")])  # fmt: skip
+@pytest.mark.parametrize(
+    ("sig", "code", "word"),
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+)
 def test_signal_during_a_long_run(tmp_path, sig, code, word):
     """Ctrl-C or SIGTERM in the middle of a long run: one line, exit 130/143, no file
     and no temporary file left."""
     proc = _start(tmp_path, "run", "--turns", "10000", "--samples", "201", "--csv", "r.csv")
     time.sleep(4.0)  # past start-up: the run is being computed or written
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=120)
+    _out, err = proc.communicate(timeout=120)
     assert proc.returncode == code, err
     assert err.strip().splitlines() == [f"carving run: {word}; no file was left half-written"]
     assert os.listdir(tmp_path) == []
