@@ -627,7 +627,7 @@ def test_cycle_text_and_no_asymptotic_turn(capsys):
     assert rc == 0
     d = json.loads(out)
     assert d["exists"] is False and d["reason"] == "no_balance" and d["where_deg"] < 90.0
-    assert d["turn"] is None
+    assert "turn" not in d and d["omitted"]["turn"] == "does not exist for this input"
 
 
 def test_critical_one_friction(capsys):
