@@ -622,7 +622,7 @@ def test_signal_during_a_long_run(tmp_path, sig, code, word):
     """Ctrl-C or SIGTERM in the middle of a long run: one line, exit 130/143, no file
     and no temporary file left."""
     proc = _start(tmp_path, "run", "--turns", "10000", "--samples", "201", "--csv", "r.csv")
-    time.sleep(4.0)  # past start-up: the run is being computed or written
+    time.sleep(6.0)  # past start-up: the run is being computed or written
     proc.send_signal(sig)
     _out, err = proc.communicate(timeout=120)
     assert proc.returncode == code, err
@@ -645,3 +645,18 @@ def test_help_imports_no_numerical_code():
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "[]"
     assert "run" in done.stdout and "presets" in done.stdout
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="fixed on wip-core: `import carving` (carving/__init__.py) imports numba before "
+    "carving.cli.main can install its handler; a lazy package __init__ fixes it",
+)
+def test_ctrl_c_during_start_up(tmp_path):
+    """Ctrl-C in the first 0.3 s (while modules load): one line, exit 130."""
+    proc = _start(tmp_path, "run", "--turns", "10000", "--csv", "r.csv")
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    _out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["carving run: interrupted; no file was left half-written"]

@@ -129,7 +129,11 @@ def _signal_handling() -> Iterator[None]:
 
     try:
         old_term = signal.signal(signal.SIGTERM, terminate)
-        old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+        # an inherited "ignore" (a background job, nohup) is respected
+        ignored = signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+        old_int = signal.signal(
+            signal.SIGINT, signal.SIG_IGN if ignored else signal.default_int_handler
+        )
     except ValueError:  # not the main thread: signals stay as they are
         yield
         return
@@ -226,6 +230,20 @@ def _run(argv: list[str]) -> int:
         return EXIT_OUTPUT
 
 
+def _signal_cause(err: BaseException) -> str | None:
+    """ "interrupted" or "terminated" when ``err`` was caused by SIGINT or SIGTERM."""
+    seen: BaseException | None = err
+    for _ in range(20):
+        if seen is None:
+            return None
+        if isinstance(seen, KeyboardInterrupt):
+            return "interrupted"
+        if isinstance(seen, Terminated):
+            return "terminated"
+        seen = seen.__cause__ or seen.__context__
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``carving`` command; returns the exit code."""
     words = list(sys.argv[1:] if argv is None else argv)
@@ -234,6 +252,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _signal_handling():
             try:
                 return _run(words)
+            except SystemError as err:  # numba wraps a signal inside its calls
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                cause = _signal_cause(err)
+                if cause is None:
+                    raise
+                _remove_temporaries()
+                sys.stderr.write(f"{prog}: {cause}; no file was left half-written\n")
+                return EXIT_INTERRUPTED if cause == "interrupted" else EXIT_TERMINATED
             except KeyboardInterrupt:
                 signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C is ignored
                 _remove_temporaries()
