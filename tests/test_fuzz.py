@@ -48,6 +48,8 @@ from carving.model.errors import ParameterError
 
 #: Seconds after which an example counts as hung.
 HANG_GUARD_S = 60
+#: The same for the known hangs, run in a subprocess (a fixed run takes a few seconds).
+KNOWN_HANG_GUARD_S = 20
 #: Options not fuzzed: figures to draw (matplotlib; tested in test_io/test_figures) and
 #: output files (given separately below).
 SKIPPED_OPTIONS = {
@@ -318,11 +320,11 @@ def test_known_command_lines(argv: list[str]) -> None:
             [sys.executable, "-m", "carving.cli.main", *argv],
             capture_output=True,
             text=True,
-            timeout=HANG_GUARD_S,
+            timeout=KNOWN_HANG_GUARD_S,
             env=env,
         )
     except subprocess.TimeoutExpired:
-        pytest.fail(f"still running after {HANG_GUARD_S} s")
+        pytest.fail(f"still running after {KNOWN_HANG_GUARD_S} s")
     check_outcome(argv[0], [w if w != "-" else "--json=-" for w in argv], done.returncode,
                   done.stdout, done.stderr)  # fmt: skip
 
