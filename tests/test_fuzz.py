@@ -113,6 +113,10 @@ def known_owner(argv: list[str]) -> str | None:
         # a huge angulation ratio makes the compiled turn loop run for minutes
         if argv[0] in ("run", "cycle") and opt == "--eta" and abs(_float(value)) > 1e6:
             return "wip-core"
+        # the snow limit refused at the initial state is reported as "--snow-shear", an
+        # option run and cycle do not have (their messages are spec's)
+        if argv[0] in ("run", "cycle") and opt in ("--snow", "--critical-shear", "--hardness"):
+            return "wip-spec"
     return None
 
 
@@ -124,6 +128,11 @@ KNOWN_COMMAND_LINES = [
         ["run", "--eta", "1e300", "--turns", "2", "--json", "-"],
         marks=pytest.mark.xfail(strict=True, reason="fixed on wip-core: bounded turn loop"),
         id="run --eta 1e300 hangs",
+    ),
+    pytest.param(
+        ["run", "--hardness", "45", "--critical-shear", "1", "--turns", "2", "--json", "-"],
+        marks=pytest.mark.xfail(strict=True, reason="fixed on wip-spec: names --snow-shear"),
+        id="run snow limit names --snow-shear",
     ),
 ]
 
