@@ -11,10 +11,18 @@ labelled axes, one curve per turn, and files in the format of their suffix.
 from __future__ import annotations
 
 import csv
+import errno
 import json
 import math
 import os
+import re
+import signal
 import stat
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,20 +30,28 @@ from matplotlib.figure import Figure
 
 import carving
 from carving.analysis.cycle import asymptotic_turn
+from carving.cli.main import main as cli_main
+from carving.io import budget, files
+from carving.io.budget import check_run_resources, run_size
 from carving.io.files import (
+    STALE_AFTER_S,
     OutputError,
+    StagedOutputs,
     atomic_save,
     atomic_write,
     check_output_path,
     dumps_json,
     finite_or_none,
+    output_transaction,
     write_csv,
     write_json,
     write_parquet,
     write_run_csv,
     write_run_json,
     write_run_parquet,
+    write_table_chunks,
 )
+from carving.model.errors import ResourceError
 from carving.plotting.run import plot_run, plot_trajectory, plot_turn_panels, save_figure
 
 OLD = "the previous content\n"
@@ -63,7 +79,7 @@ def short_run() -> carving.RunResult:
 
 
 def test_write_json_round_trip(target):
-    data = {"a": 1, "b": [1.5, 2.5], "c": {"d": "text", "e": None}, "f": True}
+    data = {"a": 1, "b": [1.5, 2.5], "c": {"d": "text", "e": 0.0}, "f": True}
     write_json(data, target)
     assert json.loads(target.read_text(encoding="utf-8")) == data
     assert target.read_text(encoding="utf-8").endswith("}\n")
@@ -124,7 +140,6 @@ def test_interrupted_atomic_write_keeps_previous_file(target, error):
     with pytest.raises(type(error)), atomic_write(target) as f:
         f.write('{"half": ')
         f.flush()
-        assert len(os.listdir(target.parent)) == 2  # the temporary file exists meanwhile
         raise error
     assert target.read_text(encoding="utf-8") == OLD
     assert os.listdir(target.parent) == [target.name]
@@ -146,18 +161,23 @@ def test_interrupted_atomic_save_keeps_previous_file(target, error):
 
 
 def test_interrupted_parquet_write_keeps_previous_file(tmp_path, monkeypatch):
+    """A Parquet writer that fails after its first chunk leaves the old file."""
     pq = pytest.importorskip("pyarrow.parquet")
     p = tmp_path / "s.parquet"
     p.write_bytes(b"old")
+    real = pq.ParquetWriter.write_batch
+    calls = []
 
-    def broken(table, where, **kwargs):
-        with open(where, "wb") as f:
-            f.write(b"PAR1 half")
-        raise KeyboardInterrupt
+    def broken(self, batch, *args, **kwargs):
+        calls.append(1)
+        if len(calls) > 1:
+            raise KeyboardInterrupt
+        return real(self, batch, *args, **kwargs)
 
-    monkeypatch.setattr(pq, "write_table", broken)
+    monkeypatch.setattr(pq.ParquetWriter, "write_batch", broken)
+    chunks = [{"v": np.arange(3.0)}, {"v": np.arange(3.0)}]
     with pytest.raises(KeyboardInterrupt):
-        write_parquet({"v": np.arange(3.0)}, p)
+        write_table_chunks(chunks, p, "parquet")
     assert p.read_bytes() == b"old"
     assert os.listdir(tmp_path) == ["s.parquet"]
 
@@ -179,28 +199,37 @@ def test_successful_write_replaces_the_file(target):
 # --- standard JSON ----------------------------------------------------------------------------
 
 
-def test_json_never_contains_nan_or_infinity(tmp_path):
+def test_json_never_contains_null_nan_or_infinity(tmp_path):
+    """Entries that do not exist or are not finite are left out, each with its reason
+    under "omitted"; numpy types become Python ones."""
     data = {
         "nan": math.nan,
         "inf": [math.inf, -math.inf, 1.0],
         "np": np.float64(math.nan),
         "array": np.array([1.0, np.inf, np.nan]),
-        "nested": ({"x": np.float32(np.inf)},),
+        "nested": ({"x": np.float32(np.inf), "y": 2.0},),
+        "none": None,
         "int": np.int64(7),
         "bool": np.bool_(True),
+        "fine": np.array([1.0, 2.0]),
     }
     text = dumps_json(data)
-    for token in ("NaN", "Infinity"):
+    for token in ("NaN", "Infinity", "null"):
         assert token not in text
     d = json.loads(text, parse_constant=_no_constant)
     assert d == {
-        "nan": None,
-        "inf": [None, None, 1.0],
-        "np": None,
-        "array": [1.0, None, None],
-        "nested": [{"x": None}],
+        "nested": [{"y": 2.0}],
         "int": 7,
         "bool": True,
+        "fine": [1.0, 2.0],
+        "omitted": {
+            "nan": "is not defined for this input",
+            "inf": "has an element that is infinite for this input",
+            "np": "is not defined for this input",
+            "array": "has an element that is infinite for this input",
+            "nested[0].x": "is infinite for this input",
+            "none": "does not exist for this input",
+        },
     }
     write_json(data, tmp_path / "d.json")
     assert json.loads((tmp_path / "d.json").read_text(encoding="utf-8")) == d
@@ -214,13 +243,14 @@ def test_finite_or_none_types():
 
 def test_json_of_a_result_with_infinite_values(tmp_path):
     """Without drag (K = 0) the friction-to-drag ratio of the force budget is infinite:
-    the asymptotic turn's JSON carries null there."""
+    the asymptotic turn's JSON leaves it out and says why."""
     setup = carving.RunSetup(parameters=carving.ModelParameters(5.0, 0.04, 0.0), turns=2)
     a = asymptotic_turn(setup)
     assert a.exists and math.isinf(a.to_dict()["force_budget"]["friction_to_drag"])
     write_json(a.to_dict(), tmp_path / "c.json")
     d = json.loads((tmp_path / "c.json").read_text(encoding="utf-8"), parse_constant=_no_constant)
-    assert d["force_budget"]["friction_to_drag"] is None
+    assert "friction_to_drag" not in d["force_budget"]
+    assert d["omitted"]["force_budget.friction_to_drag"] == "is infinite for this input"
 
 
 # --- permissions and paths --------------------------------------------------------------------
@@ -360,3 +390,273 @@ def test_save_figure(short_run, tmp_path, suffix, magic):
     if suffix == ".svg":
         assert b"<svg" in data
     assert os.listdir(tmp_path) == [p.name]
+
+
+# --- all or nothing, links, temporary files ---------------------------------------------------
+
+
+def test_staged_outputs_write_all_or_nothing(tmp_path):
+    """A failure on the second file leaves neither: the first target keeps its old
+    content, the second never appears, and no temporary file stays."""
+    a, b = tmp_path / "a.json", tmp_path / "b.csv"
+    a.write_text(OLD, encoding="utf-8")
+    with pytest.raises(OSError, match="No space"), output_transaction():
+        write_json({"x": 1.0}, a)
+        with atomic_write(b) as f:
+            f.write("half,")
+            raise OSError(errno.ENOSPC, "No space left on device")
+    assert a.read_text(encoding="utf-8") == OLD
+    assert sorted(os.listdir(tmp_path)) == ["a.json"]
+    with StagedOutputs() as out:
+        with out.open(a) as f:
+            f.write("new a\n")
+        out.save(b, lambda tmp: Path(tmp).write_text("new b\n", encoding="utf-8"))
+        assert a.read_text(encoding="utf-8") == OLD  # nothing renamed before the end
+    assert a.read_text(encoding="utf-8") == "new a\n"
+    assert b.read_text(encoding="utf-8") == "new b\n"
+    assert sorted(os.listdir(tmp_path)) == ["a.json", "b.csv"]
+
+
+def test_write_through_a_symbolic_link(tmp_path):
+    """Writing to a link replaces the file it points to and keeps the link."""
+    real = tmp_path / "data" / "real.json"
+    real.parent.mkdir()
+    real.write_text(OLD, encoding="utf-8")
+    link = tmp_path / "link.json"
+    link.symlink_to(real)
+    write_json({"x": 2.0}, link)
+    assert link.is_symlink() and os.readlink(link) == str(real)
+    assert json.loads(real.read_text(encoding="utf-8")) == {"x": 2.0}
+    atomic_save(link, lambda tmp: Path(tmp).write_text("saved\n", encoding="utf-8"))
+    assert link.is_symlink() and real.read_text(encoding="utf-8") == "saved\n"
+    assert sorted(os.listdir(real.parent)) == ["real.json"]
+
+
+@pytest.mark.skipif(not hasattr(os, "O_TMPFILE"), reason="no O_TMPFILE on this system")
+def test_unnamed_temporary_file_while_writing(target):
+    """Where the system has O_TMPFILE the file being written has no name, so a kill -9
+    cannot leave one behind."""
+    with atomic_write(target) as f:
+        f.write("new\n")
+        f.flush()
+        assert os.listdir(target.parent) == [target.name]
+    assert target.read_text(encoding="utf-8") == "new\n"
+
+
+def test_stale_temporary_files_are_removed(target):
+    """Temporary files of this naming pattern whose writer died long ago are removed
+    when the target is written again; recent ones and other files stay."""
+    d = target.parent
+    stale = [d / f".{target.name}.ab12cd_9.tmp", d / ".result.k3j4h5g6.json"]
+    fresh = d / f".{target.name}.zz99yy88.tmp"
+    other = [d / f".{target.name}.notes", d / f".{target.name}.toolongname.tmp"]
+    old = time.time() - 2 * STALE_AFTER_S
+    for p in [*stale, fresh, *other]:
+        p.write_text("x", encoding="utf-8")
+    for p in [*stale, *other]:
+        os.utime(p, (old, old))
+    write_json({"a": 1}, target)
+    assert sorted(os.listdir(d)) == sorted([target.name, fresh.name, *(p.name for p in other)])
+
+
+def test_interrupt_when_the_temporary_file_appears(target, monkeypatch):
+    """SIGINT the moment a named temporary file is created (no O_TMPFILE) interrupts
+    the write and leaves no empty temporary file."""
+    monkeypatch.setattr(files, "_unnamed_temp", lambda directory: None)
+    real = tempfile.mkstemp
+
+    def mkstemp_then_sigint(*args, **kwargs):
+        made = real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGINT)
+        return made
+
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp_then_sigint)
+    with pytest.raises(KeyboardInterrupt), atomic_write(target) as f:
+        f.write("never\n")
+    assert os.listdir(target.parent) == [target.name]
+    assert target.read_text(encoding="utf-8") == OLD
+    assert not files._NAMED_TEMPS
+
+
+def test_streamed_csv_equals_the_whole_table(short_run, tmp_path, monkeypatch):
+    """The run's CSV written in chunks of a few rows is the table of all samples."""
+    monkeypatch.setattr(files, "CHUNK_ROWS", 50)
+    write_run_csv(short_run, tmp_path / "r.csv")
+    with (tmp_path / "r.csv").open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    cols = short_run.columns()
+    assert rows[0] == list(cols) and len(rows) == 1 + len(cols["v"])
+    np.testing.assert_array_equal([float(r[rows[0].index("v")]) for r in rows[1:]], cols["v"])
+    assert [r[1] for r in rows[1:]] == list(cols["direction"])
+
+
+# --- output paths -----------------------------------------------------------------------------
+
+
+def test_output_path_too_long_or_standard_output(tmp_path):
+    long = tmp_path / ("x" * 300 + ".json")
+    with pytest.raises(OutputError, match=r"^--json file name is 305 bytes, longer than the 255"):
+        check_output_path("--json", long, (".json",))
+    with pytest.raises(OutputError, match=r"^--parquet cannot write to standard output"):
+        check_output_path("--parquet", "-", (".parquet",))
+    # the longest name the file system takes still works: its temporary name is shortened
+    longest = tmp_path / ("y" * 250 + ".json")
+    check_output_path("--json", longest, (".json",))
+    write_json({"a": 1}, longest)
+    assert os.listdir(tmp_path) == [longest.name]
+
+
+# --- the command line: outputs, resources, signals --------------------------------------------
+
+
+def _carving(*argv: str, **kwargs) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": str(Path(carving.__file__).parents[1])}
+    kwargs.setdefault("stdout", subprocess.PIPE)
+    return subprocess.run(
+        [sys.executable, "-m", "carving.cli.main", *argv],
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        timeout=300,
+        **kwargs,
+    )
+
+
+def _in_process(argv: list[str], capsys) -> tuple[int, str, str]:
+    try:
+        code = cli_main(argv)
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+def test_standard_output_to_a_full_device():
+    """`carving run --json - >/dev/full`: one line, exit 1, no traceback."""
+    with open("/dev/full", "w") as full:
+        done = _carving("run", "--turns", "2", "--samples", "11", "--json", "-", stdout=full)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 1, done.stderr
+    assert len(lines) == 1 and "No space left on device" in lines[0], done.stderr
+
+
+def test_a_full_disk_on_the_second_output_writes_nothing(tmp_path, monkeypatch, capsys):
+    """--json and --csv: the CSV fails (full disk), so the JSON is not written either."""
+    import pyarrow.csv as pcsv
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(pcsv, "CSVWriter", full)
+    a, b = tmp_path / "a.json", tmp_path / "b.csv"
+    argv = ["run", "--turns", "2", "--samples", "11", "--quiet"]
+    code, _out, err = _in_process([*argv, "--json", str(a), "--csv", str(b)], capsys)
+    assert code == 1 and len(err.strip().splitlines()) == 1 and "No space" in err
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--parquet", "-", "--parquet cannot write to standard output"),
+        ("--plot", "-", "--plot cannot write to standard output"),
+        ("--json", "x" * 300 + ".json", "--json file name is 305 bytes"),
+    ],
+)
+def test_outputs_refused_before_any_work(tmp_path, monkeypatch, capsys, option, value, message):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = _in_process(["run", "--turns", "2", option, value], capsys)
+    assert code == 2 and out == ""
+    assert err.startswith(f"carving run: error: {message}") and err.count("\n") == 1
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_run_too_large_for_memory_is_refused(capsys):
+    """10,000 turns of a million samples would need about 1.3 TiB: refused at once,
+    saying how much and which options to lower."""
+    code, _out, err = _in_process(["run", "--turns", "10000", "--samples", "1000000"], capsys)
+    assert code == 2 and err.count("\n") == 1
+    assert re.match(
+        r"carving run: error: --samples asks for about [0-9.]+ TiB of memory \(10000 turns x "
+        r"1000000 samples\), more than the [0-9.]+ [GMT]iB available: lower --samples or --turns",
+        err,
+    ), err
+
+
+def test_run_size_estimates_grow_with_the_request(tmp_path, monkeypatch):
+    """Memory and file sizes grow as turns x samples; files that do not fit in the free
+    space are refused, naming the options."""
+    small = run_size(20, 201, scales=True)
+    big = run_size(200, 201, scales=True)
+    assert big.memory - budget.BASE_MEMORY == 10 * (small.memory - budget.BASE_MEMORY)
+    assert big.csv == 10 * small.csv and big.parquet == 10 * small.parquet
+    assert run_size(20, 201, scales=False).csv < small.csv
+    monkeypatch.setattr(budget, "_free_space", lambda path: 10**6)
+    check_run_resources(2, 11, scales=True, outputs={"csv": tmp_path / "r.csv"})
+    with pytest.raises(ResourceError, match=r"of disk .* more than the 977 KiB free") as info:
+        check_run_resources(20, 201, scales=True, outputs={"csv": tmp_path / "r.csv"})
+    assert info.value.cli_message({"samples_per_turn": "--samples", "turns": "--turns"}).endswith(
+        "lower --samples or --turns"
+    )
+    check_run_resources(20, 201, scales=True, outputs={"csv": "-"})  # stdout needs no disk
+
+
+def _start(tmp_path: Path, *argv: str) -> subprocess.Popen[str]:
+    env = {**os.environ, "PYTHONPATH": str(Path(carving.__file__).parents[1])}
+    return subprocess.Popen(
+        [sys.executable, "-m", "carving.cli.main", *argv],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
+
+
+@pytest.mark.parametrize(
+    ("sig", "code", "word"),
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+)
+def test_signal_during_a_long_run(tmp_path, sig, code, word):
+    """Ctrl-C or SIGTERM in the middle of a long run: one line, exit 130/143, no file
+    and no temporary file left."""
+    proc = _start(tmp_path, "run", "--turns", "10000", "--samples", "201", "--csv", "r.csv")
+    time.sleep(6.0)  # past start-up: the run is being computed or written
+    proc.send_signal(sig)
+    _out, err = proc.communicate(timeout=120)
+    assert proc.returncode == code, err
+    assert err.strip().splitlines() == [f"carving run: {word}; no file was left half-written"]
+    assert os.listdir(tmp_path) == []
+
+
+def test_help_imports_no_numerical_code():
+    """`carving --help` lists the commands without importing a subcommand module or
+    numba (the package's own __init__ must be light as well: see wip-core)."""
+    code = (
+        "import sys; from carving.cli import main as m; "
+        "sys.argv = ['carving', '--help']\n"
+        "try:\n    m.main()\nexcept SystemExit:\n    pass\n"
+        "print(sorted(k for k in sys.modules if k.startswith('carving.cli.') and k != "
+        "'carving.cli.main'))"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(carving.__file__).parents[1])}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]"
+    assert "run" in done.stdout and "presets" in done.stdout
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="fixed on wip-core: `import carving` (carving/__init__.py) imports numba before "
+    "carving.cli.main can install its handler; a lazy package __init__ fixes it",
+)
+def test_ctrl_c_during_start_up(tmp_path):
+    """Ctrl-C in the first 0.3 s (while modules load): one line, exit 130."""
+    proc = _start(tmp_path, "run", "--turns", "10000", "--csv", "r.csv")
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    _out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["carving run: interrupted; no file was left half-written"]
