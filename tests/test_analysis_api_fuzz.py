@@ -50,7 +50,8 @@ params = st.builds(
     carving.ModelParameters,
     st.floats(min_value=0.01, max_value=89.99),
     st.floats(min_value=0.0, max_value=2.0),
-    st.floats(min_value=0.0, max_value=2.0),
+    # K is 0 (no drag) or at least 1e-12 (ModelParameters' range)
+    st.one_of(st.just(0.0), st.floats(min_value=1e-12, max_value=2.0)),
 )
 laws = st.builds(
     carving.BalanceLaw,
@@ -279,7 +280,7 @@ def test_critical_slopes_end_at_the_edges_of_the_ranges(search):
 
 
 def test_eta_beyond_its_range_is_refused_by_name():
-    with pytest.raises(carving.ParameterError, match=r"eta must be .*\[1, 1e\+06\]"):
+    with pytest.raises(carving.ParameterError, match=r"eta must be .*\[1, 1000\]"):
         carving.BalanceLaw(1e308)
 
 

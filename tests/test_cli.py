@@ -394,9 +394,9 @@ BAD_RUN_INPUTS = [
     ("slope -5", ["--slope", "-5"], "--slope", "(0, 90)"),
     ("slope nan", ["--slope", "nan"], "--slope", "(0, 90)"),
     ("slope inf", ["--slope", "inf"], "--slope", "(0, 90)"),
-    ("mu < 0", ["--mu", "-0.1"], "--mu", "[0, 1000]"),
-    ("mu nan", ["--mu", "nan"], "--mu", "[0, 1000]"),
-    ("mu inf", ["--mu", "inf"], "--mu", "[0, 1000]"),
+    ("mu < 0", ["--mu", "-0.1"], "--mu", "[0, 10]"),
+    ("mu nan", ["--mu", "nan"], "--mu", "[0, 10]"),
+    ("mu inf", ["--mu", "inf"], "--mu", "[0, 10]"),
     ("K < 0", ["--K", "-0.01"], "--K", "[0, 1000]"),
     ("K nan", ["--K", "nan"], "--K", "[0, 1000]"),
     ("K inf", ["--K", "inf"], "--K", "[0, 1000]"),
@@ -445,8 +445,8 @@ BAD_RUN_INPUTS = [
     ("steering 90", ["--steering", "90"], "--steering", "[0, 90)"),
     ("eta < 1", ["--eta", "0.9"], "--eta", "[1, 1000]"),
     ("eta nan", ["--eta", "nan"], "--eta", "[1, 1000]"),
-    ("offset < 0", ["--angulation-offset", "-5"], "--angulation-offset", "[0, 89.9427]"),
-    ("offset 90", ["--angulation-offset", "90"], "--angulation-offset", "[0, 89.9427]"),
+    ("offset < 0", ["--angulation-offset", "-5"], "--angulation-offset", "[0, 89.94]"),
+    ("offset 90", ["--angulation-offset", "90"], "--angulation-offset", "[0, 89.94]"),
     ("max inclination 0", ["--max-inclination", "0"], "--max-inclination", "(0, 90)"),
     ("max inclination < 0", ["--max-inclination", "-5"], "--max-inclination", "(0, 90)"),
     ("max inclination 90", ["--max-inclination", "90"], "--max-inclination", "(0, 90)"),
@@ -473,7 +473,7 @@ BAD_RUN_INPUTS = [
 
 NON_NUMERIC = [
     ("slope", ["--slope", "steep"], "--slope", "(0, 90)"),
-    ("mu", ["--mu", "a-lot"], "--mu", "[0, 1000]"),
+    ("mu", ["--mu", "a-lot"], "--mu", "[0, 10]"),
     ("turns", ["--turns", "2.5"], "--turns", "[1, 10000]"),
 ]
 

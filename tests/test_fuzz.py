@@ -15,9 +15,8 @@ package's own :class:`carving.model.errors.ParameterError`.
 
 Runs are kept short (at most 3 turns of at most 21 samples) and every example runs
 under an alarm that turns a hang into a failure (a guard, not a timing assertion).
-Cases whose fix belongs to code other branches own are listed in :data:`KNOWN` with
-the branch that fixes them; they are skipped in the generated tests and kept as
-strict xfail tests, so that they show up as soon as the fix is merged.
+The cases the fuzzing of issue 7 found are kept as regression cases
+(``test_known_*``).
 """
 
 from __future__ import annotations
@@ -106,33 +105,16 @@ def _float(text: str) -> float:
         return math.nan
 
 
-def known_owner(argv: list[str]) -> str | None:
-    """The branch that fixes this command line, if it is of a known class."""
-    for word in argv[1:]:
-        opt, _, value = word.partition("=")
-        # a huge angulation ratio makes the compiled turn loop run for minutes
-        if argv[0] in ("run", "cycle") and opt == "--eta" and abs(_float(value)) > 1e6:
-            return "wip-core"
-        # the snow limit refused at the initial state is reported as "--snow-shear", an
-        # option run and cycle do not have (their messages are spec's)
-        if argv[0] in ("run", "cycle") and opt in ("--snow", "--critical-shear", "--hardness"):
-            return "wip-spec"
-    return None
-
-
-#: Command lines of the known classes, run in a subprocess with a timeout: strict
-#: xfail, so they fail the suite once the owner's fix is merged (then remove the case
-#: and its clause in known_owner).
+#: Command lines of classes that once hung or named the wrong option (issue 7), run in a
+#: subprocess with a timeout.
 KNOWN_COMMAND_LINES = [
     pytest.param(
         ["run", "--eta", "1e300", "--turns", "2", "--json", "-"],
-        marks=pytest.mark.xfail(strict=True, reason="fixed on wip-core: bounded turn loop"),
-        id="run --eta 1e300 hangs",
+        id="run --eta 1e300 hung",
     ),
     pytest.param(
         ["run", "--hardness", "45", "--critical-shear", "1", "--turns", "2", "--json", "-"],
-        marks=pytest.mark.xfail(strict=True, reason="fixed on wip-spec: names --snow-shear"),
-        id="run snow limit names --snow-shear",
+        id="run snow limit named --snow-shear",
     ),
 ]
 
@@ -278,7 +260,6 @@ def check_outcome(command: str, argv: list[str], code: int, out: str, err: str) 
 @given(case=command_lines())
 def test_fuzzed_command_lines(case: tuple[str, list[str]]) -> None:
     command, argv = case
-    assume(known_owner(argv) is None)
     argv = [*argv, "--json=-"]
     code, out, err = run_cli(argv)
     check_outcome(command, argv, code, out, err)
@@ -293,7 +274,6 @@ def test_fuzzed_command_lines(case: tuple[str, list[str]]) -> None:
 def test_fuzzed_command_lines_print_reports(case: tuple[str, list[str]]) -> None:
     """Without --json the report is printed: no nan or inf in it."""
     command, argv = case
-    assume(known_owner(argv) is None)
     code, out, err = run_cli(argv)
     check_outcome(command, argv, code, out, err)
 
@@ -341,32 +321,16 @@ def test_known_command_lines(argv: list[str]) -> None:
 # --- the Python API -----------------------------------------------------------------------
 
 
-def _fixed_on(owner: str, *values: Any, label: str) -> Any:
-    """A known case: a strict xfail that fails the suite once ``owner``'s fix is merged
-    (then remove it here and from the matching skip in the generated tests)."""
-    return pytest.param(
-        *values, marks=pytest.mark.xfail(strict=True, reason=f"fixed on {owner}"), id=label
-    )
+def _case(*values: Any, label: str) -> Any:
+    """A case the fuzzing of issue 7 found (it used to fail as ``label`` says)."""
+    return pytest.param(*values, id=label)
 
 
-#: simulate_turns inputs whose fix is core's (bounds of the batch entry point).
+#: simulate_turns inputs that used to fail (the bounds of the batch entry point).
 KNOWN_BATCH = [
-    _fixed_on("wip-core", [], label="empty array: ValueError cannot reshape"),
-    _fixed_on("wip-core", 1e200, label="v_ini 1e200: infinite end speed"),
+    _case([], label="empty array: ValueError cannot reshape"),
+    _case(1e200, label="v_ini 1e200: infinite end speed"),
 ]
-
-
-def known_batch_owner(v0: Any, eta: float = 1.0) -> str | None:
-    """The branch that fixes simulate_turns for these inputs, if it is a known case."""
-    speeds = np.asarray(v0, dtype=float)
-    if speeds.size == 0:
-        return "wip-core"
-    finite = speeds[np.isfinite(speeds)]
-    if finite.size and np.max(np.abs(finite)) > 1e6:  # the bound on v_ini is core's
-        return "wip-core"
-    if eta > 1e6:  # the compiled turn loop runs for minutes (bounded on wip-core)
-        return "wip-core"
-    return None
 
 
 @pytest.mark.parametrize("v0", KNOWN_BATCH)
@@ -491,7 +455,6 @@ def test_simulate_run(
     eta=st.sampled_from([1.0, 2.0, 0.5, 1e300, math.inf]),
 )
 def test_simulate_turns(v0: Any, slope: float, eta: float) -> None:
-    assume(known_batch_owner(v0, eta) is None)
     result = call_api(
         lambda: carving.simulate_turns(np.asarray(v0, dtype=float), slope_deg=slope, eta=eta)
     )
@@ -499,19 +462,12 @@ def test_simulate_turns(v0: Any, slope: float, eta: float) -> None:
         assert_finite([result.end_speed, result.end_traverse_deg])
 
 
-def known_analysis_owner(slope: float, g: float) -> str | None:
-    """inclination_for_g_force outside (0, 90) deg or g <= 0 is analysis's to refuse."""
-    if not (0.0 < slope < 90.0 and g > 0.0 and math.isfinite(g)):
-        return "wip-analysis"
-    return None
-
-
 @pytest.mark.parametrize(
     ("slope", "g"),
     [
-        _fixed_on("wip-analysis", 95.0, 3.0, label="slope 95: returns 91.7 deg"),
-        _fixed_on("wip-analysis", -math.inf, 3.0, label="slope -inf: math domain error"),
-        _fixed_on("wip-analysis", 1e308, 0.0, label="g 0: ZeroDivisionError"),
+        _case(95.0, 3.0, label="slope 95: returns 91.7 deg"),
+        _case(-math.inf, 3.0, label="slope -inf: math domain error"),
+        _case(1e308, 0.0, label="g 0: ZeroDivisionError"),
     ],
 )
 def test_known_analysis_failures(slope: float, g: float) -> None:
@@ -527,8 +483,7 @@ def test_analysis_functions(slope: float, g: float, speed: float, a: float, b: f
     from carving.analysis.inclination_limits import inclination_for_g_force
     from carving.analysis.speed_limits import critical_traverse, ice_roots, speed_limits
 
-    if known_analysis_owner(slope, g) is None:
-        assert_finite(call_api(lambda: inclination_for_g_force(slope, g)))
+    assert_finite(call_api(lambda: inclination_for_g_force(slope, g)))
     assert_finite(call_api(lambda: ice_roots(a, b)))
     p = call_api(lambda: carving.ModelParameters(slope))
     if p is not None:

@@ -647,11 +647,6 @@ def test_help_imports_no_numerical_code():
     assert "run" in done.stdout and "presets" in done.stdout
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="fixed on wip-core: `import carving` (carving/__init__.py) imports numba before "
-    "carving.cli.main can install its handler; a lazy package __init__ fixes it",
-)
 def test_ctrl_c_during_start_up(tmp_path):
     """Ctrl-C in the first 0.3 s (while modules load): one line, exit 130."""
     proc = _start(tmp_path, "run", "--turns", "10000", "--csv", "r.csv")

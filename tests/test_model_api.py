@@ -157,7 +157,7 @@ BAD_INPUTS = [
         "offset angle 90",
         lambda: carving.angulation_offset_from_angle(90.0),
         "angulation_offset_deg",
-        "[0, 89.9427] [deg]",
+        "[0, 89.94] [deg]",
     ),
     (
         "max inclination 0",

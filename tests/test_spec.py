@@ -434,7 +434,7 @@ def test_save_spec_is_checked_before_the_run(capsys, tmp_path):
 
 NEGATIVE = [
     ("run", ["--slope", "-1e308"], "--slope must be in (0, 90)"),
-    ("run", ["--mu", "-1E-3"], "--mu must be in [0, 1000]"),
+    ("run", ["--mu", "-1E-3"], "--mu must be in [0, 10]"),
     ("run", ["--v0", "-.5e2"], "--v0 must be in (0, 1000]"),
     ("cycle", ["--K", "-inf"], "--K must be a finite number in [0, 1000]"),
     ("critical", ["--mu", "0.04", "-1e308"], "--mu must be >= 0"),

@@ -114,7 +114,9 @@ class Parser(argparse.ArgumentParser):
         ns, extra = super().parse_known_args(args, namespace)
         for action in self._actions:
             # "--preset=--" leaves an empty list where one value belongs (argparse drops "--").
-            if action.nargs is None and isinstance(getattr(ns, action.dest, None), list):
+            # (Append actions hold lists by design.)
+            single = action.nargs is None and type(action) is argparse._StoreAction
+            if single and isinstance(getattr(ns, action.dest, None), list):
                 self.error(f"argument {'/'.join(action.option_strings)}: expected one argument")
         return ns, extra
 
@@ -186,6 +188,6 @@ def check_outputs(args: argparse.Namespace, spec: dict[str, tuple[str, ...]]) ->
     """Validate every output path option before any work (``spec``: dest -> suffixes)."""
     for dest, suffixes in spec.items():
         value = getattr(args, dest, None)
-        if value is None or (value == "-" and dest in ("json", "csv")):
-            continue  # json and csv may go to standard output; a file is needed otherwise
+        if value is None or (value == "-" and dest in ("json", "csv", "save_spec")):
+            continue  # these may go to standard output; a file is needed otherwise
         check_output_path("--" + dest.replace("_", "-"), value, suffixes)

@@ -63,7 +63,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def check_eta(value: object) -> float:
     """The angulation ratio η of the command line: in [1, :data:`MAX_ETA`]."""
-    return check_range("eta", check_range("eta", value, 1.0), 1.0, MAX_ETA)
+    return check_range("eta", value, 1.0, MAX_ETA)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -166,33 +166,6 @@ def _output_failure(prog: str, err: OSError) -> int:
     return EXIT_OUTPUT
 
 
-def _check_run_request(args: argparse.Namespace) -> None:
-    """Refuse a ``carving run`` that would not fit in memory or on disk, before it starts
-    (other bad input is left to the command, which reports it in its own order)."""
-    from carving.cli.common import UsageError
-    from carving.cli.setup_args import build_setup
-    from carving.io.budget import check_run_resources
-    from carving.model.errors import ParameterError, ResourceError
-
-    try:
-        setup, solver = build_setup(args)
-    except ResourceError:
-        raise
-    except (ParameterError, UsageError):
-        return
-    check_run_resources(
-        setup.turns,
-        solver.samples_per_turn,
-        scales=setup.skier is not None,
-        outputs={"csv": args.csv, "parquet": args.parquet, "json": args.json},
-        plot=bool(args.plot or args.trajectory_plot or args.panels_plot),
-    )
-
-
-#: Checks run before a command starts, by command.
-PREFLIGHT = {"run": _check_run_request}
-
-
 def _run(argv: list[str]) -> int:
     command = _chosen_command(argv)
     if command is None:
@@ -208,8 +181,6 @@ def _run(argv: list[str]) -> int:
     args = build_parser(command, all_commands=False).parse_args(argv)
     try:
         with output_transaction():
-            if command in PREFLIGHT:
-                PREFLIGHT[command](args)
             code = int(args.handler(args))
             sys.stdout.flush()  # a full device fails here, before the files are renamed
         return code

@@ -12,6 +12,7 @@ from carving.cli.setup_args import add_run_options
 from carving.io.files import parquet_available, write_run_csv, write_run_json, write_run_parquet
 from carving.io.spec_files import write_spec_toml
 from carving.model.results import RunResult
+from carving.model.setup import RunSetup, SolverOptions
 from carving.model.simulate import simulate_run
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
@@ -76,6 +77,7 @@ def main(args: argparse.Namespace) -> int:
     if args.parquet is not None and not parquet_available():
         raise UsageError("--parquet", "needs pyarrow: pip install 'carving[parquet]'")
     run = build_from_args(args)
+    _check_resources(args, run.built.setup, run.built.solver)
     result = simulate_run(run.built.setup, run.built.solver)
 
     if not args.quiet and not on_stdout:
@@ -104,6 +106,19 @@ def main(args: argparse.Namespace) -> int:
 def _outputs(args: argparse.Namespace) -> list[tuple[str, str | None]]:
     """The text outputs that may go to standard output, by flag."""
     return [("--json", args.json), ("--csv", args.csv), ("--save-spec", args.save_spec)]
+
+
+def _check_resources(args: argparse.Namespace, setup: RunSetup, solver: SolverOptions) -> None:
+    """Refuse a run that would not fit in memory or on disk, before it starts."""
+    from carving.io.budget import check_run_resources
+
+    check_run_resources(
+        setup.turns,
+        solver.samples_per_turn,
+        scales=setup.skier is not None,
+        outputs={"csv": args.csv, "parquet": args.parquet, "json": args.json},
+        plot=bool(args.plot or args.trajectory_plot or args.panels_plot),
+    )
 
 
 def format_run(result: RunResult) -> str:

@@ -15,15 +15,14 @@ from dataclasses import dataclass
 from enum import Enum
 
 from carving.model.errors import ParameterError, check_choice, check_range
+from carving.model.parameters import MAX_ETA
 
-#: Largest angulation ratio η [-]: tan Ψ = 1000 tan Φ is Ψ = 89.94° at Φ = 45°, far past any
-#: skier (the paper's η ≤ 3), and small enough that the closure's coefficients a' = η a,
-#: b' = η b + A and their squares stay finite in the compiled core.
-MAX_ETA = 1e3
-#: Largest angulation offset A = tan Θ(0) [-] (Θ(0) = 89.94°), for the same reason.
+#: Largest angulation offset A = tan Θ(0) [-] (Θ(0) = 89.94°), for the reason of
+#: :data:`carving.model.parameters.MAX_ETA`.
 MAX_OFFSET = 1e3
-#: Largest Θ(0) [deg]: the angle whose tangent is :data:`MAX_OFFSET`.
-MAX_OFFSET_DEG = math.degrees(math.atan(MAX_OFFSET))
+#: Largest Θ(0) [deg]: tan 89.94° = 955, just below :data:`MAX_OFFSET` (a round angle, so
+#: that its tangent cannot round above the offset's range).
+MAX_OFFSET_DEG = 89.94
 
 
 @dataclass(frozen=True)

@@ -30,8 +30,11 @@ KMH_PER_MS = 3.6
 SLOPE_RANGE_DEG = (1e-6, 90.0 - 1e-6)
 #: Largest coefficient of friction μ [-] (snow has 0.01-0.2).
 MAX_FRICTION = 10.0
-#: Largest angulation ratio η the command line accepts [-] (the paper's is 1-2).
-MAX_ETA = 1e6
+#: Largest angulation ratio η [-] (the paper's is 1-2) of a balance law, a run and every
+#: command: tan Ψ = 1000 tan Φ is Ψ = 89.94° at Φ = 45°, far past any skier, and small
+#: enough that the closure's coefficients a' = η a, b' = η b + A and their squares stay
+#: finite in the compiled core.
+MAX_ETA = 1e3
 #: Largest speed [V_sc] an analysis of the command line accepts.
 MAX_SPEED = 1e6
 #: Smallest non-zero and largest dynamic sidecut parameter K [-] (the paper's 0.003-0.1).

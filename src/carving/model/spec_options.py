@@ -16,9 +16,10 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from carving.model.balance import MAX_ETA, MAX_OFFSET_DEG
+from carving.model.balance import MAX_OFFSET_DEG
 from carving.model.errors import ParameterError, check_choice, check_range, check_whole
-from carving.model.setup import MAX_COEFFICIENT, MAX_SPEED
+from carving.model.parameters import MAX_ETA, MAX_FRICTION, SIDECUT_PARAMETER_RANGE
+from carving.model.setup import MAX_SPEED
 
 #: Valid range of the snow's critical shear stress S_c [N/mm²] and hardness H [N/mm³]: the
 #: analysis layer's ``carving.analysis.inclination_limits.STRENGTH_RANGE`` (which this layer
@@ -265,13 +266,13 @@ OPTIONS: tuple[Option, ...] = (
         group="slope", metavar="DEG",
     ),
     Option(
-        "mu", "float", "coefficient of dynamic friction", "μ", "", 0.04, 0.0, MAX_COEFFICIENT,
+        "mu", "float", "coefficient of dynamic friction", "μ", "", 0.04, 0.0, MAX_FRICTION,
         group="slope",
     ),
     # --- skier and skis
     Option(
         "K", "float", "dynamic sidecut parameter R_sc/L_g (eq. K-number); 0: no drag", "K",
-        "", 0.0325, 0.0, MAX_COEFFICIENT, group="skier",
+        "", 0.0325, 0.0, SIDECUT_PARAMETER_RANGE[1], group="skier",
     ),
     Option(
         "sidecut_radius", "float", "ski sidecut radius", "R_sc", "m", 13.0, 0.0, None, True,
