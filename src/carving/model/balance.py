@@ -163,7 +163,8 @@ def inside_ski_loading(
 
 
 def angulation_offset_from_angle(theta0_deg: float) -> BalanceLaw:
-    """The offset law with A = tan Θ(0) for an angulation Θ(0) [deg] in [0, 89.94] (tan Θ(0) at most :data:`MAX_OFFSET`)."""
+    """The offset law with A = tan Θ(0) for an angulation Θ(0) [deg] in [0, 89.94]
+    (:data:`MAX_OFFSET_DEG`: tan Θ(0) at most :data:`MAX_OFFSET`)."""
     t = check_range("angulation_offset_deg", theta0_deg, 0.0, MAX_OFFSET_DEG, unit="deg")
     return BalanceLaw(1.0, math.tan(math.radians(t)))
 
