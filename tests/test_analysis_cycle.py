@@ -325,8 +325,8 @@ def test_existence_flips_at_the_critical_slope_of_pure_carving(critical_sl):
 def test_a_slope_where_no_turn_can_start_has_no_asymptotic_turn():
     """Where the carving window at the restart angle closes (to rounding: η = 1000, the
     largest accepted, on an 89.999° slope, where the lower and upper speed limits of
-    eqs. cc2d, cc2da meet), the search reports no asymptotic turn, with no balance at the restart angle, instead of
-    failing to build the run."""
+    eqs. cc2d, cc2da meet), the search reports no asymptotic turn, with no balance at the
+    restart angle, instead of failing to build the run."""
     search = SlopeSearch(0.0325, 0.04, balance=carving.BalanceLaw(1e3))
     a = search.asymptotic(89.999)
     assert not a.exists and a.turn is None
