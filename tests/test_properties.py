@@ -40,7 +40,8 @@ def run_setups(
     """A valid RunSetup whose initial state lies between the speed limits at β_ini."""
     slope = draw(st.floats(3.0, 30.0))
     mu = draw(st.floats(0.0, 0.1)) if friction is None else friction
-    K = draw(st.floats(0.0, 0.15)) if sidecut is None else sidecut
+    # K is 0 (no drag) or at least 1e-12 (ModelParameters' representable range)
+    K = draw(st.one_of(st.just(0.0), st.floats(1e-12, 0.15))) if sidecut is None else sidecut
     b0 = draw(st.floats(30.0, 85.0))
     b1 = draw(st.floats(110.0, 170.0))
     turns = draw(st.integers(1, max_turns))
