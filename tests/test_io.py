@@ -653,5 +653,7 @@ def test_ctrl_c_during_start_up(tmp_path):
     time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
     _out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    # 130, or ended by SIGINT itself (Python does so when the interrupt comes as the
+    # interpreter shuts down): a shell reports both as 130.
+    assert proc.returncode in (130, -signal.SIGINT), err
     assert err.strip().splitlines() == ["carving run: interrupted; no file was left half-written"]

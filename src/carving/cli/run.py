@@ -75,7 +75,9 @@ def main(args: argparse.Namespace) -> int:
             on_stdout[1], f"cannot also go to standard output when {on_stdout[0]} does"
         )
     if args.parquet is not None and not parquet_available():
-        raise UsageError("--parquet", "needs pyarrow (a dependency of carving): pip install pyarrow")
+        raise UsageError(
+            "--parquet", "needs pyarrow (a dependency of carving): pip install pyarrow"
+        )
     run = build_from_args(args)
     _check_resources(args, run.built.setup, run.built.solver)
     result = simulate_run(run.built.setup, run.built.solver)

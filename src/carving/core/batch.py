@@ -17,7 +17,7 @@ import numpy as np
 from carving.core.events import COMPLETED
 from carving.core.jit import formula, internal, jit, jit_parallel
 from carving.core.system import N_STATE, S_U
-from carving.core.turn import integrate_turn
+from carving.core.turn import integrate_turn_compiled
 
 
 @formula
@@ -62,7 +62,7 @@ def run_one(
     done = 0
     for i in range(turns):
         beta = start_of_turn(i, beta_ini, beta_fin, steering, y)
-        out = integrate_turn(p, beta, y, beta_fin, rtol, atol, h_max, max_steps, False)
+        out = integrate_turn_compiled(p, beta, y, beta_fin, rtol, atol, h_max, max_steps, False)
         status, beta = out.status, out.beta
         for j in range(N_STATE):
             y[j] = out.y[j]

@@ -381,8 +381,8 @@ def _step_factor(err: float, previous_rejected: bool) -> float:
     return factor
 
 
-@jit
-def integrate_turn(
+@internal
+def integrate_turn_compiled(
     p: np.ndarray,
     beta0: float,
     y0: np.ndarray,
@@ -551,4 +551,55 @@ def integrate_turn(
         counter,
         n_rhs,
         n_rejected,
+    )
+
+
+@jit
+def _integrate_turn_entry(
+    p: np.ndarray,
+    beta0: float,
+    y0: np.ndarray,
+    beta_end: float,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    store: bool,
+) -> tuple:
+    # The Python entry point hands back a plain tuple: numba builds a named tuple by
+    # calling its class, Python code in which a signal handler that raises (Ctrl-C,
+    # SIGTERM) can leave numba with a half-built result and crash the process.
+    o = integrate_turn_compiled(p, beta0, y0, beta_end, rtol, atol, h_max, max_steps, store)
+    return (
+        o.status,
+        o.beta,
+        o.y,
+        o.n_steps,
+        o.nodes_beta,
+        o.nodes_y,
+        o.dense,
+        o.counter_inclined,
+        o.n_rhs,
+        o.n_rejected,
+    )
+
+
+def integrate_turn(
+    p: np.ndarray,
+    beta0: float,
+    y0: np.ndarray,
+    beta_end: float,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    store: bool,
+) -> TurnOutcome:
+    """Integrate one turn from β₀ to ``beta_end`` or to the first event (from Python).
+
+    The same as :func:`integrate_turn_compiled`, which compiled code calls, with the
+    same parameters; the result is a :class:`TurnOutcome`.
+    """
+    return TurnOutcome(
+        *_integrate_turn_entry(p, beta0, y0, beta_end, rtol, atol, h_max, max_steps, store)
     )
