@@ -657,3 +657,13 @@ def test_ctrl_c_during_start_up(tmp_path):
     # interpreter shuts down): a shell reports both as 130.
     assert proc.returncode in (130, -signal.SIGINT), err
     assert err.strip().splitlines() == ["carving run: interrupted; no file was left half-written"]
+
+
+def test_limits_not_asked_for_are_omitted_as_not_set():
+    """A limit the run does not have is reported as "not set", not as missing data."""
+    omitted: dict[str, str] = {}
+    data = files.standard_json(
+        {"limits": {"max_g_force": None, "min_radius": 0.2}, "g_max": None}, omitted
+    )
+    assert data == {"limits": {"min_radius": 0.2}}
+    assert omitted == {"limits.max_g_force": "not set", "g_max": "does not exist for this input"}

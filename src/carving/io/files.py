@@ -517,7 +517,8 @@ def standard_json(value: Any, omitted: dict[str, str] | None = None, path: str =
         out = {}
         for k, v in value.items():
             where = f"{path}.{k}" if path else str(k)
-            why = _absent(v)
+            # a limit the run does not have is not missing: it was not asked for
+            why = "not set" if v is None and path.endswith("limits") else _absent(v)
             if why is not None:
                 omitted[where] = why
                 continue
