@@ -42,8 +42,11 @@ class BatchResult:
     @property
     def reason(self) -> np.ndarray:
         """Termination names (``"completed"``, ``"no_balance"``, ...) as a string array."""
-        names = np.array([t.value for t in sorted(Termination, key=lambda t: t.code)])
-        return names[self.codes]
+        # A lookup table indexed by code: codes need not be contiguous.
+        names = np.full(max(t.code for t in Termination) + 1, "", dtype=object)
+        for t in Termination:
+            names[t.code] = t.value
+        return names[self.codes].astype(str)
 
     @property
     def completed(self) -> np.ndarray:

@@ -22,6 +22,8 @@ class Termination(Enum):
     SNOW_SHEAR_LIMIT = "snow_shear_limit"
     STEP_LIMIT = "step_limit"
     STEP_UNDERFLOW = "step_underflow"
+    STOPPED_IN_TRANSITION = "stopped_in_transition"
+    SKID_NOT_ARRESTED = "skid_not_arrested"
 
     @property
     def code(self) -> int:
@@ -48,7 +50,7 @@ class Termination(Enum):
 def _codes() -> dict[Termination, int]:
     """The compiled core's code of each reason (imported on first use: listing or
     naming reasons compiles and loads nothing)."""
-    from carving.core import events
+    from carving.core import events, transition_phase
 
     return {
         Termination.COMPLETED: events.COMPLETED,
@@ -61,6 +63,8 @@ def _codes() -> dict[Termination, int]:
         Termination.SNOW_SHEAR_LIMIT: events.SNOW_SHEAR_LIMIT,
         Termination.STEP_LIMIT: events.STEP_LIMIT,
         Termination.STEP_UNDERFLOW: events.STEP_UNDERFLOW,
+        Termination.STOPPED_IN_TRANSITION: transition_phase.TRANSITION_STOPPED,
+        Termination.SKID_NOT_ARRESTED: transition_phase.SKID_NOT_ARRESTED,
     }
 
 
@@ -86,4 +90,12 @@ _MESSAGES = {
     Termination.SNOW_SHEAR_LIMIT: "the shear stress on the snow reached its critical value",
     Termination.STEP_LIMIT: "the solver stopped: the step limit was reached",
     Termination.STEP_UNDERFLOW: "the solver stopped: the step size fell below resolution",
+    Termination.STOPPED_IN_TRANSITION: (
+        "the skier stopped in the transition (the straight crossover or, along the skis, "
+        "the skidded phase) before the next turn could start"
+    ),
+    Termination.SKID_NOT_ARRESTED: (
+        "the skidded phase cannot end: gravity across the pivoted skis exceeds the snow's "
+        "lateral resistance, so the sideways slide is never arrested"
+    ),
 }

@@ -19,6 +19,7 @@ import numpy as np
 from carving.model.parameters import Scales
 from carving.model.reasons import Termination
 from carving.model.setup import RunSetup, SolverOptions
+from carving.model.transition_record import TransitionRecord
 
 #: Columns of the sample table, with their units.
 SAMPLE_COLUMNS: dict[str, str] = {
@@ -217,6 +218,9 @@ class Turn:
         The turn sampled evenly in β.
     summary : TurnSummary
         The turn's numbers.
+    transition_after : TransitionRecord or None
+        The finite transition that follows the turn (crossover, skidded phase); None
+        when the transition is instantaneous or the turn is the run's last.
     """
 
     index: int
@@ -224,18 +228,22 @@ class Turn:
     reason: Termination
     samples: TurnSamples
     summary: TurnSummary
+    transition_after: TransitionRecord | None = None
 
     @property
     def completed(self) -> bool:
         """True when the turn reached β_fin."""
         return self.reason.completed
 
-    def as_dict(self, scales: Scales | None = None) -> dict[str, Any]:
-        """The turn's summary for files, with index, direction and reason."""
+    def as_dict(self, scales: Scales | None = None, mass: float | None = None) -> dict[str, Any]:
+        """The turn's summary for files, with index, direction and reason, and the
+        ``transition_*`` numbers of a finite transition after it."""
         d: dict[str, Any] = {"index": self.index, "direction": self.direction}
         d.update(self.summary.as_dict(scales))
         d["reason"] = self.reason.value
         d["completed"] = self.completed
+        if self.transition_after is not None:
+            d.update(self.transition_after.summary.as_dict(scales, mass))
         return d
 
 
@@ -341,6 +349,7 @@ class RunResult:
             "turn_end_deg": st.turn_end_deg,
             "turns": st.turns,
             "steering_deg": st.transition.steering_deg,
+            "transition": _transition_dict(st),
             "balance": st.balance.as_dict(),
             "root_policy": st.root_policy.value,
             "limits": st.limits.as_dict(),
@@ -386,8 +395,22 @@ class RunResult:
                 "angle": "deg",
                 "g_force": "g",
             },
-            "turns": [t.as_dict(self.scales) for t in self.turns],
+            "turns": [t.as_dict(self.scales, st.skier.mass if st.skier else None)
+                      for t in self.turns],  # fmt: skip
         }
         if omitted:
             data["omitted"] = omitted
         return data
+
+
+def _transition_dict(setup: RunSetup) -> dict[str, Any]:
+    """The run's transition phases for files (docs/transitions.md)."""
+    tr = setup.transition
+    d: dict[str, Any] = {
+        "crossover_duration": tr.crossover.duration,
+        "crossover_length": tr.crossover.length,
+        "skidded": tr.skid is not None,
+    }
+    if tr.skid is not None:
+        d["lateral_resistance"] = tr.skid.lateral_resistance
+    return d

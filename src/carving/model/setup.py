@@ -151,7 +151,8 @@ class RunSetup:
         Per-turn controls (one per turn), e.g. the line through a course; empty (the
         default): every turn ends at ``turn_end_deg``, every transition is
         ``transition`` and every turn has ``balance``, exactly the run without them.
-        With controls, ``turn_end_deg`` and ``transition`` are not used.
+        With controls, ``turn_end_deg`` and the steering of ``transition`` are not used
+        (its crossover and skidded phase are: :meth:`transition_after`).
     """
 
     parameters: ModelParameters = field(default_factory=lambda: ModelParameters(15.0))
@@ -210,6 +211,7 @@ class RunSetup:
         if self.skier is not None:
             self.skier.check_consistent(self.parameters)
         check_representable(self)
+        check_transition_plane(self)
         check_initial_state(self)
 
     # --- derived quantities ---------------------------------------------------------------
@@ -225,6 +227,14 @@ class RunSetup:
     def steering_after(self, i: int) -> float:
         """Δβ [deg] of the transition at the end of turn i (from 0)."""
         return self.controls[i].steering_deg if self.controls else self.transition.steering_deg
+
+    def transition_after(self, i: int) -> Transition:
+        """The transition at the end of turn i (from 0): the run's, with the turn's own
+        steering angle when the run has per-turn controls (the crossover and the skidded
+        phase are the run's)."""
+        if not self.controls:
+            return self.transition
+        return self.transition.with_steering(self.controls[i].steering_deg)
 
     def balance_of(self, i: int) -> BalanceLaw:
         """The balance law of turn i (from 0)."""
@@ -319,6 +329,17 @@ def check_controls(setup: RunSetup) -> None:
                 f"start), got {c.turn_end_deg:.6g}",
             )
         start = c.transition.restart_deg(c.turn_end_deg)
+
+
+def check_transition_plane(setup: RunSetup) -> None:
+    """Raise :class:`ParameterError` for finite transitions on a terrain profile: the
+    crossover and the skidded phase are derived on the plane slope (docs/transitions.md)."""
+    if getattr(setup, "terrain", None) is not None and not setup.transition.is_instantaneous:
+        raise ParameterError(
+            "transition",
+            "must be instantaneous (no crossover, no skidded phase) on a terrain profile: "
+            "finite transitions are modelled on the plane slope only",
+        )
 
 
 def check_representable(setup: RunSetup) -> None:

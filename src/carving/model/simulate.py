@@ -3,11 +3,22 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from carving.core import sampling
-from carving.core.batch import start_of_turn
+from carving.core.events import COMPLETED
+from carving.core.linked import (
+    N_PHASE,
+    PH_SKID_DX,
+    PH_SKID_DY,
+    PH_SKID_T,
+    PH_STRAIGHT_DX,
+    PH_STRAIGHT_DY,
+    PH_STRAIGHT_T,
+    link_turns,
+)
 from carving.core.system import (
     N_FULL,
     P_COS_ALPHA,
@@ -35,6 +46,7 @@ from carving.core.turn import TurnOutcome, integrate_turn, raw_lower_margin
 from carving.model.reasons import Termination
 from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
 from carving.model.setup import RunSetup, SolverOptions
+from carving.model.transition_build import transition_record
 
 
 def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunResult:
@@ -66,27 +78,38 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
     solver = solver or SolverOptions()
     params = {True: setup.core_parameters(True), False: setup.core_parameters(False)}
     beta_ini = math.radians(setup.initial_traverse_deg)
-    beta_end = math.radians(setup.turn_end_deg)
-    steering = setup.transition.steering
-    previous_end = beta_end  # β_fin and Δβ of the turn before (per-turn controls)
     # Each turn is integrated in its own x, y, t (starting at zero) and shifted by where
     # the run is (``origin``): a run's turns are exactly those of simulate_turns.
     state = np.zeros(N_FULL)
     state[S_U] = setup.initial_speed**2
     origin = np.zeros(3)  # x, y, t at the start of the turn
     turns: list[Turn] = []
+    record = np.empty(N_PHASE)
+    status = Termination.COMPLETED
+    p_before = params[True]  # the parameters of the turn before (its direction, sign)
     for i in range(setup.turns):
         right = i % 2 == 0
-        if setup.controls:
-            beta_end = math.radians(setup.controls[i].turn_end_deg)
-            beta = start_of_turn(i, beta_ini, previous_end, steering, state)
-            steering = setup.controls[i].transition.steering
-            previous_end = beta_end
-            law = setup.controls[i].balance
-            p = params[right] if law is None else setup.core_parameters(right, law)
+        law = setup.balance_of(i)
+        p = params[right] if law is setup.balance else setup.core_parameters(right, law)
+        beta_end = math.radians(setup.turn_end(i))
+        if i == 0:
+            beta = math.radians(setup.initial_traverse_deg)
         else:
-            beta = start_of_turn(i, beta_ini, beta_end, steering, state)
-            p = params[right]
+            # The link (eqs. str1, str2, or the finite phases) after the previous turn.
+            before = setup.transition_after(i - 1)
+            beta, code = link_turns(
+                i, beta_ini, math.radians(setup.turn_end(i - 1)), before.core_vector(),
+                p_before, state, solver.rtol, solver.atol, solver.max_steps, record,
+            )  # fmt: skip
+            if not before.is_instantaneous:
+                rec = transition_record(
+                    turns[-1], before, p_before, record, code, origin, solver
+                )
+                turns[-1] = replace(turns[-1], transition_after=rec)
+                origin = origin + _displacement(record)
+            if code != COMPLETED:
+                status = Termination.from_code(code)
+                break
         out = integrate_turn(
             p,
             beta,
@@ -100,23 +123,41 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
         )
         turn = _build_turn(i + 1, right, p, beta, state, out, solver.samples_per_turn, origin)
         turns.append(turn)
+        status = turn.reason
         if not turn.completed:
             break
         state = out.y.copy()
         origin = origin + state[S_X : S_T + 1]
-    status = turns[-1].reason
+        p_before = p
     return RunResult(
         setup=setup,
         solver=solver,
         turns=tuple(turns),
         status=status,
-        message=_message(setup, turns),
+        message=_message(setup, turns, status),
         scales=setup.skier.scales(setup.parameters.slope_deg) if setup.skier else None,
     )
 
 
-def _message(setup: RunSetup, turns: list[Turn]) -> str:
+def _displacement(record: np.ndarray) -> np.ndarray:
+    """x, y, t a transition moved the skier by (its crossover and skidded phase)."""
+    return np.array(
+        [
+            record[PH_STRAIGHT_DX] + record[PH_SKID_DX],
+            record[PH_STRAIGHT_DY] + record[PH_SKID_DY],
+            record[PH_STRAIGHT_T] + record[PH_SKID_T],
+        ]
+    )
+
+
+def _message(setup: RunSetup, turns: list[Turn], status: Termination) -> str:
     last = turns[-1]
+    if last.transition_after is not None and not last.transition_after.completed:
+        tr = last.transition_after.summary
+        return (
+            f"the transition after turn {last.index} ({last.direction}) ended the run with "
+            f"v = {tr.v_out:.4g} V_sc: {status.message}"
+        )
     if last.completed:
         n = len(turns)
         return f"all {n} turn{'s' if n > 1 else ''} completed"
