@@ -43,7 +43,7 @@ from carving.model.setup import RunSetup, SolverOptions
 from carving.model.spec import RunSpec
 from carving.model.spec_options import OPTION_BY_NAME, OptionError
 from carving.model.spec_skier import parameters_from_options, skier_from_options
-from carving.model.transitions import Transition
+from carving.model.transitions import Crossover, SkiddedPivot, Transition
 
 
 class BuiltRun(NamedTuple):
@@ -157,7 +157,7 @@ def _assemble(spec: RunSpec) -> tuple[RunSetup, SolverOptions]:
             initial_speed=_initial_speed(v, base.initial_speed, skier, params),
             turn_end_deg=v.get("beta_end", base.turn_end_deg),
             turns=v.get("turns", base.turns),
-            transition=Transition(v["steering"]) if "steering" in v else base.transition,
+            transition=_transition(v, base.transition, skier, params),
             balance=_balance(v, base.balance),
             root_policy=RootPolicy.parse(v.get("root", base.root_policy)),
             limits=_limits(v, base.limits, skier, params),
@@ -200,6 +200,38 @@ def _initial_speed(
     if skier is None:
         raise OptionError("v0_kmh", "needs the dimensional scales; with K = 0 give v0", ("K", "v0"))
     return float(v["v0_kmh"]) / KMH_PER_MS / skier.scales(params.slope_deg).carving_speed
+
+
+def _transition(
+    v: Mapping[str, Any], base: Transition, skier: SkierSki | None, params: ModelParameters
+) -> Transition:
+    """The transition of the options on top of ``base``: Δβ, the straight crossover (its
+    duration [s] or length [m] in the model's T_sc or R_sc) and the skidded pivot."""
+    steering = v.get("steering", base.steering_deg)
+    crossover = base.crossover
+    given = [k for k in ("transition_time", "transition_length") if k in v]
+    if given:
+        if skier is None:
+            raise OptionError(given[0], "needs the dimensional scales; not with K = 0", ("K",))
+        scales = skier.scales(params.slope_deg)
+        if given[0] == "transition_time":
+            duration = v["transition_time"] / scales.carving_time
+            crossover = _crossover("transition_time", duration=duration)
+        else:
+            length = v["transition_length"] / scales.sidecut_radius
+            crossover = _crossover("transition_length", length=length)
+    skid = base.skid
+    if "lateral_resistance" in v:
+        skid = SkiddedPivot(v["lateral_resistance"])
+    return Transition(steering, crossover, skid)
+
+
+def _crossover(option: str, **value: float) -> Crossover:
+    """The crossover, its model range reported against the option that set it."""
+    try:
+        return Crossover(**value)
+    except ParameterError as err:
+        raise OptionError(option, f"gives a crossover whose {err.parameter} {err.requirement}")
 
 
 def _balance(v: Mapping[str, Any], base: BalanceLaw) -> BalanceLaw:
@@ -299,6 +331,7 @@ _OPTION_OF = {
     "turn_end_deg": "beta_end",
     "turns": "turns",
     "steering_deg": "steering",
+    "lateral_resistance": "lateral_resistance",
     "eta": "eta",
     "angulation_offset": "angulation_offset",
     "angulation_offset_deg": "angulation_offset",

@@ -153,6 +153,7 @@ def format_run(result: RunResult) -> str:
         "  <v>, <1/R>: the turn's mean speed and mean curvature, averaged over beta "
         "(the paper's mean turn values, eq. s5)"
     )
+    lines += _transition_table(result)
     lines += ["", f"status: {result.status.value}: {result.message}"]
     last = result.turns[-1].summary
     lines.append(
@@ -223,6 +224,31 @@ def _turn_table(result: RunResult) -> list[str]:
     names = line([c[0] for c in columns])
     units = line([c[1] for c in columns])
     return [names, units, "-" * len(names), *(line(r) for r in rows)]
+
+
+def _transition_table(result: RunResult) -> list[str]:
+    """The finite transitions, one row a turn they follow (none: no lines): the straight
+    crossover's time and length, the speeds in, at the pivot and out, and the skidded
+    phase's time, dissipation and share of the losses of the turn with its transition."""
+    rows = [t for t in result.turns if t.transition_after is not None]
+    if not rows:
+        return []
+    out = [
+        "",
+        "transitions (after turn; docs/transitions.md):",
+        "after  cross t  cross s   v in  v pivot  v out  skid t  skid loss  skid share  reason",
+        "       [T_sc]   [R_sc]  [V_sc]  [V_sc]  [V_sc]  [T_sc]   [V_sc^2]     [-]",
+    ]
+    for t in rows:
+        s = t.transition_after.summary  # type: ignore[union-attr]
+        out.append(
+            f"{t.index:>5}  {_num(s.crossover_duration, '.4f'):>7}  "
+            f"{_num(s.crossover_length, '.4f'):>7}  {_num(s.v_in, '.4f'):>6}  "
+            f"{_num(s.v_pivot, '.4f'):>7}  {_num(s.v_out, '.4f'):>5}  "
+            f"{_num(s.skid_duration, '.4f'):>6}  {_num(s.skid_dissipation, '.5f'):>9}  "
+            f"{_num(s.skid_share, '.3f'):>10}  {s.reason}"
+        )
+    return out
 
 
 def _num(x: float, spec: str) -> str:

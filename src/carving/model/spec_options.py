@@ -20,6 +20,12 @@ from carving.model.balance import MAX_OFFSET_DEG
 from carving.model.errors import ParameterError, check_choice, check_range, check_whole
 from carving.model.parameters import MAX_ETA, MAX_FRICTION, SIDECUT_PARAMETER_RANGE
 from carving.model.setup import MAX_SPEED
+from carving.model.transitions import DEFAULT_LATERAL_RESISTANCE, LATERAL_RESISTANCE_RANGE
+
+#: Longest straight crossover of a specification, in seconds and metres (a transition
+#: between turns lasts tenths of a second; the model itself accepts up to 1000 T_sc).
+MAX_TRANSITION_TIME_S = 60.0
+MAX_TRANSITION_LENGTH_M = 1000.0
 
 #: Valid range of the snow's critical shear stress S_c [N/mm²] and hardness H [N/mm³]: the
 #: analysis layer's ``carving.analysis.inclination_limits.STRENGTH_RANGE`` (which this layer
@@ -323,6 +329,23 @@ OPTIONS: tuple[Option, ...] = (
         "Δβ", "deg", 0.0, 0.0, 90.0, False, True, metavar="DEG",
     ),
     Option(
+        "transition_time", "float", "duration of a straight crossover on flat skis between "
+        "turns, before the pivot (docs/transitions.md); 0: instantaneous", "", "s", None, 0.0,
+        MAX_TRANSITION_TIME_S, metavar="S",
+    ),
+    Option(
+        "transition_length", "float", "length of the straight crossover, instead of "
+        "`transition_time`; 0: instantaneous", "", "m", None, 0.0, MAX_TRANSITION_LENGTH_M,
+        metavar="M",
+    ),
+    Option(
+        "lateral_resistance", "float", "skid the pivot by the steering angle: lateral "
+        "resistance of the snow across the skis, a fraction of the normal force (typical "
+        f"0.1-1, e.g. {DEFAULT_LATERAL_RESISTANCE:g}; docs/transitions.md); off: the "
+        "instantaneous pivot of eq. str2", "C", "", None, *LATERAL_RESISTANCE_RANGE, True,
+        metavar="C",
+    ),
+    Option(
         "eta", "float", "angulation ratio tan Ψ / tan Φ (eq. ang-1)", "η", "", 1.0, 1.0, MAX_ETA,
     ),
     Option(
@@ -395,6 +418,7 @@ ALTERNATIVES: tuple[tuple[tuple[str, ...], tuple[str, ...]], ...] = (
     (("drag_length",), ("drag_area", "air_density")),
     (("snow",), ("critical_shear", "hardness")),
     (("min_radius",), ("ski_bending",)),
+    (("transition_time",), ("transition_length",)),
 )
 
 #: Options that need another one: (option, what it needs).

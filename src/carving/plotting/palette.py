@@ -28,6 +28,9 @@ GUIDE_COLOUR = "0.45"
 #: Colour of a measured track overlaid on the web explorer's runs (Okabe & Ito orange:
 #: none of the ski classes' colours, nor the black of other skis and run ends).
 TRACK_OVERLAY_COLOUR = "#E69F00"
+#: Colour of the skidded phases of finite transitions on a trajectory (Okabe & Ito
+#: reddish purple is the counter-inclined band's; sky blue is free).
+SKID_PHASE_COLOUR = "#56B4E9"
 
 
 def ski_class_colour(ski_class: str | None) -> str:

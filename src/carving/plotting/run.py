@@ -23,9 +23,11 @@ from matplotlib.figure import Figure, SubFigure
 from carving.io.files import atomic_save
 from carving.model.reasons import Termination
 from carving.model.results import RunResult, Turn, TurnSamples
+from carving.model.transition_record import PHASE_SKID
 from carving.plotting.palette import (
     COUNTER_INCLINED_COLOUR,
     RUN_END_COLOUR,
+    SKID_PHASE_COLOUR,
     ski_class_colour,
     turn_shades,
 )
@@ -166,9 +168,10 @@ def plot_trajectory(
         scale = result.scales.sidecut_radius
         unit = "m"
     chosen = [t for t in result.turns if turns is None or t.index in turns]
-    # The fall line runs left to right, as in the paper's (wide) trajectory figures.
-    down = np.concatenate([t.samples.y for t in chosen]) * scale
-    across = np.concatenate([t.samples.x for t in chosen]) * scale
+    # The fall line runs left to right, as in the paper's (wide) trajectory figures; the
+    # line follows the finite transitions between the turns too.
+    down = np.concatenate(_path_pieces(chosen, "y")) * scale
+    across = np.concatenate(_path_pieces(chosen, "x")) * scale
     extent = (float(np.ptp(down)) or 1.0, float(np.ptp(across)) or 1.0)
     # A new figure is sized to the data (equal aspect), a page wide, at most 4 in high.
     width, height = trajectory_figsize(extent, PAGE_WIDTH, 0.3 if title else 0.0)
@@ -177,6 +180,7 @@ def plot_trajectory(
     ax.plot(down, across, label=label, zorder=2, **kwargs)  # type: ignore[arg-type]
     labelled = COUNTER_INCLINED_LABEL in [c.get_label() for c in ax.collections]
     _mark_counter_inclined(ax, chosen, scale, label=not labelled)
+    _mark_skids(ax, chosen, scale)
     # Mark the transitions between turns.
     ends = [(t.samples.y[-1] * scale, t.samples.x[-1] * scale) for t in chosen[:-1]]
     if ends:
@@ -197,6 +201,41 @@ def plot_trajectory(
     if title:
         ax.set_title(run_title(result))
     return fig
+
+
+#: Legend label of the skidded phases of finite transitions.
+SKID_LABEL = "skidded phase"
+
+
+def _path_pieces(turns: Sequence[Turn], axis: str) -> list[np.ndarray]:
+    """The samples of ``axis`` ("x" or "y") of the turns and of the finite transitions
+    after them, in order."""
+    pieces = []
+    for t in turns:
+        pieces.append(getattr(t.samples, axis))
+        if t.transition_after is not None:
+            pieces.append(getattr(t.transition_after.path, axis))
+    return pieces
+
+
+def _mark_skids(ax: Axes, turns: Sequence[Turn], scale: float) -> None:
+    """Draw the skidded phases of the transitions over the trajectory, labelled once."""
+    labelled = SKID_LABEL in [ln.get_label() for ln in ax.get_lines()]
+    for t in turns:
+        tr = t.transition_after
+        if tr is None or not tr.summary.skidded:
+            continue
+        skid = tr.path.phase == PHASE_SKID
+        ax.plot(
+            tr.path.y[skid] * scale,
+            tr.path.x[skid] * scale,
+            color=SKID_PHASE_COLOUR,
+            linewidth=2.2,
+            solid_capstyle="butt",
+            zorder=3,
+            label=None if labelled else SKID_LABEL,
+        )
+        labelled = True
 
 
 def plot_trajectories(
@@ -523,6 +562,13 @@ def run_title(result: RunResult) -> str:
     ]
     if not st.transition.is_ideal:
         parts.append(rf"$\Delta\beta = {st.transition.steering_deg:g}^\circ$")
+    if st.transition.skid is not None and not st.transition.is_ideal:
+        parts.append(rf"skidded, $C = {st.transition.skid.lateral_resistance:g}$")
+    crossover = st.transition.crossover
+    if crossover.duration > 0.0:
+        parts.append(rf"crossover ${crossover.duration:.3g}\,T_\mathrm{{sc}}$")
+    elif crossover.length > 0.0:
+        parts.append(rf"crossover ${crossover.length:.3g}\,R_\mathrm{{sc}}$")
     if not st.balance.is_stacked:
         parts.append(st.balance.describe())
     return ", ".join(parts)
