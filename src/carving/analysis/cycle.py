@@ -461,6 +461,14 @@ def _multiplier(turn_map: TurnMap, v: float) -> float:
 def _check_setup(setup: object) -> RunSetup:
     if not isinstance(setup, RunSetup):
         raise ParameterError("setup", f"must be a RunSetup, got {type(setup).__name__}")
+    if not setup.transition.is_instantaneous:
+        # The map's speed range and its link u_start = u_fin cos² Δβ hold for the
+        # instantaneous transition only (docs/transitions.md).
+        raise ParameterError(
+            "transition",
+            "must be instantaneous for the asymptotic turn (no crossover, no skidded "
+            "phase): simulate the run instead (carving run)",
+        )
     return setup
 
 
