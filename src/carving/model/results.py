@@ -305,26 +305,39 @@ class RunResult:
         group: list[Turn] = []
         rows = 0
         for turn in self.turns:
-            if group and rows + len(turn.samples) > max_rows:
+            n = len(turn.samples) + (len(turn.transition_after.path) if turn.transition_after else 0)
+            if group and rows + n > max_rows:
                 yield self._columns_of(group)
                 group, rows = [], 0
             group.append(turn)
-            rows += len(turn.samples)
+            rows += n
         if group or not self.turns:
             yield self._columns_of(group)
 
     def _columns_of(self, turns: Sequence[Turn]) -> dict[str, np.ndarray]:
-        parts = [t.samples.columns() for t in turns]
+        # A run with finite transitions has their samples too, after the turn they
+        # follow, told apart by a ``phase`` column (TRANSITION_COLUMNS).
+        finite = not self.setup.transition.is_instantaneous
+        parts: list[tuple[Turn, dict[str, np.ndarray], str]] = []
+        for t in turns:
+            parts.append((t, t.samples.columns(), "carving"))
+            if finite and t.transition_after is not None and len(t.transition_after.path):
+                parts.append((t, self._transition_columns(t), ""))
         cols: dict[str, np.ndarray] = {
             "turn": np.concatenate(
-                [np.full(len(t.samples), t.index) for t in turns] or [np.array([], int)]
+                [np.full(len(c["t"]), t.index) for t, c, _ in parts] or [np.array([], int)]
             ),
             "direction": np.concatenate(
-                [np.full(len(t.samples), t.direction) for t in turns] or [np.array([], str)]
+                [np.full(len(c["t"]), t.direction) for t, c, _ in parts] or [np.array([], str)]
             ),
         }
+        if finite:
+            cols["phase"] = np.concatenate(
+                [np.full(len(c["t"]), ph) if ph else c["phase"] for _, c, ph in parts]
+                or [np.array([], str)]
+            )
         for key in SAMPLE_COLUMNS:
-            cols[key] = np.concatenate([p[key] for p in parts] or [np.array([])])
+            cols[key] = np.concatenate([c[key] for _, c, _ in parts] or [np.array([])])
         if self.scales is not None:
             s = self.scales
             cols["t_s"] = cols["t"] * s.carving_time
@@ -334,6 +347,27 @@ class RunResult:
             cols["v_kmh"] = cols["v"] * s.carving_speed_kmh
             cols["R_m"] = cols["R"] * s.sidecut_radius
         return cols
+
+    def _transition_columns(self, turn: Turn) -> dict[str, np.ndarray]:
+        """The sample columns of the transition after ``turn``: flat skis (Ψ = 0, the
+        normal force m g cos α: g-force cos α); R and Φ are the carving turn's and have
+        no value there (NaN: empty cells)."""
+        assert turn.transition_after is not None
+        path = turn.transition_after.path
+        n = len(path)
+        nan = np.full(n, math.nan)
+        return {
+            "phase": path.phase,
+            "beta_deg": np.degrees(path.beta),
+            "t": path.t,
+            "x": path.x,
+            "y": path.y,
+            "v": path.v,
+            "R": nan,
+            "psi_deg": np.zeros(n),
+            "phi_deg": nan.copy(),
+            "g_force": np.full(n, math.cos(math.radians(self.setup.parameters.slope_deg))),
+        }
 
     def to_dict(self) -> dict[str, Any]:
         """The run for files: status, message, parameters, scales and turn summaries."""

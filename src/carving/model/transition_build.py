@@ -136,6 +136,7 @@ def _path(
         dist = np.array([st[1] for st in states])
         parts.append(
             (
+                np.full(PHASE_SAMPLES, beta_fin),
                 origin[2] + times,
                 origin[0] - sign * math.cos(beta_fin) * dist,
                 origin[1] + math.sin(beta_fin) * dist,
@@ -146,11 +147,10 @@ def _path(
     if s.skidded:
         start = origin + np.array([s.crossover_dx, s.crossover_dy, s.crossover_duration])
         parts.append(_skid_samples(s, transition, p, beta_fin, start, solver))
-    cols = [np.concatenate([part[k] for part in parts]) for k in range(5)] if parts else None
-    if cols is None:
+    if not parts:
         empty = np.empty(0)
-        return TransitionPath(empty, empty, empty, empty, np.empty(0, dtype=str))
-    return TransitionPath(*cols)
+        return TransitionPath(empty, empty, empty, empty, empty, np.empty(0, dtype=str))
+    return TransitionPath(*(np.concatenate([part[k] for part in parts]) for k in range(6)))
 
 
 def _skid_samples(
@@ -182,6 +182,7 @@ def _skid_samples(
         w = float(w_end) if out[K_VPAR] > 0.0 else 0.0
         rows.append(
             (
+                beta_skis - math.atan2(w, out[K_VPAR]),
                 start[2] + out[K_T],
                 start[0] - sign * (a * cb + b * sb),
                 start[1] + a * sb - b * cb,
@@ -189,5 +190,5 @@ def _skid_samples(
             )
         )
     arr = np.array(rows)
-    return arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3], np.full(len(rows), PHASE_SKID)
+    return (*(arr[:, k] for k in range(5)), np.full(len(rows), PHASE_SKID))
 

@@ -28,6 +28,10 @@ class TransitionPath:
 
     Attributes
     ----------
+    beta : ndarray
+        Traverse angle of the velocity [rad]: β_fin on the crossover (the turn's own
+        convention), ``β_s − δ`` in the skidded phase (the next turn's; δ the angle
+        between the velocity and the skis, falling to 0).
     t : ndarray
         Time since the start of the run [T_sc].
     x, y : ndarray
@@ -38,6 +42,7 @@ class TransitionPath:
         ``"straight"`` or ``"skid"`` for each sample.
     """
 
+    beta: np.ndarray
     t: np.ndarray
     x: np.ndarray
     y: np.ndarray
