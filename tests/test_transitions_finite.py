@@ -188,6 +188,34 @@ def test_the_batch_core_gives_the_runs_results() -> None:
     assert np.allclose(np.sqrt(many[0]), r.final_speed, rtol=1e-12, atol=0)
 
 
+def test_simulate_turns_gives_the_runs_results() -> None:
+    from carving.model.batch import simulate_turns
+
+    setups = [
+        carving.run_preset("20deg-steered-45").with_changes(
+            turns=4, transition=Transition(45.0, Crossover(duration=d), SkiddedPivot(c))
+        )
+        for d, c in ((0.0, 0.7), (0.3, 3.0))
+    ]
+    out = simulate_turns(
+        1 / 3, slope_deg=20.0, turns=4, steering_deg=45.0, root_policy="squared",
+        transition_duration=[0.0, 0.3], lateral_resistance=[0.7, 3.0],
+    )  # fmt: skip
+    for k, setup in enumerate(setups):
+        r = simulate_run(setup)
+        assert out.end_speed[k] == pytest.approx(r.final_speed, rel=1e-12)
+        assert out.reason[k] == r.status.value
+    plain = simulate_turns(0.57, turns=3)
+    assert plain.end_speed == simulate_run(carving.run_preset("15deg").with_changes(
+        turns=3)).final_speed  # fmt: skip
+    with pytest.raises(ParameterError, match="transition_duration"):
+        simulate_turns(0.57, transition_duration=-1.0)
+    with pytest.raises(ParameterError, match=r"transition_length\[1\]"):
+        simulate_turns(0.57, transition_duration=[0.1, 0.1], transition_length=[0.0, 0.2])
+    with pytest.raises(ParameterError, match="lateral_resistance"):
+        simulate_turns(0.57, lateral_resistance=0.0)
+
+
 def test_the_asymptotic_turn_refuses_finite_transitions() -> None:
     from carving.analysis.cycle import asymptotic_turn
 

@@ -8,12 +8,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from carving.core.batch import run_many
+from carving.core.linked import (
+    N_TRANSITION,
+    TR_DURATION,
+    TR_LATERAL,
+    TR_LENGTH,
+    TR_STEERING,
+    run_many_linked,
+)
 from carving.core.system import pack_parameters
 from carving.model.balance import RootPolicy
 from carving.model.errors import ParameterError, as_real, check_range
 from carving.model.reasons import Termination
 from carving.model.setup import MAX_COEFFICIENT, MAX_SPEED, MAX_TURNS, SolverOptions
-from carving.model.transitions import Transition
+from carving.model.transitions import LATERAL_RESISTANCE_RANGE, MAX_CROSSOVER, Transition
 
 ArrayLike = float | int | np.ndarray | list[float] | tuple[float, ...]
 
@@ -101,6 +109,26 @@ def _as_array(name: str, value: ArrayLike) -> np.ndarray:
         ) from None
 
 
+def _check_transitions(a: dict[str, np.ndarray], skidded: bool) -> None:
+    """Validate the crossover and skid arrays (ranges of :class:`Crossover` and
+    :class:`SkiddedPivot`, the one home of them)."""
+    _check_array("transition_duration", a["transition_duration"], 0.0, MAX_CROSSOVER, False,
+                 False, "T_sc")  # fmt: skip
+    _check_array("transition_length", a["transition_length"], 0.0, MAX_CROSSOVER, False,
+                 False, "R_sc")  # fmt: skip
+    both = (a["transition_duration"] > 0.0) & (a["transition_length"] > 0.0)
+    if both.any():
+        i = tuple(int(j) for j in np.argwhere(both)[0])
+        where = f"[{', '.join(map(str, i))}]" if both.ndim else ""
+        raise ParameterError(
+            f"transition_length{where}",
+            "must be 0 where transition_duration is given (one of the two)",
+        )
+    if skidded:
+        lo, hi = LATERAL_RESISTANCE_RANGE
+        _check_array("lateral_resistance", a["lateral_resistance"], lo, hi, True, False, "")
+
+
 def simulate_turns(
     initial_speed: ArrayLike,
     *,
@@ -120,6 +148,9 @@ def simulate_turns(
     min_radius: ArrayLike | None = None,
     snow_shear: ArrayLike | None = None,
     solver: SolverOptions | None = None,
+    transition_duration: ArrayLike = 0.0,
+    transition_length: ArrayLike = 0.0,
+    lateral_resistance: ArrayLike | None = None,
 ) -> BatchResult:
     """Simulate many runs, one per element of the broadcast inputs, in parallel.
 
@@ -158,6 +189,13 @@ def simulate_turns(
         Limits as in :class:`carving.Limits`.
     solver : SolverOptions, optional
         Tolerances (sampling options are ignored).
+    transition_duration, transition_length : array_like
+        The straight crossover before each pivot (:class:`carving.model.transitions.
+        Crossover`): duration [T_sc] or length [R_sc], each in [0, 1000], not both
+        non-zero in one element; 0: none.
+    lateral_resistance : array_like, optional
+        Lateral resistance C of a skidded pivot (:class:`carving.model.transitions.
+        SkiddedPivot`), in (0, 1000]; None: the instantaneous pivot of eq. str2.
 
     Returns
     -------
@@ -202,6 +240,9 @@ def simulate_turns(
         "max_g_force": math.inf if max_g_force is None else max_g_force,
         "min_radius": 0.0 if min_radius is None else min_radius,
         "snow_shear": math.inf if snow_shear is None else snow_shear,
+        "transition_duration": transition_duration,
+        "transition_length": transition_length,
+        "lateral_resistance": math.inf if lateral_resistance is None else lateral_resistance,
     }
     arrays = {k: _as_array(k, v) for k, v in raw.items()}
     try:
@@ -222,6 +263,7 @@ def simulate_turns(
     _check_array("eta", a["eta"], 1.0, most, False, False, "")
     _check_array("angulation_offset", a["angulation_offset"], 0.0, most, False, False, "")
     _check_array("inside_ski_load", a["inside_ski_load"], 0.0, 1.0, False, True, "")
+    _check_transitions(a, lateral_resistance is not None)
     # A limit given (not None) is validated everywhere: 0 or inf is not a way to switch it
     # off element by element, since Limits rejects them too.
     given = {
@@ -283,18 +325,43 @@ def simulate_turns(
         flat["snow_shear"],
         flat["inside_ski_load"],
     ).reshape(m, -1)
-    u_end, codes, beta_end, done = run_many(
-        P,
-        np.radians(flat["initial_traverse_deg"]),
-        flat["initial_speed"] ** 2,
-        np.radians(flat["turn_end_deg"]),
-        np.radians(flat["steering_deg"]),
-        n_turns,
-        solver.rtol,
-        solver.atol,
-        solver.max_step,
-        solver.max_steps,
+    finite = (
+        lateral_resistance is not None
+        or np.any(flat["transition_duration"] > 0.0)
+        or np.any(flat["transition_length"] > 0.0)
     )
+    if finite:
+        # The finite transitions' batch core (the same link as simulate_run).
+        T = np.empty((m, N_TRANSITION))
+        T[:, TR_STEERING] = np.radians(flat["steering_deg"])
+        T[:, TR_DURATION] = flat["transition_duration"]
+        T[:, TR_LENGTH] = flat["transition_length"]
+        T[:, TR_LATERAL] = flat["lateral_resistance"]
+        u_end, codes, beta_end, done = run_many_linked(
+            P,
+            np.radians(flat["initial_traverse_deg"]),
+            flat["initial_speed"] ** 2,
+            np.radians(flat["turn_end_deg"]),
+            T,
+            n_turns,
+            solver.rtol,
+            solver.atol,
+            solver.max_step,
+            solver.max_steps,
+        )
+    else:
+        u_end, codes, beta_end, done = run_many(
+            P,
+            np.radians(flat["initial_traverse_deg"]),
+            flat["initial_speed"] ** 2,
+            np.radians(flat["turn_end_deg"]),
+            np.radians(flat["steering_deg"]),
+            n_turns,
+            solver.rtol,
+            solver.atol,
+            solver.max_step,
+            solver.max_steps,
+        )
     return BatchResult(
         end_speed=np.sqrt(np.maximum(u_end, 0.0)).reshape(shape),
         end_traverse_deg=np.degrees(beta_end).reshape(shape),
