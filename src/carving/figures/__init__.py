@@ -55,6 +55,7 @@ from carving.figures.schematics_balance import angulation, canting, inclination
 from carving.figures.schematics_ski import figure5
 from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
 from carving.figures.sidecut import fig_comb, fig_tr_comb
+from carving.figures.transitions import ext_crossover, ext_skid
 from carving.figures.turn360 import fig_a
 
 __all__ = [
@@ -68,6 +69,8 @@ __all__ = [
     "canting",
     "check_figure_names",
     "draw_figure",
+    "ext_crossover",
+    "ext_skid",
     "fig_a",
     "fig_cgrad",
     "fig_comb",

@@ -37,6 +37,7 @@ from carving.figures.schematics_balance import angulation, canting, inclination
 from carving.figures.schematics_ski import figure5
 from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
 from carving.figures.sidecut import fig_comb, fig_tr_comb
+from carving.figures.transitions import TRANSITION_FIGURES
 from carving.figures.turn360 import fig_a
 from carving.io.files import write_json
 from carving.model.errors import ParameterError
@@ -318,6 +319,8 @@ PAPER_ORDER = (
 _BY_LABEL = {spec.label: spec for spec in (*_SCHEMATICS, *_RESULTS)}
 #: The paper's figures, schematics and results, in the paper's order, by label.
 FIGURES: dict[str, FigureSpec] = {label: _BY_LABEL[label] for label in PAPER_ORDER}
+# Figures of the model's extensions (kind "extension"), after the paper's.
+FIGURES.update({spec.label: spec for spec in TRANSITION_FIGURES})
 
 #: File formats written by default.
 DEFAULT_FORMATS = ("png", "pdf")
@@ -326,7 +329,7 @@ FORMATS = ("png", "pdf", "svg")
 #: Name of the manifest written beside the figures.
 MANIFEST = "figures.json"
 #: The kinds of figure, in the order the manifest and the gallery list them.
-KINDS = ("schematic", "result")
+KINDS = ("schematic", "result", "extension")
 #: The paper the figures come from, as the manifest names it.
 PAPER = "Komissarov 2018, Modelling of carving turns in alpine skiing, doi:10.31236/osf.io/u4ryc"
 
