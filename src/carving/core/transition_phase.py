@@ -218,8 +218,9 @@ def _rk4(
     k: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """One classical Runge–Kutta step of size h from (σ, y) into ``out`` (k: 4 × N scratch)."""
-    tmp = np.empty(N_SKID)
+    """One classical Runge–Kutta step of size h from (σ, y) into ``out`` (k: 5 × N
+    scratch: the four stages and a stage state)."""
+    tmp = k[4]
     _skid_rates(sigma, y, w0, g_par, D, mu, C, K, k[0])
     for j in range(N_SKID):
         tmp[j] = y[j] + 0.5 * h * k[0, j]
@@ -251,9 +252,9 @@ def _doubled_step(
     atol: float,
 ) -> float:
     """Two half steps of RK4 into ``out`` (Richardson-corrected, order 5); returns the
-    error norm against one full step (≤ 1: accept)."""
-    full = np.empty(N_SKID)
-    half = np.empty(N_SKID)
+    error norm against one full step (≤ 1: accept).  ``k``: 7 × N scratch."""
+    full = k[5]
+    half = k[6]
     _rk4(sigma, y, h, w0, g_par, D, mu, C, K, k, full)
     _rk4(sigma, y, 0.5 * h, w0, g_par, D, mu, C, K, k, half)
     _rk4(sigma + 0.5 * h, half, 0.5 * h, w0, g_par, D, mu, C, K, k, out)
@@ -325,7 +326,7 @@ def skid_phase(
         return TRANSITION_STOPPED, 0
     g_par = math.sin(beta_skis) * tan_alpha
     span = w0 - min(max(w_end, 0.0), w0)
-    k = np.empty((4, N_SKID))
+    k = np.empty((7, N_SKID))
     trial = np.empty(N_SKID)
     sigma = 0.0
     h = span
