@@ -118,7 +118,7 @@ def test_the_trajectory_is_continuous_and_straight_through_the_crossover() -> No
         turns=3, transition=Transition(0.0, Crossover(length=0.4))
     )
     r = simulate_run(setup)
-    for t, nxt in zip(r.turns, r.turns[1:]):
+    for t, nxt in zip(r.turns, r.turns[1:], strict=False):
         tr = t.transition_after
         assert tr is not None
         s = tr.summary

@@ -90,7 +90,7 @@ def test_energy_balance_of_a_run_and_the_reported_share() -> None:
     )
     r = simulate_run(setup)
     assert r.completed
-    for t, nxt in zip(r.turns, r.turns[1:]):
+    for t, nxt in zip(r.turns, r.turns[1:], strict=False):
         s = t.transition_after.summary  # type: ignore[union-attr]
         assert s.skidded and s.skid_duration > 0.0
         loss = 0.5 * (s.v_in**2 - s.v_out**2) + TAN_20 * (nxt.samples.y[0] - t.samples.y[-1])

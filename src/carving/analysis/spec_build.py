@@ -231,7 +231,9 @@ def _crossover(option: str, **value: float) -> Crossover:
     try:
         return Crossover(**value)
     except ParameterError as err:
-        raise OptionError(option, f"gives a crossover whose {err.parameter} {err.requirement}")
+        raise OptionError(
+            option, f"gives a crossover whose {err.parameter} {err.requirement}"
+        ) from None
 
 
 def _balance(v: Mapping[str, Any], base: BalanceLaw) -> BalanceLaw:

@@ -21,7 +21,7 @@ from carving.model.results import RunResult
 from carving.model.simulate import simulate_run
 from carving.model.transitions import Crossover, SkiddedPivot, Transition
 from carving.plotting.palette import RUN_END_COLOUR, ski_class_colour
-from carving.plotting.run import _path_pieces, plot_trajectory
+from carving.plotting.run import trajectory_pieces, plot_trajectory
 from carving.plotting.style import PAGE_WIDTH, styled
 
 #: Turns of the runs drawn.
@@ -42,8 +42,8 @@ def _compare(runs: list[tuple[str, RunResult]], colours: list[str]) -> Figure:
     top, bottom = fig.subplots(2, 1, height_ratios=(1.4, 1.0))
     for (label, r), style, colour in zip(runs, STYLES, colours, strict=False):
         plot_trajectory(r, top, title=False, label=label, linestyle=style, color=colour)
-        t = np.concatenate(_path_pieces(r.turns, "t"))
-        v = np.concatenate(_path_pieces(r.turns, "v"))
+        t = np.concatenate(trajectory_pieces(r.turns, "t"))
+        v = np.concatenate(trajectory_pieces(r.turns, "v"))
         bottom.plot(t, v, linestyle=style, color=colour, label=label, linewidth=1.0)
     _unlabel_duplicates(top)
     top.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small")
@@ -70,7 +70,7 @@ def _data(runs: list[tuple[str, RunResult]]) -> dict[str, Any]:
         out[label] = {
             "status": r.status.value,
             "end_speeds": [float(v) for v in r.end_speeds()],
-            "y_end": float(np.concatenate(_path_pieces(r.turns, "y"))[-1]),
+            "y_end": float(np.concatenate(trajectory_pieces(r.turns, "y"))[-1]),
         }
         if t is not None:
             out[label]["first_transition"] = {

@@ -305,7 +305,8 @@ class RunResult:
         group: list[Turn] = []
         rows = 0
         for turn in self.turns:
-            n = len(turn.samples) + (len(turn.transition_after.path) if turn.transition_after else 0)
+            after = turn.transition_after
+            n = len(turn.samples) + (len(after.path) if after is not None else 0)
             if group and rows + n > max_rows:
                 yield self._columns_of(group)
                 group, rows = [], 0
@@ -429,8 +430,9 @@ class RunResult:
                 "angle": "deg",
                 "g_force": "g",
             },
-            "turns": [t.as_dict(self.scales, st.skier.mass if st.skier else None)
-                      for t in self.turns],  # fmt: skip
+            "turns": [
+                t.as_dict(self.scales, st.skier.mass if st.skier else None) for t in self.turns
+            ],
         }
         if omitted:
             data["omitted"] = omitted

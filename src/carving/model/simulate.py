@@ -102,9 +102,7 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
                 p_before, state, solver.rtol, solver.atol, solver.max_steps, record,
             )  # fmt: skip
             if not before.is_instantaneous:
-                rec = transition_record(
-                    turns[-1], before, p_before, record, code, origin, solver
-                )
+                rec = transition_record(turns[-1], before, p_before, record, code, origin, solver)
                 turns[-1] = replace(turns[-1], transition_after=rec)
                 origin = origin + _displacement(record)
             if code != COMPLETED:

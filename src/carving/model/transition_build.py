@@ -191,4 +191,3 @@ def _skid_samples(
         )
     arr = np.array(rows)
     return (*(arr[:, k] for k in range(5)), np.full(len(rows), PHASE_SKID))
-

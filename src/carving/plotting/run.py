@@ -170,8 +170,8 @@ def plot_trajectory(
     chosen = [t for t in result.turns if turns is None or t.index in turns]
     # The fall line runs left to right, as in the paper's (wide) trajectory figures; the
     # line follows the finite transitions between the turns too.
-    down = np.concatenate(_path_pieces(chosen, "y")) * scale
-    across = np.concatenate(_path_pieces(chosen, "x")) * scale
+    down = np.concatenate(trajectory_pieces(chosen, "y")) * scale
+    across = np.concatenate(trajectory_pieces(chosen, "x")) * scale
     extent = (float(np.ptp(down)) or 1.0, float(np.ptp(across)) or 1.0)
     # A new figure is sized to the data (equal aspect), a page wide, at most 4 in high.
     width, height = trajectory_figsize(extent, PAGE_WIDTH, 0.3 if title else 0.0)
@@ -207,7 +207,7 @@ def plot_trajectory(
 SKID_LABEL = "skidded phase"
 
 
-def _path_pieces(turns: Sequence[Turn], axis: str) -> list[np.ndarray]:
+def trajectory_pieces(turns: Sequence[Turn], axis: str) -> list[np.ndarray]:
     """The samples of ``axis`` ("x" or "y") of the turns and of the finite transitions
     after them, in order."""
     pieces = []
