@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import carving
-from carving.core import events
+from carving.core import events, transition_phase
 from carving.model.balance import MAX_OFFSET_DEG as MAX_THETA
 from carving.model.presets import lind_sanders_downhill
 
@@ -509,6 +509,8 @@ def test_termination_values_and_codes():
         "snow_shear_limit",
         "step_limit",
         "step_underflow",
+        "stopped_in_transition",
+        "skid_not_arrested",
     ]
     expected_codes = {
         "COMPLETED": events.COMPLETED,
@@ -521,6 +523,8 @@ def test_termination_values_and_codes():
         "SNOW_SHEAR_LIMIT": events.SNOW_SHEAR_LIMIT,
         "STEP_LIMIT": events.STEP_LIMIT,
         "STEP_UNDERFLOW": events.STEP_UNDERFLOW,
+        "STOPPED_IN_TRANSITION": transition_phase.TRANSITION_STOPPED,
+        "SKID_NOT_ARRESTED": transition_phase.SKID_NOT_ARRESTED,
     }
     assert {t.name: t.code for t in carving.Termination} == expected_codes
     assert len(set(expected_codes.values())) == len(expected_codes)
