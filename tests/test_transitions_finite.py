@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 import carving
@@ -67,6 +69,27 @@ def test_closed_form_matches_an_independent_integration(
     assert t2 == pytest.approx(t, rel=1e-9, abs=1e-12)
     assert s2 == pytest.approx(s, rel=1e-12, abs=1e-15)
     assert stopped2 == stopped
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    u0=st.floats(0.0, 4.0),
+    along=st.floats(-1.0, 1.0),
+    K=st.one_of(st.just(0.0), st.floats(1e-9, 2.0)),
+    duration=st.floats(0.0, 20.0),
+)
+def test_time_and_length_forms_agree(u0: float, along: float, K: float, duration: float) -> None:
+    """The segment found by its duration, given by its length, takes that duration back
+    (two independent closed forms: v(t), s(t) and u(s), t(s)); everything finite."""
+    u, s, t, stopped = straight_after_time(u0, along, K, duration)
+    assert all(math.isfinite(x) and x >= 0.0 for x in (u, s, t))
+    u2, s2, t2, stopped2 = straight_after_length(u0, along, K, s)
+    assert all(math.isfinite(x) and x >= 0.0 for x in (u2, s2, t2))
+    assert u2 == pytest.approx(u, rel=1e-7, abs=1e-9)
+    if not stopped and s > 1e-6:
+        assert t2 == pytest.approx(t, rel=1e-6, abs=1e-9)
+    if stopped:
+        assert stopped2 or u2 < 1e-9
 
 
 def test_no_nan_at_the_edges() -> None:

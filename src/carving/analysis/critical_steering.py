@@ -29,7 +29,6 @@ from carving.analysis.roots import bisect_boundary
 from carving.model.errors import ParameterError, check_range
 from carving.model.parameters import Scales
 from carving.model.setup import RunSetup, SolverOptions
-from carving.model.transitions import Transition
 
 #: Step of the walk up in steering angle [deg].
 STEERING_STEP_DEG = 1.0
@@ -135,7 +134,9 @@ def critical_steering(
 
     def turn_at(steering: float) -> AsymptoticTurn:
         if steering not in cache:
-            steered = setup.with_changes(transition=Transition(steering))
+            # The run's own transition phases with this Δβ (finite ones are refused by the
+            # asymptotic turn, with a message, rather than silently dropped).
+            steered = setup.with_changes(transition=setup.transition.with_steering(steering))
             cache[steering] = asymptotic_turn(steered, solver=solver, count_turns=False)
         return cache[steering]
 

@@ -466,8 +466,9 @@ def _check_setup(setup: object) -> RunSetup:
         # instantaneous transition only (docs/transitions.md).
         raise ParameterError(
             "transition",
-            "must be instantaneous for the asymptotic turn (no crossover, no skidded "
-            "phase): simulate the run instead (carving run)",
+            "must be instantaneous for the asymptotic turn: no crossover and no skidded "
+            "phase (transition_time, transition_length, lateral_resistance); simulate such "
+            "runs with carving run",
         )
     return setup
 

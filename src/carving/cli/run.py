@@ -112,10 +112,13 @@ def _outputs(args: argparse.Namespace) -> list[tuple[str, str | None]]:
 def _check_resources(args: argparse.Namespace, setup: RunSetup, solver: SolverOptions) -> None:
     """Refuse a run that would not fit in memory or on disk, before it starts."""
     from carving.io.budget import check_run_resources
+    from carving.model.transition_build import PHASE_SAMPLES
 
+    # A finite transition adds the samples of its two phases after each turn.
+    extra = 0 if setup.transition.is_instantaneous else 2 * PHASE_SAMPLES
     check_run_resources(
         setup.turns,
-        solver.samples_per_turn,
+        solver.samples_per_turn + extra,
         scales=setup.skier is not None,
         outputs={"csv": args.csv, "parquet": args.parquet, "json": args.json},
         plot=bool(args.plot or args.trajectory_plot or args.panels_plot),
