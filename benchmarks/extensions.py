@@ -43,6 +43,9 @@ except ImportError:  # not installed: run against the source tree
 
 from carving.core.batch import run_one
 from carving.core.linked import run_one_linked, transition_vector
+from carving.core.system import N_STATE, P_K, P_MU, P_TAN_ALPHA, S_U
+from carving.core.transition_phase import N_SKID, skid_phase
+from carving.core.turn import integrate_turn
 
 
 def measure(
@@ -81,9 +84,20 @@ def bench_transitions(quick: bool) -> dict[str, Any]:
     }
     fns["run_one (today's link)"] = lambda: run_one(p, *start, steer, turns, *tol)
     ends = {name: fn() for name, fn in fns.items()}  # compiles, and the outcome of each
-    repeat, number = (3, 5) if quick else (7, 40)
+    repeat, number = (3, 5) if quick else (15, 40)
     timed = measure(fns, repeat, number)
     ref = timed["instantaneous"][0]
+    # A load-independent measure too: the steps of one skidded phase (each step costs 12
+    # evaluations of its right-hand side: RK4 with step doubling) and of one carving turn
+    # (12 stages of DOP853 per step).
+    out = np.empty(N_SKID)
+    _status, skid_steps = skid_phase(
+        0.8**2, steer, math.pi - start[2] + steer, float(p[P_TAN_ALPHA]), float(p[P_MU]),
+        float(p[P_K]), 0.5, 0.0, solver.rtol, solver.atol, solver.max_steps, out,
+    )  # fmt: skip
+    y = np.zeros(N_STATE)
+    y[S_U] = 0.8**2
+    turn = integrate_turn(p, math.pi - start[2] + steer, y, start[2], *tol, False)
     return {
         "run": "20deg-steered-45 (alpha = 20 deg, steering 45 deg), batch core",
         "turns": turns,
@@ -94,6 +108,10 @@ def bench_transitions(quick: bool) -> dict[str, Any]:
         "ratio_to_instantaneous": {k: v[0] / ref for k, v in timed.items()},
         "end_speed": {k: math.sqrt(max(float(e[0]), 0.0)) for k, e in ends.items()},  # type: ignore[index]
         "completed": {k: int(e[3]) == turns for k, e in ends.items()},  # type: ignore[index]
+        "skid_phase_steps": int(skid_steps),
+        "skid_phase_rhs": 12 * int(skid_steps),
+        "turn_steps": int(turn.n_steps),
+        "turn_rhs": int(turn.n_rhs),
     }
 
 
@@ -127,6 +145,11 @@ def table(results: dict[str, Any]) -> str:
         for name, ratio in tr["ratio_to_instantaneous"].items():
             us = tr["per_turn_s"][name] * 1e6
             lines.append(f"  {name:<24} {us:8.1f} us/turn  x{ratio:5.2f}")
+        lines.append(
+            f"  one skidded phase: {tr['skid_phase_steps']} steps, {tr['skid_phase_rhs']} "
+            f"right-hand sides; one carving turn: {tr['turn_steps']} steps, "
+            f"{tr['turn_rhs']} right-hand sides"
+        )
     return "\n".join(lines)
 
 
