@@ -21,7 +21,7 @@ from carving.model.results import RunResult
 from carving.model.simulate import simulate_run
 from carving.model.transitions import Crossover, SkiddedPivot, Transition
 from carving.plotting.palette import RUN_END_COLOUR, ski_class_colour
-from carving.plotting.run import trajectory_pieces, plot_trajectory
+from carving.plotting.run import plot_trajectory, trajectory_pieces
 from carving.plotting.style import PAGE_WIDTH, styled
 
 #: Turns of the runs drawn.

@@ -261,7 +261,8 @@ class RunResult:
         The turns, in order.  A run that cannot start its next turn ends with a
         zero-length turn carrying the reason.
     status : Termination
-        ``COMPLETED`` when every turn completed, else the reason of the last.
+        ``COMPLETED`` when every turn completed, else the reason of the last turn, or of
+        the finite transition after it (``stopped_in_transition``, ``skid_not_arrested``).
     message : str
         A sentence saying how the run ended.
     scales : Scales or None

@@ -62,7 +62,9 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
     Returns
     -------
     RunResult
-        Turns with samples and summaries, and how the run ended.  Every run is bounded:
+        Turns with samples and summaries, and how the run ended; a finite transition
+        (``setup.transition``: a crossover, a skidded phase; docs/transitions.md) is in
+        ``Turn.transition_after`` of the turn it follows.  Every run is bounded:
         at most ``solver.max_steps`` steps a turn and ``setup.turns`` turns, ending with
         a named reason (``step_limit``, ``step_underflow`` if the solver gives up).
 
