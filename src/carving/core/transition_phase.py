@@ -66,6 +66,18 @@ def _log_cosh_plus(x: float, r: float) -> float:
     return x + math.log(0.5 * (1.0 + r) + 0.5 * (1.0 - r) * math.exp(-2.0 * x))
 
 
+#: |A| below which the acceleration along the path counts as zero [g cos α]: far below
+#: any slope's sin β tan α − μ that is not zero, and above the subnormal numbers, whose few
+#: digits the closed forms would divide by.
+NEGLIGIBLE_ALONG = 1e-300
+
+
+@formula
+def _ratio(f: float, x: float) -> float:
+    """``f / x`` for f = tanh x, tan x, sinh x, sin x, atan x or artanh x: 1 at x = 0."""
+    return f / x if x != 0.0 else 1.0
+
+
 @formula
 def straight_after_time(
     u0: float, along: float, K: float, duration: float
@@ -85,9 +97,15 @@ def straight_after_time(
 
     Returns u = v² at the end, the length s [R_sc] and the time t [T_sc] travelled
     (t < duration when the skier stops, ``stopped`` True).
+
+    With ``x = τ t`` (τ = sqrt(|A| K)) the closed forms are written with ``w tanh x =
+    A t (tanh x / x)`` and ``(v0/w) tanh x = v0 K t (tanh x / x)`` (w = sqrt(|A|/K)), so
+    that they stay exact as A → 0 or K → 0, where w or τ vanish.
     """
     v0 = math.sqrt(max(u0, 0.0))
     t = duration
+    if abs(along) < NEGLIGIBLE_ALONG:
+        along = 0.0
     if v0 == 0.0 and along <= 0.0:
         return 0.0, 0.0, 0.0, True
     if K == 0.0:
@@ -98,21 +116,27 @@ def straight_after_time(
     if along == 0.0:
         v = v0 / (1.0 + K * v0 * t)
         return v * v, math.log1p(K * v0 * t) / K, t, False
-    w = math.sqrt(abs(along) / K)  # terminal speed (A > 0) or speed scale (A < 0)
     tau = math.sqrt(abs(along) * K)
-    r = v0 / w
     x = tau * t
     if along > 0.0:
-        th = math.tanh(x)
-        v = (v0 + w * th) / (1.0 + r * th)
+        g = _ratio(math.tanh(x), x)
+        v = (v0 + along * t * g) / (1.0 + v0 * K * t * g)
+        if x < 1.0:
+            sh = math.sinh(0.5 * x)
+            q = 2.0 * sh * sh + v0 * K * t * _ratio(math.sinh(x), x)
+            return v * v, math.log1p(q) / K, t, False
+        r = v0 * math.sqrt(K / along)
         return v * v, _log_cosh_plus(x, r) / K, t, False
-    theta = math.atan(r)
+    w = math.sqrt(-along / K)
+    theta = math.atan(v0 / w)
     if x >= theta:
+        r = v0 / w
         return 0.0, math.log1p(r * r) / (2.0 * K), theta / tau, True
-    tn = math.tan(x)
-    v = max((v0 - w * tn) / (1.0 + r * tn), 0.0)
+    h = _ratio(math.tan(x), x)
+    v = max((v0 + along * t * h) / (1.0 + v0 * K * t * h), 0.0)
     sh = math.sin(0.5 * x)
-    return v * v, math.log1p(-2.0 * sh * sh + r * math.sin(x)) / K, t, False
+    q = -2.0 * sh * sh + v0 * K * t * _ratio(math.sin(x), x)
+    return v * v, math.log1p(q) / K, t, False
 
 
 @formula
@@ -123,24 +147,23 @@ def straight_after_length(
     :func:`straight_after_time` (s < ``length`` when the skier stops)."""
     v0 = math.sqrt(max(u0, 0.0))
     s = length
+    if abs(along) < NEGLIGIBLE_ALONG:
+        along = 0.0
     if v0 == 0.0 and along <= 0.0:
         return 0.0, 0.0, 0.0, True
+    stopped = False
     if along < 0.0:
         s_stop = math.log1p(K * u0 / -along) / (2.0 * K) if K > 0.0 else -0.5 * u0 / along
         if s >= s_stop:
-            u, s = 0.0, s_stop
+            s = s_stop
             stopped = True
-        else:
-            stopped = False
+    if stopped:
+        u = 0.0
+    elif K == 0.0:
+        u = max(u0 + 2.0 * along * s, 0.0)
     else:
-        stopped = False
-    if not stopped:
-        if K == 0.0:
-            u = u0 + 2.0 * along * s
-        else:
-            e = math.expm1(-2.0 * K * s)  # e^{-2Ks} − 1, in (−1, 0]
-            u = u0 * (1.0 + e) - along * (e / K)
-        u = max(u, 0.0)
+        e = math.expm1(-2.0 * K * s)  # e^{-2Ks} − 1, in (−1, 0]
+        u = max(u0 * (1.0 + e) - along * (e / K), 0.0)
     v = math.sqrt(u)
     return u, s, _time_over(v0, v, u0, u, along, K, s), stopped
 
@@ -154,13 +177,22 @@ def _time_over(v0: float, v: float, u0: float, u: float, along: float, K: float,
         return 2.0 * s / (v0 + v)  # uniform acceleration: the mean of the end speeds
     if along == 0.0:
         return math.expm1(K * s) / (K * v0)
-    w = math.sqrt(abs(along) / K)
-    tau = math.sqrt(abs(along) * K)
+    w2 = abs(along) / K
+    dv = (u - u0) / (v + v0)  # v − v0, without cancellation
     if along > 0.0:
-        # t = (K s + ln((w + v)/(w + v0))) / τ, from v = w tanh(τ t + artanh(v0/w)).
-        return (K * s + math.log1p((u - u0) / ((v + v0) * (w + v0)))) / tau
-    # t = (atan(v0/w) − atan(v/w)) / τ, from v = w tan(atan(v0/w) − τ t).
-    return math.atan(w * ((u0 - u) / (v0 + v)) / (w * w + v * v0)) / tau
+        # v = w tanh(τ t + artanh(v0/w)): t = artanh(d)/τ, d = w (v − v0)/(w² − v v0),
+        # written as (artanh d / d)(v − v0)/((w² − v v0) K), exact as w → 0.
+        den = w2 - v * v0
+        w = math.sqrt(w2)
+        if den != 0.0 and abs(w * dv) <= 0.5 * abs(den):
+            d = w * dv / den
+            return _ratio(math.atanh(d), d) * dv / (den * K)
+        # Near the terminal speed: t = (K s + ln((w + v)/(w + v0))) / τ.
+        return (K * s + math.log1p(dv / (w + v0))) / (w * K)
+    # v = w tan(atan(v0/w) − τ t): t = atan(D)/τ, D = w (v0 − v)/(w² + v v0).
+    den = w2 + v * v0
+    d = math.sqrt(w2) * -dv / den
+    return _ratio(math.atan(d), d) * -dv / (den * K)
 
 
 @formula
