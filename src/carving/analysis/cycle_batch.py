@@ -1,35 +1,38 @@
-"""The asymptotic turns of many runs at once: the fixed points of their turn maps, in parallel.
+"""The asymptotic turns of many runs at once: the fixed points of their turn maps, compiled.
 
 :func:`asymptotic_turns` gives, for a sequence of runs, what
 :func:`carving.analysis.cycle.asymptotic_turn` gives for each (same definitions, same
-tight solver options), with every turn of every run integrated by the compiled batch
-core in parallel (:func:`carving.core.batch.run_many`, one call per step for all runs):
+tight solver options); :func:`asymptotic_table` gives the same as arrays, the quantities
+a study stores.  Both run the whole iteration of every run in compiled code, in parallel
+over the runs (:func:`carving.core.fixed_point.asymptotic_kernel`):
 
-1. the run's own first turns (from its initial state) are the orbit ``v₁, v₂ = F(v₁),
-   v₃ = F(v₂)`` of the turn map F (eqs. str1, str2; the left turn is the mirror image of
-   the right one, so one map serves both);
-2. a secant iteration on ``F(v) − v`` from the two orbit points ``(v₁, v₂ − v₁)``,
-   ``(v₂, v₃ − v₂)`` (Aitken's extrapolation as its first step) refines the fixed point
-   v* to ``|Δv| ≤ 1e-14 + 4 ε v`` (the tolerance of the per-run Brent refinement);
+1. the run's own orbit ``v₁, v₂ = F(v₁), …`` of the turn map F (eqs. str1, str2; the left
+   turn is the mirror image of the right one, so one map serves both), until it is
+   within the convergence tolerance by Aitken's extrapolation;
+2. a secant iteration on ``F(v) − v`` from the orbit's last two steps, to the tolerance
+   ``|Δv| ≤ 1e-14 + 4 ε v`` of the per-run Brent refinement;
 3. the multiplier ``F'(v*)`` by the same central difference as the per-run analysis;
-4. the orbit continued until it ends within ``tolerance`` of v* (``turns_to_converge``,
-   the same count as :func:`carving.analysis.cycle.turns_to_converge`);
-5. the asymptotic turn itself, sampled, for its summary (Φ max, g max, R min, ⟨v⟩ and the
-   force budget): one turn per run from v* cos Δβ.
+4. ``turns_to_converge``, the same count as :func:`carving.analysis.cycle.turns_to_converge`;
+5. the asymptotic turn itself from v* cos Δβ, with the quadratures of its summary and the
+   extrema of R, Φ and the g-force on its stored steps: what
+   :func:`carving.model.simulate.simulate_run` computes for it.
 
-A run whose orbit fails, whose iteration does not settle within
-:data:`MAX_SECANT_STEPS`, whose fixed point is not stable (``|F'(v*)| ≥ 1``) or whose orbit
-does not reach v* is handed to :func:`carving.analysis.cycle.asymptotic_turn` itself, which
-scans the whole map: it finds an asymptotic turn the orbit missed, or says why there is
-none.  So every result is that function's, to its tolerance; only ``fixed_points`` holds
-just the asymptotic one where the iteration found it.
+A run whose orbit fails, whose iteration does not settle, whose fixed point is not stable
+(``|F'(v*)| ≥ 1``) or is not reached is scanned as :func:`carving.analysis.cycle.fixed_points`
+scans it (the same grid, the same edges, in compiled code,
+:func:`carving.core.fixed_point.scan_kernel`): when ``F(v) − v`` has one sign over the
+scan, or no turn completes, the map has no fixed point and the reason is
+:func:`carving.analysis.cycle`'s own diagnosis of that scan.  Only a run whose scan changes
+sign is handed to :func:`carving.analysis.cycle.asymptotic_turn` itself.  So every result
+is that function's, to its tolerance; ``fixed_points`` holds just the asymptotic one where
+the iteration found it.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -38,159 +41,192 @@ from carving.analysis.cycle import (
     MAX_MAP_SPEED,
     AsymptoticTurn,
     FixedPoint,
+    MapScan,
     TurnMap,
+    _diagnose,
     _found_message,
     _prepare,
     _the_turn,
     asymptotic_turn,
 )
-from carving.core.batch import SERIAL_BELOW, run_many, run_many_serial
+from carving.analysis.roots import BISECT_MAXITER
+from carving.core import fixed_point as fp
 from carving.core.events import COMPLETED
+from carving.core.system import N_PARAMETERS, P_TAN_ALPHA, Q_DRAG, Q_FRICTION, Q_V
 from carving.model.errors import ParameterError
+from carving.model.reasons import Termination
 from carving.model.setup import MAX_TURNS, RunSetup
 
-#: Most secant steps on F(v) − v before a run is handed to the per-run analysis.
-MAX_SECANT_STEPS = 40
-#: Turns of the run's own orbit that start the secant iteration.
-ORBIT_START = 3
 #: Absolute and relative step below which the secant iteration has converged (those of
 #: the per-run Brent refinement, :func:`carving.analysis.roots.brentq`).
 XTOL, RTOL = 1e-14, 4.0 * 2.220446049250313e-16
+#: Speeds in the scan of a run the iteration did not settle (that of ``asymptotic_turn``).
+SCAN_GRID = 64
 
 
 @dataclass(frozen=True, eq=False)
-class _Maps:
-    """The turn maps of n runs as arrays (one row per run)."""
+class AsymptoticTable:
+    """The asymptotic turns of n runs as arrays (NaN where a quantity does not exist).
+
+    Attributes
+    ----------
+    accepted : ndarray of bool
+        False for a run :func:`carving.analysis.cycle.asymptotic_turn` refuses (β_fin ≥ 180°);
+        its other entries are missing.
+    exists : ndarray of bool
+        The asymptotic turn exists.
+    reason : ndarray of int
+        A termination code: what ends the runs where there is none (0 where there is one).
+    v_end, v_start : ndarray
+        End speed v* and start speed v* cos Δβ of the asymptotic turn [V_sc].
+    multiplier : ndarray
+        F'(v*).
+    turns_to_converge : ndarray
+        Turns the run needs to end within the tolerance of v* (NaN: it never does).
+    phi_max_deg, g_max, R_min, mean_v, geometric_term, friction_term, drag_term : ndarray
+        The summary of the asymptotic turn (:class:`carving.model.results.TurnSummary`).
+    turns_integrated : ndarray
+        Turns integrated for each run by the compiled iteration (its cost; 0 where the run
+        was handed to the per-run analysis).
+    handed_on : tuple of int
+        The runs handed to :func:`carving.analysis.cycle.asymptotic_turn`.
+    """
+
+    accepted: np.ndarray
+    exists: np.ndarray
+    reason: np.ndarray
+    v_end: np.ndarray
+    v_start: np.ndarray
+    multiplier: np.ndarray
+    turns_to_converge: np.ndarray
+    phi_max_deg: np.ndarray
+    g_max: np.ndarray
+    R_min: np.ndarray
+    mean_v: np.ndarray
+    geometric_term: np.ndarray
+    friction_term: np.ndarray
+    drag_term: np.ndarray
+    turns_integrated: np.ndarray
+    handed_on: tuple[int, ...] = field(default=())
+
+    #: The summary quantities, in :class:`carving.model.results.TurnSummary`'s names.
+    SUMMARY = ("phi_max_deg", "g_max", "R_min", "mean_v", "geometric_term", "friction_term",
+               "drag_term")  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class _Solved:
+    """The compiled iteration's results and the decisions about the other runs."""
 
     maps: list[TurnMap]
+    rows: np.ndarray  # index into setups of each accepted run
+    tolerance: float
+    scalars: np.ndarray
+    ends: np.ndarray
+    extrema: np.ndarray
     params: np.ndarray
-    beta_start: np.ndarray
-    beta_end: np.ndarray
-    cos_steering: np.ndarray
-    beta_ini: np.ndarray
-    v_ini: np.ndarray
+    missing: dict[int, AsymptoticTurn]  # decided by the scan: no fixed point
+    handed_on: list[int]
 
-    @classmethod
-    def of(cls, setups: Sequence[RunSetup], maps: list[TurnMap]) -> _Maps:
-        return cls(
-            maps=maps,
-            params=np.array([m.core_parameters for m in maps]).reshape(len(maps), -1),
-            beta_start=np.array([m.beta_start for m in maps]),
-            beta_end=np.array([m.beta_end for m in maps]),
-            # math.cos, as TurnMap.evaluate does: the same start speeds to the last bit.
-            cos_steering=np.array([math.cos(m.steering) for m in maps]),
-            beta_ini=np.array([math.radians(s.initial_traverse_deg) for s in setups]),
-            v_ini=np.array([s.initial_speed for s in setups]),
+
+def _solver_args(maps: list[TurnMap]) -> dict[str, float | int]:
+    s = maps[0].solver
+    return {"rtol": s.rtol, "atol": s.atol, "h_max": s.max_step, "max_steps": s.max_steps}
+
+
+def _solve(
+    setups: Sequence[RunSetup], tolerance: float, *, refuse: bool, parallel: bool
+) -> _Solved:
+    """Prepare every run (refusing as ``asymptotic_turn`` does, or skipping the refused),
+    run the compiled iteration, and decide the runs it did not settle."""
+    maps: list[TurnMap] = []
+    rows: list[int] = []
+    tol = tolerance
+    for i, s in enumerate(setups):
+        try:
+            tm, tol = _prepare(s, tolerance, None)
+        except ParameterError:
+            if refuse:
+                raise
+            continue
+        maps.append(tm)
+        rows.append(i)
+    n = len(maps)
+    empty = np.empty((0, 0))
+    if n == 0:
+        return _Solved(maps, np.array(rows, dtype=np.int64), tol, empty, empty, empty, empty,
+                       {}, [])  # fmt: skip
+    params = np.array([m.core_parameters for m in maps]).reshape(n, N_PARAMETERS)
+    runs = np.empty((n, fp.N_RUN_COLUMNS))
+    for k, (i, m) in enumerate(zip(rows, maps, strict=True)):
+        s = setups[i]
+        # As the per-run analysis builds them, to the last bit: the first turn from the
+        # setup's state, the asymptotic turn from the start angle through degrees
+        # (a RunSetup's initial traverse angle).
+        runs[k] = (
+            math.radians(s.initial_traverse_deg),
+            s.initial_speed**2,
+            m.beta_start,
+            m.u_factor,
+            m.beta_end,
+            math.radians(math.degrees(m.beta_start)),
         )
-
-    def turns(self, rows: np.ndarray, beta0: np.ndarray, u0: np.ndarray) -> np.ndarray:
-        """End speeds [V_sc] of one turn of each run ``rows`` from (β₀, u₀ = v₀²) to β_fin;
-        NaN where the turn does not complete."""
-        m = len(rows)
-        if m == 0:
-            return np.empty(0)
-        s = self.maps[0].solver
-        kernel = run_many_serial if m < SERIAL_BELOW else run_many
-        u, codes, _beta, _done = kernel(
-            np.ascontiguousarray(self.params[rows]),
-            np.ascontiguousarray(beta0),
-            np.ascontiguousarray(u0),
-            np.ascontiguousarray(self.beta_end[rows]),
-            np.zeros(m),
-            1,
-            s.rtol,
-            s.atol,
-            s.max_step,
-            s.max_steps,
-        )
-        return np.where(codes == COMPLETED, np.sqrt(np.maximum(u, 0.0)), np.nan)
-
-    def apply(self, rows: np.ndarray, v_fin: np.ndarray) -> np.ndarray:
-        """F(v_fin) of the runs ``rows`` (NaN where the next turn does not complete or
-        ``v_fin`` is outside [0, 1e6], where the map is not evaluated)."""
-        ok = (v_fin >= 0.0) & (v_fin <= MAX_MAP_SPEED)
-        v = np.where(ok, v_fin, 0.0)
-        out = self.turns(rows, self.beta_start[rows], (v * self.cos_steering[rows]) ** 2)
-        return np.where(ok, out, np.nan)
-
-    def first(self) -> np.ndarray:
-        """End speed of each run's first turn, from its initial state (NaN if it fails)."""
-        rows = np.arange(len(self.maps))
-        return self.turns(rows, self.beta_ini, self.v_ini**2)
+    solver = _solver_args(maps)
+    scalars, ends, extrema = fp.asymptotic_kernel(
+        params, runs, tolerance=tol, v_cap=MAX_MAP_SPEED, xtol=XTOL, xrtol=RTOL,
+        max_turns=MAX_TURNS, parallel=parallel, **solver,
+    )  # fmt: skip
+    undecided = np.nonzero(scalars[:, fp.K_OUTCOME] != fp.FOUND)[0]
+    missing, handed_on = _decide(setups, rows, maps, params, undecided, tol, parallel)
+    return _Solved(maps, np.array(rows, dtype=np.int64), tol, scalars, ends, extrema, params,
+                   missing, handed_on)  # fmt: skip
 
 
-def _secant(maps: _Maps, orbit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Fixed points v* from the orbits' first three points; NaN where the iteration fails.
-    Also returns F(v*)."""
-    n = orbit.shape[0]
-    x0, x1 = orbit[:, 0].copy(), orbit[:, 1].copy()
-    g0, g1 = orbit[:, 1] - orbit[:, 0], orbit[:, 2] - orbit[:, 1]
-    f1 = orbit[:, 2].copy()
-    star, f_star = np.full(n, np.nan), np.full(n, np.nan)
-    active = np.isfinite(g0) & np.isfinite(g1)
-    for _ in range(MAX_SECANT_STEPS):
-        done = active & (g1 == 0.0)
-        star[done], f_star[done] = x1[done], f1[done]
-        active &= ~done
-        rows = np.nonzero(active)[0]
-        if rows.size == 0:
-            break
-        dg = g1[rows] - g0[rows]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x2 = x1[rows] - g1[rows] * (x1[rows] - x0[rows]) / dg
-        f2 = maps.apply(rows, x2)
-        g2 = f2 - x2
-        bad = ~np.isfinite(g2)
-        conv = ~bad & (np.abs(x2 - x1[rows]) <= XTOL + RTOL * np.abs(x2))
-        star[rows[conv]], f_star[rows[conv]] = x2[conv], f2[conv]
-        active[rows[bad | conv]] = False
-        x0[rows], g0[rows] = x1[rows], g1[rows]
-        x1[rows], g1[rows], f1[rows] = x2, g2, f2
-    return star, f_star
-
-
-def _multipliers(maps: _Maps, v: np.ndarray, f0: np.ndarray) -> np.ndarray:
-    """F'(v) by the central difference of :func:`carving.analysis.cycle._multiplier`
-    (one-sided where a neighbour's turn does not complete); NaN where neither completes."""
-    rows = np.arange(len(v))
-    h = 1e-6 * np.maximum(v, 1e-3)
-    both = maps.apply(np.concatenate([rows, rows]), np.concatenate([v + h, np.maximum(v - h, 0.0)]))
-    fp, fm = both[: len(v)], both[len(v) :]
-    central = (fp - fm) / (2.0 * h)
-    right = (fp - f0) / h
-    left = (f0 - fm) / h
-    return np.where(
-        np.isfinite(fp) & np.isfinite(fm),
-        central,
-        np.where(np.isfinite(fp), right, np.where(np.isfinite(fm), left, np.nan)),
-    )
-
-
-def _converge_counts(
-    maps: _Maps, orbit: np.ndarray, v_star: np.ndarray, tolerance: float
-) -> np.ndarray:
-    """Turns each run needs to end within ``tolerance`` of v* (as
-    :func:`carving.analysis.cycle.turns_to_converge`); 0 where it never does."""
-    n = len(v_star)
-    count = np.zeros(n, dtype=np.int64)
-    v = orbit[:, 0].copy()
-    active = np.isfinite(v)
-    for k in range(1, MAX_TURNS + 1):
-        near = active & (np.abs(v - v_star) <= tolerance * v_star)
-        count[near] = k
-        active &= ~near
-        rows = np.nonzero(active)[0]
-        if rows.size == 0:
-            break
-        # The first orbit points are known already.
-        nxt = (
-            orbit[rows, k]
-            if k < orbit.shape[1]
-            else maps.apply(rows, np.minimum(v[rows], MAX_MAP_SPEED))
-        )
-        v[rows] = nxt
-        active[rows[~np.isfinite(nxt)]] = False
-    return count
+def _decide(
+    setups: Sequence[RunSetup],
+    rows: list[int],
+    maps: list[TurnMap],
+    params: np.ndarray,
+    undecided: np.ndarray,
+    tolerance: float,
+    parallel: bool,
+) -> tuple[dict[int, AsymptoticTurn], list[int]]:
+    """Scan the maps of the runs ``undecided`` (positions among the accepted): those
+    without a fixed point get their reason; the others are to be handed on."""
+    missing: dict[int, AsymptoticTurn] = {}
+    handed_on: list[int] = []
+    grids: list[tuple[int, np.ndarray]] = []
+    for k in undecided:
+        lo, hi = maps[k].end_speed_range
+        hi = min(hi, MAX_MAP_SPEED)  # as fixed_points scans it
+        if not hi > lo:
+            e = np.empty(0)
+            scan = MapScan(e, e, np.empty(0, dtype=int), e)
+            why = _diagnose(setups[rows[k]], maps[k], [], scan)
+            missing[int(k)] = AsymptoticTurn.missing(why, tolerance)
+            continue
+        grids.append((int(k), np.linspace(lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo), SCAN_GRID)))
+    if not grids:
+        return missing, handed_on
+    ks = np.array([k for k, _v in grids])
+    v = np.array([g for _k, g in grids])
+    links = np.array([(maps[k].beta_start, maps[k].u_factor, maps[k].beta_end) for k in ks])
+    f, codes, beta_end, signs = fp.scan_kernel(
+        np.ascontiguousarray(params[ks]), links, v, v_cap=MAX_MAP_SPEED,
+        max_iter=BISECT_MAXITER, parallel=parallel, **_solver_args(maps),
+    )  # fmt: skip
+    for j, k in enumerate(ks):
+        lo_sign, hi_sign = signs[j, fp.S_SIGN_MIN], signs[j, fp.S_SIGN_MAX]
+        done = codes[j] == COMPLETED
+        one_sign = lo_sign == hi_sign and lo_sign != 0.0
+        if signs[j, fp.S_CONVERGED] != 1.0 or (done.any() and not one_sign):
+            handed_on.append(int(k))
+            continue
+        scan = MapScan(v[j], np.sqrt(np.maximum(f[j], 0.0)), codes[j], np.degrees(beta_end[j]),
+                       int(lo_sign) if done.any() else 0)  # fmt: skip
+        why = _diagnose(setups[rows[k]], maps[k], [], scan)
+        missing[int(k)] = AsymptoticTurn.missing(why, tolerance)
+    return missing, handed_on
 
 
 def accepts(setup: RunSetup) -> bool:
@@ -208,6 +244,7 @@ def asymptotic_turns(
     *,
     tolerance: float = CONVERGENCE_TOLERANCE,
     with_turn: bool = True,
+    parallel: bool = True,
 ) -> list[AsymptoticTurn]:
     """The asymptotic turn of each run of ``setups``, computed together in parallel.
 
@@ -219,6 +256,8 @@ def asymptotic_turns(
         Relative tolerance of ``turns_to_converge``, in (0, 0.5).
     with_turn : bool
         Also simulate each asymptotic turn with samples and summary.
+    parallel : bool
+        Use the cores (False: one thread, e.g. in a worker of a process pool).
 
     Returns
     -------
@@ -231,48 +270,30 @@ def asymptotic_turns(
     ParameterError
         For a run :func:`carving.analysis.cycle.asymptotic_turn` refuses (the first one).
     """
-    prepared = [_prepare(s, tolerance, None) for s in setups]
-    if not prepared:
-        return []
-    tolerance = prepared[0][1]
-    maps = _Maps.of(setups, [tm for tm, _tol in prepared])
-    n = len(setups)
-    orbit = np.full((n, ORBIT_START), np.nan)
-    orbit[:, 0] = maps.first()
-    for k in range(1, ORBIT_START):
-        rows = np.nonzero(np.isfinite(orbit[:, k - 1]))[0]
-        orbit[rows, k] = maps.apply(rows, np.minimum(orbit[rows, k - 1], MAX_MAP_SPEED))
-    star, f_star = _secant(maps, orbit)
-    found = np.isfinite(star) & (star > 0.0)
-    rows = np.nonzero(found)[0]
-    mult = np.full(n, np.nan)
-    mult[rows] = _multipliers(_subset(maps, rows), star[rows], f_star[rows])
-    found &= np.abs(mult) < 1.0
-    counts = np.zeros(n, dtype=np.int64)
-    rows = np.nonzero(found)[0]
-    counts[rows] = _converge_counts(_subset(maps, rows), orbit[rows], star[rows], tolerance)
-    # A run that does not reach v* may be drawn to another stable fixed point (or fail
-    # first): the per-run scan decides.
-    found &= counts > 0
+    solved = _solve(setups, tolerance, refuse=True, parallel=parallel)
     out: list[AsymptoticTurn] = []
-    for i, setup in enumerate(setups):
-        if not found[i]:
-            out.append(asymptotic_turn(setup, tolerance=tolerance, with_turn=with_turn))
+    for k, tm in enumerate(solved.maps):
+        setup = setups[k]
+        if k in solved.missing:
+            out.append(solved.missing[k])
             continue
-        tm = maps.maps[i]
-        best = FixedPoint(float(star[i]), float(mult[i]))
-        n_i = int(counts[i])
+        if k in solved.handed_on:
+            out.append(asymptotic_turn(setup, tolerance=solved.tolerance, with_turn=with_turn))
+            continue
+        row = solved.scalars[k]
+        best = FixedPoint(float(row[fp.K_V_STAR]), float(row[fp.K_MULTIPLIER]))
+        n_k = int(row[fp.K_TURNS])
         out.append(
             AsymptoticTurn(
                 exists=True,
                 v_end=best.v_end,
-                v_start=best.v_end * math.cos(tm.steering),
+                v_start=tm.start_speed(best.v_end),
                 multiplier=best.multiplier,
-                turns_to_converge=n_i,
-                tolerance=tolerance,
+                turns_to_converge=n_k,
+                tolerance=solved.tolerance,
                 reason=None,
                 where_deg=None,
-                message=_found_message(setup, best, n_i, tolerance, True),
+                message=_found_message(setup, best, n_k, solved.tolerance, True),
                 fixed_points=(best,),
                 turn=_the_turn(setup, tm, best) if with_turn else None,
             )
@@ -280,14 +301,96 @@ def asymptotic_turns(
     return out
 
 
-def _subset(maps: _Maps, rows: np.ndarray) -> _Maps:
-    """The maps of the runs ``rows``."""
-    return _Maps(
-        maps=[maps.maps[int(i)] for i in rows],
-        params=maps.params[rows],
-        beta_start=maps.beta_start[rows],
-        beta_end=maps.beta_end[rows],
-        cos_steering=maps.cos_steering[rows],
-        beta_ini=maps.beta_ini[rows],
-        v_ini=maps.v_ini[rows],
+def asymptotic_table(
+    setups: Sequence[RunSetup],
+    *,
+    tolerance: float = CONVERGENCE_TOLERANCE,
+    parallel: bool = True,
+) -> AsymptoticTable:
+    """The asymptotic turns of ``setups`` as arrays: existence, reason, v*, multiplier,
+    turns to converge and the summary of the turn, with no sampled turn.
+
+    The same numbers as :func:`asymptotic_turns` (and, to its tolerance,
+    :func:`carving.analysis.cycle.asymptotic_turn`); a run that analysis refuses is not
+    ``accepted`` (instead of raising).  The summary of a found turn is computed from its
+    quadratures and stored steps as :func:`carving.model.simulate.simulate_run` computes
+    it (means over β are the quadratures over the β-span; the geometric term is
+    ``tan α (cos β₀ − cos β₁) / (β₁ − β₀)``, eq. s5).
+    """
+    solved = _solve(setups, tolerance, refuse=False, parallel=parallel)
+    n = len(setups)
+    table = _empty_table(n)
+    rows = solved.rows
+    table.accepted[rows] = True
+    if rows.size == 0:
+        return table
+    sc = solved.scalars
+    found = sc[:, fp.K_OUTCOME] == fp.FOUND
+    at = rows[found]
+    star = sc[found, fp.K_V_STAR]
+    table.exists[at] = True
+    table.reason[at] = Termination.COMPLETED.code
+    table.v_end[at] = star
+    table.v_start[at] = star * np.sqrt(np.array([m.u_factor for m in solved.maps]))[found]
+    table.multiplier[at] = sc[found, fp.K_MULTIPLIER]
+    table.turns_to_converge[at] = sc[found, fp.K_TURNS]
+    table.turns_integrated[rows] = sc[:, fp.K_INTEGRATED]
+    b0, b1 = sc[found, fp.K_BETA_START], sc[found, fp.K_BETA_END]
+    span = b1 - b0
+    end = solved.ends[found]
+    ext = solved.extrema[found]
+    table.R_min[at] = ext[:, 0, 1]
+    table.phi_max_deg[at] = np.degrees(np.arctan(ext[:, 1, 1]))
+    table.g_max[at] = ext[:, 2, 1]
+    table.mean_v[at] = end[:, Q_V] / span
+    table.friction_term[at] = end[:, Q_FRICTION] / span
+    table.drag_term[at] = end[:, Q_DRAG] / span
+    tan_alpha = solved.params[found, P_TAN_ALPHA]
+    table.geometric_term[at] = tan_alpha * (np.cos(b0) - np.cos(b1)) / span
+    for k, a in solved.missing.items():
+        i = int(rows[k])
+        table.reason[i] = (a.reason or Termination.COMPLETED).code
+    for k in solved.handed_on:
+        i = int(rows[k])
+        table.turns_integrated[i] = 0
+        _fill(table, i, asymptotic_turn(setups[i], tolerance=solved.tolerance))
+    return _with_handed_on(table, tuple(int(rows[k]) for k in solved.handed_on))
+
+
+def _empty_table(n: int) -> AsymptoticTable:
+    def nan() -> np.ndarray:
+        return np.full(n, np.nan)
+
+    return AsymptoticTable(
+        accepted=np.zeros(n, dtype=bool),
+        exists=np.zeros(n, dtype=bool),
+        reason=np.zeros(n, dtype=np.int64),
+        v_end=nan(),
+        v_start=nan(),
+        multiplier=nan(),
+        turns_to_converge=nan(),
+        **{name: nan() for name in AsymptoticTable.SUMMARY},
+        turns_integrated=np.zeros(n),
     )
+
+
+def _fill(table: AsymptoticTable, i: int, a: AsymptoticTurn) -> None:
+    """Row i of ``table`` from the per-run analysis' result."""
+    if not a.exists or a.turn is None or a.v_end is None:
+        table.reason[i] = (a.reason or Termination.COMPLETED).code
+        return
+    table.exists[i] = True
+    table.reason[i] = Termination.COMPLETED.code
+    table.v_end[i] = a.v_end
+    table.v_start[i] = math.nan if a.v_start is None else a.v_start
+    table.multiplier[i] = math.nan if a.multiplier is None else a.multiplier
+    n = a.turns_to_converge
+    table.turns_to_converge[i] = math.nan if n is None else n
+    for name in AsymptoticTable.SUMMARY:
+        getattr(table, name)[i] = getattr(a.turn.summary, name)
+
+
+def _with_handed_on(table: AsymptoticTable, handed_on: tuple[int, ...]) -> AsymptoticTable:
+    from dataclasses import replace
+
+    return replace(table, handed_on=handed_on)

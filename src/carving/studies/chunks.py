@@ -22,9 +22,10 @@ class ChunkResult(NamedTuple):
     values: dict[str, np.ndarray]
 
 
-def compute_chunk(study: Study, chunk: int, turns: int = 1) -> ChunkResult:
+def compute_chunk(study: Study, chunk: int, turns: int = 1, parallel: bool = True) -> ChunkResult:
     """Compute every point of chunk ``chunk`` of ``study`` (``turns``: the turn axis of
-    ``--compute run``)."""
+    ``--compute run``; ``parallel``: the compiled loops use the cores, False for a worker
+    of a pool, whose cores are the pool's).  The arrays do not depend on ``parallel``."""
     indices = study.chunk_points_of(chunk)
     table = variables(study.compute)
     n = len(indices)
@@ -35,7 +36,9 @@ def compute_chunk(study: Study, chunk: int, turns: int = 1) -> ChunkResult:
         out[v.name] = np.full(shape, v.missing, dtype=dtype)
     if study.compute == "asymptotic":
         # The chunk's asymptotic turns are computed together, in the parallel batch core.
-        points = asymptotic_points([study.spec(int(index)) for index in indices])
+        points = asymptotic_points(
+            [study.spec(int(index)) for index in indices], parallel=parallel
+        )
     else:
         points = [compute_point(study.compute, study.spec(int(i)), turns) for i in indices]
     for row, got in enumerate(points):

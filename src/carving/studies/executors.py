@@ -7,10 +7,13 @@ computed a chunk, its arrays are the same.
 * :class:`InProcess` (``--workers 1``): one chunk after another, here.
 * :class:`LocalPool` (default): a :class:`concurrent.futures.ProcessPoolExecutor` with
   one process per core (started with ``spawn``: the compiled core's threads do not
-  survive a ``fork``).
+  survive a ``fork``).  Each worker runs the compiled loops on one thread: the pool
+  already uses every core, and a pool of n processes with n threads each would ask for
+  n² (the chunks' arrays are the same either way).
 * :class:`DaskCluster` (``--scheduler ADDRESS``): an existing dask.distributed cluster
   (``dask scheduler`` and ``dask worker ADDRESS``, see docs/studies.md); the workers
-  need this package installed.
+  need this package installed.  As in the pool, each task runs the compiled loops on
+  one thread (a worker's cores are shared by its threads and by the other workers).
 """
 
 from __future__ import annotations
@@ -69,7 +72,7 @@ class LocalPool:
             self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
         pool = self._pool
         yield from _bounded(
-            lambda c: pool.submit(compute_chunk, study, c, turns),
+            lambda c: pool.submit(compute_chunk, study, c, turns, False),
             chunks,
             self.workers * IN_FLIGHT_PER_WORKER,
         )
@@ -129,7 +132,9 @@ class DaskCluster:
         from distributed import as_completed
 
         futures = [
-            self._client.submit(compute_chunk, study, c, turns, pure=False, key=f"chunk-{c}")
+            self._client.submit(
+                compute_chunk, study, c, turns, False, pure=False, key=f"chunk-{c}"
+            )
             for c in chunks
         ]
         for f in as_completed(futures):

@@ -20,7 +20,7 @@ import contextlib
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -149,7 +149,20 @@ def variables(kind: str) -> tuple[Variable, ...]:
 Values = dict[str, Any]
 
 
-def _summary_values(s: TurnSummary, scales: Scales | None) -> Values:
+class _SummaryRow(NamedTuple):
+    """The summary quantities of a turn the sweep stores (a TurnSummary's names)."""
+
+    v_end: float
+    phi_max_deg: float
+    g_max: float
+    R_min: float
+    mean_v: float
+    geometric_term: float
+    friction_term: float
+    drag_term: float
+
+
+def _summary_values(s: TurnSummary | _SummaryRow, scales: Scales | None) -> Values:
     kmh = (lambda v: scales.speed_kmh(v)) if scales is not None else (lambda v: math.nan)
     metres = scales.sidecut_radius if scales is not None else math.nan
     return {
@@ -275,26 +288,35 @@ def point_spec(fixed: RunSpec, values: Mapping[str, Any]) -> RunSpec:
     return fixed.updated(dict(values))
 
 
-def asymptotic_points(specs: Sequence[RunSpec]) -> list[Values]:
+def asymptotic_points(specs: Sequence[RunSpec], *, parallel: bool = True) -> list[Values]:
     """The quantities of ``--compute asymptotic`` for many runs, their asymptotic turns
-    computed together (:func:`carving.analysis.cycle_batch.asymptotic_turns`): the values
-    :func:`compute_point` gives, to the tolerance of the asymptotic turn."""
-    from carving.analysis.cycle_batch import accepts, asymptotic_turns
+    computed together in compiled code (:func:`carving.analysis.cycle_batch.asymptotic_table`):
+    the values :func:`compute_point` gives, to the tolerance of the asymptotic turn
+    (``parallel``: use the cores; False in a worker of a process pool)."""
+    from carving.analysis.cycle_batch import asymptotic_table
 
     out: list[Values] = [{"reason": INVALID_POINT} for _ in specs]
     built: list[tuple[int, BuiltRun]] = []
     for i, spec in enumerate(specs):
         with contextlib.suppress(ParameterError):  # an invalid point keeps its reason
-            b = build_run(spec, shortest=False)
-            if accepts(b.setup):
-                built.append((i, b))
-    try:
-        found = asymptotic_turns([b.setup for _i, b in built])
-    except ParameterError:
-        # A run refused in the middle of its analysis: the chunk point by point.
-        return [compute_point("asymptotic", spec) for spec in specs]
-    for (i, b), a in zip(built, found, strict=True):
-        out[i] = _asymptotic_values(b, a)
+            built.append((i, build_run(spec, shortest=False)))
+    table = asymptotic_table([b.setup for _i, b in built], parallel=parallel)
+    for k, (i, b) in enumerate(built):
+        if not table.accepted[k]:
+            continue  # the analysis refuses the run (e.g. beta_end >= 180)
+        if not table.exists[k]:
+            out[i] = {"exists": False, "reason": int(table.reason[k])}
+            continue
+        row = _SummaryRow(float(table.v_end[k]),
+                          *(float(getattr(table, name)[k]) for name in table.SUMMARY))  # fmt: skip
+        n = float(table.turns_to_converge[k])
+        out[i] = {
+            "exists": True,
+            "reason": Termination.COMPLETED.code,
+            **_summary_values(row, _scales(b)),
+            "multiplier": float(table.multiplier[k]),
+            "turns_to_converge": n,
+        }
     return out
 
 
