@@ -10,12 +10,14 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 import pytest
 
 from carving.analysis import cycle_batch
 from carving.analysis.cycle import asymptotic_turn
-from carving.analysis.cycle_batch import asymptotic_turns
+from carving.analysis.cycle_batch import asymptotic_table, asymptotic_turns
 from carving.analysis.spec_build import build_run
+from carving.core import fixed_point as fp
 from carving.model.errors import ParameterError
 from carving.model.spec import RunSpec
 from carving.studies.points import INVALID_POINT, asymptotic_points, compute_point
@@ -60,37 +62,101 @@ def _close(a: float, b: float, rel: float) -> bool:
     return math.isclose(a, b, rel_tol=rel, abs_tol=rel)
 
 
+@pytest.fixture(scope="module")
+def grid_setups():  # type: ignore[no-untyped-def]
+    return [build_run(RunSpec.from_mapping(m), shortest=False).setup for m in GRID + EXTRA]
+
+
+@pytest.fixture(scope="module")
+def grid_reference(grid_setups):  # type: ignore[no-untyped-def]
+    return [asymptotic_turn(s) for s in grid_setups]
+
+
+def _same_as_reference(b: Any, r: Any) -> None:
+    """An asymptotic turn of the batch path against the per-run analysis' one."""
+    assert b.exists == r.exists
+    if not r.exists:
+        assert (b.reason, b.where_deg, b.message) == (r.reason, r.where_deg, r.message)
+        return
+    assert b.v_end is not None and r.v_end is not None and b.v_start is not None
+    assert b.multiplier is not None and r.multiplier is not None and r.v_start is not None
+    # cycle.py refines v* to about 1e-13 and F'(v*) by a difference of step 1e-6 v*.
+    assert _close(b.v_end, r.v_end, 1e-12)
+    assert _close(b.v_start, r.v_start, 1e-12)
+    assert _close(b.multiplier, r.multiplier, 1e-6)
+    assert b.turns_to_converge == r.turns_to_converge
+    assert b.turn is not None and r.turn is not None
+    for name in SUMMARY:
+        assert _close(getattr(b.turn.summary, name), getattr(r.turn.summary, name), 1e-9)
+
+
 @pytest.mark.slow
-def test_batch_asymptotic_turns_are_the_point_by_point_ones(monkeypatch):
-    setups = [build_run(RunSpec.from_mapping(m), shortest=False).setup for m in GRID + EXTRA]
+def test_batch_asymptotic_turns_are_the_point_by_point_ones(
+    monkeypatch, grid_setups, grid_reference
+):
     handed_on: list[int] = []
 
     def per_point(setup, **kw):  # type: ignore[no-untyped-def]
-        handed_on.append(setups.index(setup))
+        handed_on.append(grid_setups.index(setup))
         return asymptotic_turn(setup, **kw)
 
     monkeypatch.setattr(cycle_batch, "asymptotic_turn", per_point)
-    batch = asymptotic_turns(setups)
-    ref = [asymptotic_turn(s) for s in setups]
-    assert [b.exists for b in batch] == [r.exists for r in ref]
-    # Both sides of the boundary are in the grid, and every existing asymptotic turn was
-    # found by the batch iteration itself, not handed on to the per-point analysis.
-    assert any(r.exists for r in ref) and not all(r.exists for r in ref)
-    assert handed_on == [i for i, r in enumerate(ref) if not r.exists]
-    for b, r in zip(batch, ref, strict=True):
+    batch = asymptotic_turns(grid_setups)
+    # Both sides of the boundary are in the grid, and every run was decided by the
+    # compiled iteration or its scan, none handed on to the per-point analysis.
+    assert any(r.exists for r in grid_reference) and not all(r.exists for r in grid_reference)
+    assert handed_on == []
+    for b, r in zip(batch, grid_reference, strict=True):
+        _same_as_reference(b, r)
+
+
+def test_the_table_holds_the_point_by_point_values(grid_setups, grid_reference):
+    """The arrays of a study (no sampled turn) against the per-run analysis; and the same
+    bits on one thread as on all cores, and for a run alone as in a chunk."""
+    table = asymptotic_table(grid_setups)
+    assert table.accepted.all() and table.handed_on == ()
+    for i, r in enumerate(grid_reference):
+        assert bool(table.exists[i]) == r.exists
         if not r.exists:
-            assert (b.reason, b.where_deg, b.message) == (r.reason, r.where_deg, r.message)
+            assert r.reason is not None and table.reason[i] == r.reason.code
+            assert math.isnan(table.v_end[i]) and math.isnan(table.g_max[i])
             continue
-        assert b.v_end is not None and r.v_end is not None and b.v_start is not None
-        assert b.multiplier is not None and r.multiplier is not None and r.v_start is not None
-        # cycle.py refines v* to about 1e-13 and F'(v*) by a difference of step 1e-6 v*.
-        assert _close(b.v_end, r.v_end, 1e-12)
-        assert _close(b.v_start, r.v_start, 1e-12)
-        assert _close(b.multiplier, r.multiplier, 1e-6)
-        assert b.turns_to_converge == r.turns_to_converge
-        assert b.turn is not None and r.turn is not None
+        assert r.v_end is not None and r.multiplier is not None and r.turn is not None
+        assert table.reason[i] == 0
+        assert _close(table.v_end[i], r.v_end, 1e-12)
+        assert _close(table.multiplier[i], r.multiplier, 1e-6)
+        assert table.turns_to_converge[i] == r.turns_to_converge
+        # The orbit, the secant steps, the multiplier's two turns and the turn itself.
+        assert r.turns_to_converge + 7 <= table.turns_integrated[i] <= r.turns_to_converge + 12
         for name in SUMMARY:
-            assert _close(getattr(b.turn.summary, name), getattr(r.turn.summary, name), 1e-9)
+            assert _close(getattr(table, name)[i], getattr(r.turn.summary, name), 1e-9), name
+    serial = asymptotic_table(grid_setups, parallel=False)
+    alone = [asymptotic_table([s], parallel=False) for s in grid_setups[:3]]
+    for name in ("exists", "reason", "v_end", "multiplier", "turns_to_converge", *SUMMARY):
+        np.testing.assert_array_equal(getattr(serial, name), getattr(table, name))
+        for i, one in enumerate(alone):
+            np.testing.assert_array_equal(getattr(one, name)[0], getattr(table, name)[i])
+
+
+def test_a_run_whose_scan_changes_sign_is_handed_to_the_per_run_analysis(
+    monkeypatch, grid_setups, grid_reference
+):
+    """Where the compiled iteration does not settle and the scan of F(v) − v is not of one
+    sign, the per-run analysis decides (here forced: every scan reported mixed)."""
+    real = fp.scan_kernel
+
+    def mixed(*args, **kw):  # type: ignore[no-untyped-def]
+        f, codes, ends, signs = real(*args, **kw)
+        signs[:, fp.S_SIGN_MIN], signs[:, fp.S_SIGN_MAX] = -1.0, 1.0
+        return f, codes, ends, signs
+
+    monkeypatch.setattr(fp, "scan_kernel", mixed)
+    missing = [i for i, r in enumerate(grid_reference) if not r.exists]
+    table = asymptotic_table(grid_setups)
+    assert table.handed_on == tuple(missing)
+    batch = asymptotic_turns([grid_setups[i] for i in missing])
+    for b, i in zip(batch, missing, strict=True):
+        _same_as_reference(b, grid_reference[i])
 
 
 def test_batch_asymptotic_turns_refuse_what_the_point_analysis_refuses():

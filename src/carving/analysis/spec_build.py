@@ -137,8 +137,10 @@ def preset_values(preset: str) -> dict[str, Any]:
     return {k: v for k, v in values.items() if v is not None}
 
 
+@functools.lru_cache(maxsize=len(RUN_PRESETS) + len(SKIER_PRESETS))
 def _base(preset: str) -> tuple[RunSetup, SkierSki]:
-    """The run a preset starts from and its skier (a skier+ski set: the default run's)."""
+    """The run a preset starts from and its skier (a skier+ski set: the default run's).
+    Cached: both are frozen, and building them was a third of a study point's cost."""
     if preset in SKIER_PRESETS:
         return run_preset(DEFAULT_RUN), skier_preset(preset)
     base = run_preset(preset)

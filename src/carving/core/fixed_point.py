@@ -102,8 +102,8 @@ def map_value(
 
 @internal
 def _aitken_close(x0: float, x1: float, x2: float, tolerance: float) -> bool:
-    """True when Aitken's extrapolation of three orbit points puts the last within half
-    the tolerance of the limit (or the orbit has stopped moving)."""
+    """True when Aitken's extrapolation of three orbit points puts the last within
+    tolerance of the limit (or the orbit has stopped moving)."""
     d1 = x2 - x1
     dd = d1 - (x1 - x0)
     if d1 == 0.0:
@@ -111,7 +111,7 @@ def _aitken_close(x0: float, x1: float, x2: float, tolerance: float) -> bool:
     if dd == 0.0:
         return False
     limit = x2 - d1 * d1 / dd
-    return abs(x2 - limit) <= 0.5 * tolerance * abs(limit)
+    return abs(x2 - limit) <= tolerance * abs(limit)
 
 
 @internal
