@@ -9,19 +9,24 @@ Run from the repository root::
 What is measured: ``carving sweep --compute asymptotic`` over a slope × friction grid
 (slope 6°–14°, μ 0.03–0.09, the default SL run, physical root policy) written to a Zarr
 store, through the same chunked machinery as the command (:func:`run_study`), three ways:
-in this process (``--workers 1``), in a local pool of two processes, and on a
-dask.distributed ``LocalCluster`` of two worker processes (one thread each), with
-``--chunk`` points per chunk (default 256, the size from which the batch core runs its
-parallel loop).  Each point builds its run from the specification
-(:func:`carving.analysis.spec_build.build_run` without the shortest-spec search) and each
-chunk finds its asymptotic turns together
-(:func:`carving.analysis.cycle_batch.asymptotic_turns`: the runs' orbits, a secant
-iteration, the multiplier and the turns to converge in the parallel batch core, then one
-sampled turn per point; the points without one go through
-:func:`carving.analysis.cycle.asymptotic_turn`).  The start-up
-of the pools (process spawn, loading the compiled core) is excluded: each is warmed
-with one small sweep first.  The time of 100,000 points is extrapolated from the rate
-unless ``--points 100000`` is given.  The script never asserts a time; it reports.
+in this process (``--workers 1``: the compiled loop on all cores), in a local pool of two
+processes (the default on this machine; each worker's compiled loop on one thread), and
+on a dask.distributed ``LocalCluster`` of two worker processes (one thread each), with
+``--chunk`` points per chunk (default 256).  Each point builds its run from the
+specification (:func:`carving.analysis.spec_build.build_run` without the shortest-spec
+search) and each chunk finds its asymptotic turns together in compiled code
+(:func:`carving.analysis.cycle_batch.asymptotic_table`).  The start-up of the pools
+(process spawn, loading the compiled core) is excluded: each is warmed with one small
+sweep first.  The time of 100,000 points is extrapolated from the rate unless
+``--points 100000`` is given.
+
+A reference is measured in the same run, on a sample of the grid's points, one thread:
+what one turn of the turn map costs at the analysis' tight tolerances
+(:data:`carving.analysis.cycle.TIGHT`, through :func:`carving.core.batch.run_many_serial`),
+how many turns a point integrates (``turns_integrated``), and what building a point's
+run costs; from them, the rate two fully used cores would reach (``floor``) and the
+share of it the sweeps reach.  The machine, its load average before and after, and the
+numba threads are reported.  The script never asserts a time; it reports.
 The last line of stdout is one JSON object with every number.
 """
 
@@ -30,12 +35,21 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import platform
 import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+import numba
+import numpy as np
+
+from carving.analysis.cycle import TIGHT, TurnMap
+from carving.analysis.cycle_batch import asymptotic_table
+from carving.analysis.spec_build import build_run
+from carving.core.batch import run_many_serial
 from carving.studies.executors import DaskCluster, InProcess, LocalPool
 from carving.studies.runner import prepare, run_study
 from carving.studies.study import study_from_options
@@ -62,6 +76,54 @@ def timed_sweep(study, executor, where: Path, name: str) -> float:  # type: igno
     return time.perf_counter() - start
 
 
+def reference(study, sample: int) -> dict[str, float]:  # type: ignore[no-untyped-def]
+    """Per-point costs on one thread, on ``sample`` points spread over the grid."""
+    index = np.unique(np.linspace(0, study.size - 1, sample).round().astype(int))
+    specs = [study.spec(int(i)) for i in index]
+    start = time.perf_counter()
+    setups = [build_run(spec, shortest=False).setup for spec in specs]
+    build = (time.perf_counter() - start) / len(specs)
+    asymptotic_table(setups[:2], parallel=False)  # loads the compiled code
+    start = time.perf_counter()
+    table = asymptotic_table(setups, parallel=False)
+    solve = (time.perf_counter() - start) / len(specs)
+    # One turn of each point's map from its asymptotic end speed (where there is one).
+    maps = [TurnMap.from_setup(s) for s, ok in zip(setups, table.exists, strict=True) if ok]
+    v = table.v_end[table.exists]
+    m = len(maps)
+    args = (
+        np.array([t.core_parameters for t in maps]),
+        np.array([t.beta_start for t in maps]),
+        v**2 * np.array([t.u_factor for t in maps]),
+        np.array([t.beta_end for t in maps]),
+        np.zeros(m),
+        1,
+        TIGHT.rtol,
+        TIGHT.atol,
+        TIGHT.max_step,
+        TIGHT.max_steps,
+    )
+    run_many_serial(*args)
+    turn = min(_timed(lambda: run_many_serial(*args)) for _ in range(5)) / m
+    per_point = float(np.mean(table.turns_integrated[table.exists]))
+    return {
+        "reference_points": len(specs),
+        "reference_exist_fraction": float(np.mean(table.exists)),
+        "reference_handed_on": len(table.handed_on),
+        "tight_turn_us": turn * 1e6,
+        "turns_per_point": per_point,
+        "build_ms_per_point": build * 1e3,
+        "solve_ms_per_point_1thread": solve * 1e3,
+        "floor_points_per_s_2_cores": 2.0 / (build + solve),
+    }
+
+
+def _timed(fn) -> float:  # type: ignore[no-untyped-def]
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the rates and their ratios."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -77,9 +139,13 @@ def main(argv: list[str] | None = None) -> int:
         "points": study.size,
         "chunk_points": study.chunk_points,
         "machine_cores": _cores(),
+        "machine_processor": _processor(),
+        "numba_threads": numba.get_num_threads(),
+        "load_average_before": " ".join(f"{x:.2f}" for x in os.getloadavg()),
     }
     try:
         timed_sweep(warm, InProcess(), where, "warm.zarr")
+        result.update(reference(study, 32 if args.quick else 256))
         result["local_1_s"] = timed_sweep(study, InProcess(), where, "one.zarr")
 
         class WarmPool(LocalPool):
@@ -112,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
         result["local_1_points_per_s"]
     )
     result["seconds_for_100000_local"] = TARGET_POINTS / best
+    result["best_to_floor_ratio"] = best / float(result["floor_points_per_s_2_cores"])
+    result["load_average_after"] = " ".join(f"{x:.2f}" for x in os.getloadavg())
     for k, v in result.items():
         print(f"{k:32} {v:.4g}" if isinstance(v, float) else f"{k:32} {v}")
     verdict = "meets" if float(result["seconds_for_100000_local"]) < TARGET_SECONDS else "misses"
@@ -121,9 +189,18 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _cores() -> int:
-    import os
-
     return os.cpu_count() or 1
+
+
+def _processor() -> str:
+    """The CPU's model name (from /proc/cpuinfo on Linux), else what platform knows."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 if __name__ == "__main__":
