@@ -10,15 +10,15 @@ each run, :func:`asymptotic_kernel` does in compiled code what
    extrapolation of its last three points says it is within the convergence tolerance
    (at most :data:`ORBIT_CAP` points; the turns counted by ``turns_to_converge`` are
    integrated anyway);
-2. a secant iteration on ``F(v) − v`` from the orbit's last two steps, to
-   ``|Δv| ≤ xtol + rtol |v|``;
-3. the multiplier ``F'(v*)`` by a central difference of step ``1e-6 max(v*, 1e-3)``
-   (one-sided where a neighbour's turn does not complete);
-4. ``turns_to_converge``: the first orbit point within ``tolerance`` of v* (the orbit is
-   continued if needed, to at most ``max_turns`` turns);
-5. the asymptotic turn itself, from ``v* cos Δβ`` with the quadratures of the summary
+2. a secant iteration on ``F(v) − v`` from the orbit's last two steps, to a step
+   ``|Δv| ≤ xtol + rtol |v|`` (that last step is not evaluated);
+3. the asymptotic turn itself, from ``v* cos Δβ`` with the quadratures of the summary
    and its stored steps, and the extrema of R, tan Φ and the g-force on them
-   (:func:`carving.core.sampling.extremum`, as a sampled run computes them).
+   (:func:`carving.core.sampling.extremum`, as a sampled run computes them);
+4. the multiplier ``F'(v*)`` by a central difference of step ``1e-6 max(v*, 1e-3)``
+   (one-sided where a neighbour's turn does not complete);
+5. ``turns_to_converge``: the first orbit point within ``tolerance`` of v* (the orbit is
+   continued if needed, to at most ``max_turns`` turns).
 
 :func:`scan_kernel` is the scan of the map over a grid of end speeds, with the edges of
 the runs of completed turns located by bisection (the midpoints of
@@ -51,10 +51,13 @@ FOUND = 0
 #: is unstable or not reached): the caller decides with the full scan of the map.
 UNDECIDED = 1
 
-#: Most orbit points kept before the secant iteration starts.
-ORBIT_CAP = 64
-#: Most secant steps on F(v) − v.
-MAX_SECANT_STEPS = 40
+#: Most orbit points followed before the secant iteration starts (a run that settles
+#: slowly is counted by continuing its orbit afterwards; one that never settles is
+#: given up early, for the scan).
+ORBIT_CAP = 16
+#: Most secant steps on F(v) − v (from the orbit it settles in 3–5; a run that does not
+#: settle in these is scanned).
+MAX_SECANT_STEPS = 12
 #: Relative step of the central difference of F'(v*) (that of the per-run analysis).
 DIFFERENCE_STEP = 1e-6
 
@@ -158,30 +161,40 @@ def _one_run(
         n += 1
         if n >= 3 and _aitken_close(orbit[n - 3], orbit[n - 2], orbit[n - 1], tolerance):
             break
-    # 2. Secant on g(v) = F(v) − v from the orbit's last two steps.
+    # 2. Secant on g(v) = F(v) − v from the orbit's last two steps.  A step below the
+    # tolerance is taken without evaluating F there: the turn from v* (step 3) does.
     x0, x1 = orbit[n - 3], orbit[n - 2]
     g0, g1 = orbit[n - 2] - orbit[n - 3], orbit[n - 1] - orbit[n - 2]
-    f1 = orbit[n - 1]
-    star, f_star = math.nan, math.nan
+    star = math.nan
     for _ in range(MAX_SECANT_STEPS):
         if g1 == 0.0:
-            star, f_star = x1, f1
+            star = x1
             break
         x2 = x1 - g1 * (x1 - x0) / (g1 - g0)
+        if abs(x2 - x1) <= xtol + xrtol * abs(x2):
+            star = x2
+            break
         f2 = map_value(p, beta_start, u_factor, beta_end, x2, v_cap, rtol, atol, h_max, max_steps)
         integrated += 1
         g2 = f2 - x2
         if not math.isfinite(g2):
             break
-        if abs(x2 - x1) <= xtol + xrtol * abs(x2):
-            star, f_star = x2, f2
-            break
         x0, g0 = x1, g1
-        x1, g1, f1 = x2, g2, f2
+        x1, g1 = x2, g2
     scalars[K_INTEGRATED] = integrated
-    if not star > 0.0:  # also NaN: not settled
+    if not (star > 0.0 and star <= v_cap):  # also NaN: not settled
         return
-    # 3. The multiplier.
+    # 3. The asymptotic turn, from v* cos Δβ, with the quadratures and its stored steps.
+    start = star * math.sqrt(u_factor)
+    y = np.zeros(N_FULL)
+    y[S_U] = start * start
+    out = integrate_turn_compiled(p, beta_turn, y, beta_end, rtol, atol, h_max, max_steps, True)
+    integrated += 1
+    scalars[K_INTEGRATED] = integrated
+    if out.status != COMPLETED:
+        return
+    f_star = math.sqrt(max(out.y[S_U], 0.0))
+    # 4. The multiplier.
     h = DIFFERENCE_STEP * max(star, 1e-3)
     fp = map_value(p, beta_start, u_factor, beta_end, star + h, v_cap, rtol, atol, h_max,
                    max_steps)  # fmt: skip
@@ -199,7 +212,7 @@ def _one_run(
         return
     if not abs(mult) < 1.0:
         return
-    # 4. Turns to converge: the first orbit point within the tolerance of v*.
+    # 5. Turns to converge: the first orbit point within the tolerance of v*.
     count = 0
     for k in range(n):
         if abs(orbit[k] - star) <= tolerance * star:
@@ -219,12 +232,6 @@ def _one_run(
     scalars[K_INTEGRATED] = integrated
     if count == 0:
         return
-    # 5. The asymptotic turn, from v* cos Δβ, with the quadratures and its stored steps.
-    start = star * math.sqrt(u_factor)
-    y = np.zeros(N_FULL)
-    y[S_U] = start * start
-    out = integrate_turn_compiled(p, beta_turn, y, beta_end, rtol, atol, h_max, max_steps, True)
-    integrated += 1
     for j in range(N_FULL):
         end_state[j] = out.y[j]
     for which in (MIN_RADIUS, MAX_TAN_PHI, MAX_G_FORCE):
@@ -238,7 +245,6 @@ def _one_run(
     scalars[K_BETA_START] = beta_turn
     scalars[K_BETA_END] = out.beta
     scalars[K_STATUS] = out.status
-    scalars[K_INTEGRATED] = integrated
 
 
 @internal
