@@ -126,8 +126,10 @@ def test_the_table_holds_the_point_by_point_values(grid_setups, grid_reference):
         assert _close(table.v_end[i], r.v_end, 1e-12)
         assert _close(table.multiplier[i], r.multiplier, 1e-6)
         assert table.turns_to_converge[i] == r.turns_to_converge
-        # The orbit, the secant steps, the multiplier's two turns and the turn itself.
-        assert r.turns_to_converge + 7 <= table.turns_integrated[i] <= r.turns_to_converge + 12
+        # At least the orbit up to the count, the turn itself and the multiplier's two
+        # turns; the secant steps (3-5 from the orbit) and the orbit's overshoot are few.
+        n = r.turns_to_converge
+        assert n + 3 <= table.turns_integrated[i] <= n + 3 + 8
         for name in SUMMARY:
             assert _close(getattr(table, name)[i], getattr(r.turn.summary, name), 1e-9), name
     serial = asymptotic_table(grid_setups, parallel=False)
