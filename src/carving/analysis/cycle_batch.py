@@ -32,7 +32,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -129,9 +130,18 @@ class _Solved:
     handed_on: list[int]
 
 
-def _solver_args(maps: list[TurnMap]) -> dict[str, float | int]:
+class _Solver(NamedTuple):
+    """The solver options of the maps, as the kernels take them."""
+
+    rtol: float
+    atol: float
+    h_max: float
+    max_steps: int
+
+
+def _solver_args(maps: list[TurnMap]) -> _Solver:
     s = maps[0].solver
-    return {"rtol": s.rtol, "atol": s.atol, "h_max": s.max_step, "max_steps": s.max_steps}
+    return _Solver(s.rtol, s.atol, s.max_step, s.max_steps)
 
 
 def _solve(
@@ -174,7 +184,8 @@ def _solve(
     solver = _solver_args(maps)
     scalars, ends, extrema = fp.asymptotic_kernel(
         params, runs, tolerance=tol, v_cap=MAX_MAP_SPEED, xtol=XTOL, xrtol=RTOL,
-        max_turns=MAX_TURNS, parallel=parallel, **solver,
+        max_turns=MAX_TURNS, parallel=parallel, rtol=solver.rtol, atol=solver.atol,
+        h_max=solver.h_max, max_steps=solver.max_steps,
     )  # fmt: skip
     undecided = np.nonzero(scalars[:, fp.K_OUTCOME] != fp.FOUND)[0]
     missing, handed_on = _decide(setups, rows, maps, params, undecided, tol, parallel)
@@ -211,9 +222,11 @@ def _decide(
     ks = np.array([k for k, _v in grids])
     v = np.array([g for _k, g in grids])
     links = np.array([(maps[k].beta_start, maps[k].u_factor, maps[k].beta_end) for k in ks])
+    solver = _solver_args(maps)
     f, codes, beta_end, signs = fp.scan_kernel(
         np.ascontiguousarray(params[ks]), links, v, v_cap=MAX_MAP_SPEED,
-        max_iter=BISECT_MAXITER, parallel=parallel, **_solver_args(maps),
+        max_iter=BISECT_MAXITER, parallel=parallel, rtol=solver.rtol, atol=solver.atol,
+        h_max=solver.h_max, max_steps=solver.max_steps,
     )  # fmt: skip
     for j, k in enumerate(ks):
         lo_sign, hi_sign = signs[j, fp.S_SIGN_MIN], signs[j, fp.S_SIGN_MAX]
@@ -369,7 +382,13 @@ def _empty_table(n: int) -> AsymptoticTable:
         v_start=nan(),
         multiplier=nan(),
         turns_to_converge=nan(),
-        **{name: nan() for name in AsymptoticTable.SUMMARY},
+        phi_max_deg=nan(),
+        g_max=nan(),
+        R_min=nan(),
+        mean_v=nan(),
+        geometric_term=nan(),
+        friction_term=nan(),
+        drag_term=nan(),
         turns_integrated=np.zeros(n),
     )
 
@@ -391,6 +410,4 @@ def _fill(table: AsymptoticTable, i: int, a: AsymptoticTurn) -> None:
 
 
 def _with_handed_on(table: AsymptoticTable, handed_on: tuple[int, ...]) -> AsymptoticTable:
-    from dataclasses import replace
-
     return replace(table, handed_on=handed_on)

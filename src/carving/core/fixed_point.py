@@ -272,8 +272,10 @@ def asymptotic_kernel_serial(
     scalars, ends, extrema = _outputs(m)
     for i in range(m):
         r = runs[i]
-        _one_run(params[i], r[0], r[1], r[2], r[3], r[4], r[5], tolerance, v_cap, xtol, xrtol,
-                 max_turns, rtol, atol, h_max, max_steps, scalars[i], ends[i], extrema[i])  # fmt: skip
+        _one_run(
+            params[i], r[0], r[1], r[2], r[3], r[4], r[5], tolerance, v_cap, xtol, xrtol,
+            max_turns, rtol, atol, h_max, max_steps, scalars[i], ends[i], extrema[i],
+        )  # fmt: skip
     return scalars, ends, extrema
 
 
@@ -296,8 +298,10 @@ def _asymptotic_kernel_parallel(
     scalars, ends, extrema = _outputs(m)
     for i in numba.prange(m):
         r = runs[i]
-        _one_run(params[i], r[0], r[1], r[2], r[3], r[4], r[5], tolerance, v_cap, xtol, xrtol,
-                 max_turns, rtol, atol, h_max, max_steps, scalars[i], ends[i], extrema[i])  # fmt: skip
+        _one_run(
+            params[i], r[0], r[1], r[2], r[3], r[4], r[5], tolerance, v_cap, xtol, xrtol,
+            max_turns, rtol, atol, h_max, max_steps, scalars[i], ends[i], extrema[i],
+        )  # fmt: skip
     return scalars, ends, extrema
 
 

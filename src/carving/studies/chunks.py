@@ -36,9 +36,7 @@ def compute_chunk(study: Study, chunk: int, turns: int = 1, parallel: bool = Tru
         out[v.name] = np.full(shape, v.missing, dtype=dtype)
     if study.compute == "asymptotic":
         # The chunk's asymptotic turns are computed together, in the parallel batch core.
-        points = asymptotic_points(
-            [study.spec(int(index)) for index in indices], parallel=parallel
-        )
+        points = asymptotic_points([study.spec(int(index)) for index in indices], parallel=parallel)
     else:
         points = [compute_point(study.compute, study.spec(int(i)), turns) for i in indices]
     for row, got in enumerate(points):

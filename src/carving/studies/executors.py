@@ -132,9 +132,7 @@ class DaskCluster:
         from distributed import as_completed
 
         futures = [
-            self._client.submit(
-                compute_chunk, study, c, turns, False, pure=False, key=f"chunk-{c}"
-            )
+            self._client.submit(compute_chunk, study, c, turns, False, pure=False, key=f"chunk-{c}")
             for c in chunks
         ]
         for f in as_completed(futures):
