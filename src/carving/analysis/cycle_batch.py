@@ -235,7 +235,7 @@ def _decide(
         if signs[j, fp.S_CONVERGED] != 1.0 or (done.any() and not one_sign):
             handed_on.append(int(k))
             continue
-        scan = MapScan(v[j], np.sqrt(np.maximum(f[j], 0.0)), codes[j], np.degrees(beta_end[j]),
+        scan = MapScan(v[j], f[j], codes[j], np.degrees(beta_end[j]),
                        int(lo_sign) if done.any() else 0)  # fmt: skip
         why = _diagnose(setups[rows[k]], maps[k], [], scan)
         missing[int(k)] = AsymptoticTurn.missing(why, tolerance)
