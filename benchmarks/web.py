@@ -7,8 +7,9 @@ What is measured, on a server of ``carving.web.app.create_app()`` in this proces
    for 20-turn runs of the paper's 15° run on slopes not seen before: simulation, the
    asymptotic turn, the figures and their JSON.  Median of ``--repeats`` requests.
 2. **browser** (when Playwright and Debian's ``chromium`` are installed): the time from an
-   ArrowRight key on the slope slider to the trajectory redrawn with the new run, in
-   headless chromium.  Median over ``--repeats`` changes after one warm-up change.
+   ArrowRight key on the slope slider to both views (the trajectory and the four panels)
+   drawn with the new run and the frame after painted, in headless chromium, timed in
+   the page's own clock.  Median over ``--repeats`` changes after one warm-up change.
 
 The machine (CPU, cores, load average) is printed with the results: on a busy machine
 the times are inflated.  No time is asserted.  The last line of standard output is one
@@ -130,9 +131,50 @@ DRAWN = """([sel, previous]) => { const g = document.querySelector(sel + ' .js-p
     return !!(g && g.layout && g.layout.datarevision !== undefined
               && g.layout.datarevision !== previous); }"""
 
+#: The views a slider change redraws (their dcc.Graph ids).
+VIEWS = ("trajectory", "panels")
+
+#: Times, in the page's own clock, from a key press to every view drawn anew (plotly.js's
+#: ``plotly_afterplot`` with a new ``datarevision``) and the frame after it painted.
+TIMING = """(views) => {
+  const T = window.carvingTiming = {key: null, drawn: {}, end: null};
+  document.addEventListener('keydown', () => { T.key = performance.now(); T.drawn = {};
+                                               T.end = null; }, true);
+  for (const id of views) {
+    const gd = document.querySelector('#' + id + ' .js-plotly-plot');
+    gd.on('plotly_afterplot', () => {
+      if (T.key === null) return;
+      T.drawn[id] = gd.layout.datarevision;
+      const revs = views.map(v => T.drawn[v]);
+      if (revs.every(r => r !== undefined && r === revs[0]) && T.end === null) {
+        T.end = 0;  // drawn: now wait for the frame to be painted
+        requestAnimationFrame(() => setTimeout(() => { T.end = performance.now(); }, 0));
+      }
+    });
+  }
+}"""
+#: The seconds of the last change once it is drawn and painted, else null.
+ELAPSED = """() => { const T = window.carvingTiming;
+    return T.end ? (T.end - T.key) / 1000 : null; }"""
+
+
+def redraw_times(page: Any, slider: str, changes: int) -> list[float]:
+    """Seconds from an ArrowRight on the ``slider`` option's slider to every view drawn
+    with the new run and painted, for each of ``changes`` key presses (in the page's
+    clock, so Playwright's own round trips are not counted)."""
+    page.evaluate(TIMING, list(VIEWS))
+    handle = page.locator(f"#control-{slider} [role=slider]").first
+    times = []
+    for _ in range(changes):
+        handle.focus()
+        page.keyboard.press("ArrowRight")
+        page.wait_for_function(ELAPSED, timeout=120_000)
+        times.append(float(page.evaluate(ELAPSED)))
+    return times
+
 
 def browser_times(url: str, repeats: int, screenshot: str | None) -> list[float] | None:
-    """Seconds from a slider key press to the redrawn trajectory; None without a browser."""
+    """Seconds from a slider key press to the redrawn views; None without a browser."""
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
@@ -144,18 +186,9 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> list[float]
         browser = p.chromium.launch(executable_path=executable, args=["--no-sandbox"])
         page = browser.new_page(viewport={"width": 1400, "height": 1000})
         page.goto(url + "?slope=5")
-        page.wait_for_function(DRAWN, arg=["#trajectory", "?"], timeout=120_000)
-        handle = page.locator("#control-slope [role=slider]").first
-        times = []
-        for _ in range(repeats + 1):
-            before = page.evaluate(
-                "document.querySelector('#trajectory .js-plotly-plot').layout.datarevision"
-            )
-            handle.focus()
-            start = time.perf_counter()
-            page.keyboard.press("ArrowRight")
-            page.wait_for_function(DRAWN, arg=["#trajectory", before], timeout=120_000)
-            times.append(time.perf_counter() - start)
+        for view in VIEWS:
+            page.wait_for_function(DRAWN, arg=[f"#{view}", "?"], timeout=120_000)
+        times = redraw_times(page, "slope", repeats + 1)
         if screenshot:
             page.goto(url + "?slope=12#pin=preset%3DGS%26slope%3D12")
             page.wait_for_function(DRAWN, arg=["#trajectory", "?"], timeout=120_000)
@@ -165,16 +198,17 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> list[float]
             )
             page.screenshot(path=screenshot, clip={"x": 0, "y": 0, "width": 1400, "height": 1000})
         browser.close()
-    return times[1:]
+    return times[1:]  # the first is the warm-up
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats (5)")
+    parser.add_argument("--repeats", type=int, default=15, help="changes timed (default 15)")
     parser.add_argument("--json-only", action="store_true", help="print only the JSON line")
     parser.add_argument("--screenshot", metavar="PNG", help="also save the page as PNG")
     args = parser.parse_args(argv)
-    repeats = 5 if args.quick else 15
+    repeats = 5 if args.quick else max(1, args.repeats)
     url, server = _serve()
     try:
         srv = server_times(url, repeats)
@@ -198,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
         if web is None:
             print("browser: not measured (needs Playwright and chromium)")
         else:
-            print(f"browser: slider change to redrawn trajectory: median "
+            print(f"browser: slider change to redrawn views: median "
                   f"{report['browser_redraw_median_s'] * 1e3:.0f} ms over {repeats}")  # fmt: skip
     print(json.dumps(report))
     return 0

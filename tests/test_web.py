@@ -7,12 +7,14 @@ process; every number is checked against the Python API for the same specificati
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
 import socket
 import subprocess
 import sys
+import tomllib
 import urllib.request
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -29,7 +31,8 @@ from carving.model.spec import RunSpec
 from carving.model.spec_options import OPTION_BY_NAME
 from carving.web import critical_map as cmap
 from carving.web.controls import SLIDERS, page_order, slider_text, slider_value
-from carving.web.downloads import file_name, run_file
+from carving.web.app import package_version
+from carving.web.downloads import csv_parameters, csv_preamble, file_name, run_file
 from carving.web.runs import MAX_SAMPLES, slope_search
 from carving.web.state import (
     MAX_URL_CHARS,
@@ -139,8 +142,34 @@ def test_downloads_equal_the_command_line_files(kind, flag, tmp_path, capsys):
     assert main([*args, "--quiet", flag, str(target)]) == 0
     capsys.readouterr()
     f = run_file(built, kind)
-    assert f.content == target.read_bytes()
+    # the CSV: the command line's table after the comment lines with the parameters
+    preamble = csv_preamble(built) if kind == "csv" else b""
+    assert f.content == preamble + target.read_bytes()
     assert f.name == f"carving_preset=GS_slope=12.0_turns=3_max_g=3.0.{kind}"
+
+
+def test_the_csv_download_holds_the_parameters_and_the_api_samples():
+    """The comment lines that open the CSV are the run's TOML specification; pandas reads
+    the table past them, and it holds the API's samples."""
+    import pandas as pd
+
+    query = "preset=GS&slope=12&turns=3&max_g=3"
+    built = build_run(RunSpec.from_query(query))
+    content = run_file(built, "csv").content
+    comments = [line[2:] for line in content.decode().splitlines() if line.startswith("#")]
+    assert comments[0].startswith(f"carving {package_version()}: every sample of a run")
+    # read by hand (tomllib), not by the page's own reader, and compared with the API
+    assert tomllib.loads("\n".join(comments[1:])) == {
+        "preset": "GS", "slope": 12.0, "turns": 3, "max_g": 3.0}  # fmt: skip
+    assert RunSpec.from_mapping(tomllib.loads("\n".join(comments[1:]))) == built.spec
+    assert csv_parameters(content) == built.spec
+    table = pd.read_csv(io.BytesIO(content), comment="#")
+    result = simulate_run(built.setup, built.solver)
+    assert len(table) == sum(len(t.samples) for t in result.turns)
+    last = result.turns[-1].samples
+    assert table["v"].iloc[-1] == last.v[-1] == result.final_speed
+    assert table["turn"].iloc[-1] == result.turns[-1].index
+    assert table["beta_deg"].iloc[0] == result.turns[0].samples.beta_deg[0]
 
 
 def test_the_json_download_holds_the_parameters_and_the_api_numbers():
@@ -157,7 +186,9 @@ def test_download_route_serves_files_and_refuses_bad_runs(server):
     assert (
         'filename="carving_preset=15deg_slope=12.0_turns=2.csv"' in headers["Content-Disposition"]
     )
-    assert body.splitlines()[0].startswith(b'"turn","direction","beta_deg"')
+    lines = body.splitlines()
+    assert lines[0].startswith(b"# carving ") and b'# slope = 12.0' in lines
+    assert lines[lines.index(b"# turns = 2") + 1].startswith(b'"turn","direction","beta_deg"')
     status, body, _ = get(server.url + "download/run.json?slope=abc")
     assert status == 400 and b"slope must be a number" in body
     status, body, _ = get(server.url + f"download/run.json?turns=10000&samples={MAX_SAMPLES}")

@@ -27,7 +27,7 @@ from carving.analysis.spec_build import build_run
 from carving.model.simulate import simulate_run
 from carving.model.spec import RunSpec
 from carving.web.app import package_version
-from carving.web.downloads import run_file
+from carving.web.downloads import csv_parameters, run_file
 from carving.web.runs import slope_search
 from web_support import get, running_server
 
@@ -210,6 +210,9 @@ def test_downloads_are_the_run_of_the_page(page, server):
             data = json.loads(content)
             assert data["spec"] == {"preset": "GS", "slope": 12.0, "turns": 3}
             assert data["turns"][-1]["v_end"] == _api_final_speed(query)
+        if kind == "csv":  # the parameters inside, as comment lines before the table
+            assert csv_parameters(content).to_mapping() == {"preset": "GS", "slope": 12.0,
+                                                            "turns": 3}  # fmt: skip
 
 
 def _traces(page, sel: str = "#trajectory") -> list[dict]:

@@ -28,6 +28,7 @@ from carving.web import critical_map as cmap
 from carving.web.controls import slider_text, slider_value
 from carving.web.figures import (
     KEY_SEPARATOR,
+    fit_legend,
     map_figure,
     message_figure,
     panels_figure,
@@ -374,6 +375,7 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
         panels["data"].extend(panel_traces(track, sc))
         for fig in (trajectory, panels):
             fig["layout"]["datarevision"] += f"{KEY_SEPARATOR}track:{track['key']}"
+            fit_legend(fig)
     return (
         trajectory,
         panels,

@@ -23,9 +23,11 @@ import numpy as np
 from carving.model.results import RunResult, Turn
 from carving.plotting.palette import OTHER_SKI_COLOUR, RUN_END_COLOUR, SKI_CLASS_COLOURS
 
-#: Most points drawn per run in a view (a run with more is thinned evenly for drawing;
-#: hover and files keep every sample).
-MAX_POINTS = 2500
+#: Most points drawn per run in a view: a run with more is thinned evenly for drawing
+#: (the files keep every sample).  A view is about 1000 px wide, so a 20-turn run still
+#: has about one point per pixel, and fewer points is less for the browser to decode and
+#: draw on every change.
+MAX_POINTS = 1000
 #: Line dash of the current run and of the pinned ones, in order.
 DASHES = ("solid", "dash", "dot", "dashdot")
 #: The colours runs are given: the ski classes' and the one for other skis.
@@ -125,13 +127,41 @@ def _positions(result: RunResult, turns: Sequence[Turn], stride: int) -> tuple[A
     return y * sc.sidecut_radius, x * sc.sidecut_radius, "m"
 
 
+#: Characters of legend text that fit one legend row (a view is about 1000 px wide).
+LEGEND_ROW_CHARS = 120
+#: Height of a legend row [px].
+LEGEND_ROW_PX = 20
+
+
+def legend_margin(names: Sequence[str]) -> int:
+    """The top margin [px] that holds a horizontal legend of these entries.
+
+    The margins are fixed (``margin.autoexpand`` off): a legend that pushed the margin
+    would make plotly.js draw the whole figure twice on every change.
+    """
+    chars = sum(len(n) + 8 for n in names)  # the line sample and spacing of each entry
+    rows = max(1, math.ceil(chars / LEGEND_ROW_CHARS))
+    return 16 + LEGEND_ROW_PX * rows
+
+
+def _legend_names(traces: Sequence[dict[str, Any]]) -> list[str]:
+    return [str(t.get("name", "")) for t in traces if t.get("showlegend", True)]
+
+
+def fit_legend(figure: dict[str, Any]) -> dict[str, Any]:
+    """Set ``figure``'s top margin to hold its legend (after every trace is added)."""
+    layout = figure["layout"]
+    layout["margin"]["t"] = legend_margin(_legend_names(figure["data"]))
+    return figure
+
+
 def _layout(keys: Sequence[str], height: int, **more: Any) -> dict[str, Any]:
     return {
         "paper_bgcolor": BACKGROUND,
         "plot_bgcolor": BACKGROUND,
         "font": FONT,
         "height": height,
-        "margin": {"l": 70, "r": 20, "t": 40, "b": 55},
+        "margin": {"l": 70, "r": 20, "t": 40, "b": 55, "autoexpand": False},
         "legend": {"orientation": "h", "y": 1.02, "yanchor": "bottom", "x": 0.0},
         # The runs drawn.  As datarevision (edit type "calc"), a new run recomputes the
         # traces but does not redraw the whole figure as a change of "meta" would.
@@ -143,8 +173,12 @@ def _layout(keys: Sequence[str], height: int, **more: Any) -> dict[str, Any]:
 
 
 def _axis(title: str, **more: Any) -> dict[str, Any]:
-    return {"title": {"text": title}, "showline": True, "ticks": "outside", "mirror": False,
-            "zeroline": False, "showgrid": False, **more}  # fmt: skip
+    # The type, the tick labels' angle and at most 6 ticks are given: plotly.js would
+    # otherwise guess the type from the data and measure every tick label for a better
+    # angle on every change (most of a redraw's time).
+    return {"title": {"text": title}, "type": "linear", "tickangle": 0, "nticks": 6,
+            "showline": True, "ticks": "outside", "mirror": False, "zeroline": False,
+            "showgrid": False, **more}  # fmt: skip
 
 
 def trajectory_figure(runs: Sequence[RunView]) -> dict[str, Any]:
@@ -188,17 +222,17 @@ def trajectory_figure(runs: Sequence[RunView]) -> dict[str, Any]:
         [r.key for r in runs], 460,
         xaxis=_axis(f"y, down the fall line [{unit}]"),
         yaxis=_axis(f"x, across the slope [{unit}]", scaleanchor="x", scaleratio=1.0),
+        # The arrow is a character: plotly.js measures a drawn arrow's path on every change.
         annotations=[{
-            "xref": "paper", "yref": "paper", "x": 0.22, "y": 0.04, "ax": -90, "ay": 0,
-            "text": "fall line", "showarrow": True, "arrowhead": 2, "arrowwidth": 1.5,
-            "arrowcolor": "#555", "font": {"color": "#555"}, "xanchor": "left",
+            "xref": "paper", "yref": "paper", "x": 0.02, "y": 0.04, "showarrow": False,
+            "text": "fall line ⟶", "font": {"color": "#555"}, "xanchor": "left",
         }],
         shapes=[{
             "type": "line", "xref": "paper", "x0": 0, "x1": 1, "yref": "y", "y0": 0, "y1": 0,
             "line": {"color": "#999", "dash": "dot", "width": 1},
         }],
     )  # fmt: skip
-    return {"data": traces, "layout": layout}
+    return fit_legend({"data": traces, "layout": layout})
 
 
 #: The panels against β: (column, axis title).
@@ -250,7 +284,7 @@ def panels_figure(runs: Sequence[RunView]) -> dict[str, Any]:
         axes[f"xaxis{n}"] = _axis(xtitle, domain=list(xd), anchor=f"y{n}",
                                   **({"matches": "x"} if k else {}))  # fmt: skip
         axes[f"yaxis{n}"] = _axis(title, domain=list(yd), anchor=f"x{n}")
-    return {"data": traces, "layout": _layout([r.key for r in runs], 560, **axes)}
+    return fit_legend({"data": traces, "layout": _layout([r.key for r in runs], 560, **axes)})
 
 
 def message_figure(text: str, height: int = 420) -> dict[str, Any]:
@@ -306,6 +340,8 @@ def map_figure(
         })  # fmt: skip
     layout = _layout(
         [], 460, title={"text": title, "font": {"size": 13}},
+        # drawn once per map: room for the colour bar and the title found by plotly.js
+        margin={"l": 70, "r": 20, "t": 60, "b": 55, "autoexpand": True},
         xaxis=_axis("friction μ [-]"), yaxis=_axis("sidecut radius R_sc [m]"),
     )  # fmt: skip
     return {"data": traces, "layout": layout}
