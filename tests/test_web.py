@@ -14,12 +14,16 @@ import signal
 import socket
 import subprocess
 import sys
-import tomllib
 import urllib.request
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
+
+try:
+    import tomllib
+except ImportError:  # Python 3.10
+    import tomli as tomllib
 
 pytest.importorskip("dash", reason="the web extra is not installed: pip install -e '.[web]'")
 
@@ -30,8 +34,8 @@ from carving.model.simulate import simulate_run
 from carving.model.spec import RunSpec
 from carving.model.spec_options import OPTION_BY_NAME
 from carving.web import critical_map as cmap
-from carving.web.controls import SLIDERS, page_order, slider_text, slider_value
 from carving.web.app import package_version
+from carving.web.controls import SLIDERS, page_order, slider_text, slider_value
 from carving.web.downloads import csv_parameters, csv_preamble, file_name, run_file
 from carving.web.runs import MAX_SAMPLES, slope_search
 from carving.web.state import (
@@ -187,7 +191,7 @@ def test_download_route_serves_files_and_refuses_bad_runs(server):
         'filename="carving_preset=15deg_slope=12.0_turns=2.csv"' in headers["Content-Disposition"]
     )
     lines = body.splitlines()
-    assert lines[0].startswith(b"# carving ") and b'# slope = 12.0' in lines
+    assert lines[0].startswith(b"# carving ") and b"# slope = 12.0" in lines
     assert lines[lines.index(b"# turns = 2") + 1].startswith(b'"turn","direction","beta_deg"')
     status, body, _ = get(server.url + "download/run.json?slope=abc")
     assert status == 400 and b"slope must be a number" in body

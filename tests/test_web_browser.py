@@ -135,7 +135,8 @@ def test_the_page_shows_the_default_run_and_the_version(page, server, artifacts)
 def test_moving_a_slider_redraws_and_agrees_with_the_api(page, server, artifacts):
     """Each ArrowRight on the slope slider adds its step (0.5°): the URL, the text box, the
     figures and the summary follow, and agree with the API.  Prints the median time from
-    the key press to the redrawn trajectory (not asserted)."""
+    the key press to both views redrawn (not asserted; benchmarks/web.py times it in the
+    page's own clock)."""
     before = _open(page, server.url)
     handle = page.locator("#control-slope [role=slider]").first
     times = []
@@ -144,16 +145,17 @@ def test_moving_a_slider_redraws_and_agrees_with_the_api(page, server, artifacts
         start = time.perf_counter()
         page.keyboard.press("ArrowRight")
         before = _wait_redrawn(page, before)
+        _wait_for(page, before, "#panels")  # both views show the same run
         times.append(time.perf_counter() - start)
         assert before == f"preset=15deg&slope={15.5 + 0.5 * i!r}"
-    assert _wait_redrawn(page, "", "#panels") == before  # both views show the same run
     query = urllib.parse.urlsplit(page.url).query
     assert query == before
     assert page.input_value("#control-slope input") == "19"
     assert f"{_api_final_speed(query):.4g} V_sc" in _summary(page)
     print(
-        f"\nslider change to redrawn 20-turn run: median {statistics.median(times[1:]) * 1e3:.0f} "
-        f"ms over {len(times) - 1} changes after warm-up (first {times[0] * 1e3:.0f} ms)"
+        "\nslider change to both views redrawn, 20-turn run: median "
+        f"{statistics.median(times[1:]) * 1e3:.0f} ms over {len(times) - 1} changes after "
+        f"warm-up (first {times[0] * 1e3:.0f} ms)"
     )
     page.screenshot(path=artifacts / "slope-19.png", full_page=True)
 
