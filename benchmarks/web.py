@@ -10,6 +10,9 @@ What is measured, on a server of ``carving.web.app.create_app()`` in this proces
    ArrowRight key on the slope slider to both views (the trajectory and the four panels)
    drawn with the new run and the frame after painted, in headless chromium, timed in
    the page's own clock.  Median over ``--repeats`` changes after one warm-up change.
+3. **CPU per change** (with psutil): the CPU seconds chromium's processes and this
+   process (the server) spend on those changes, divided by their number.  Unlike the
+   wall time, it does not grow when other jobs share the machine.
 
 The machine (CPU, cores, load average) is printed with the results: on a busy machine
 the times are inflated.  No time is asserted.  The last line of standard output is one
@@ -32,7 +35,7 @@ import threading
 import time
 import urllib.request
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
@@ -158,23 +161,56 @@ ELAPSED = """() => { const T = window.carvingTiming;
     return T.end ? (T.end - T.key) / 1000 : null; }"""
 
 
-def redraw_times(page: Any, slider: str, changes: int) -> list[float]:
+def browser_cpu_seconds() -> float | None:
+    """CPU seconds (user + system) used so far by the chromium processes this process
+    started (renderer, GPU and browser processes); None without psutil."""
+    try:
+        import psutil
+    except ImportError:
+        return None
+    total = 0.0
+    for proc in psutil.Process().children(recursive=True):
+        try:
+            if "chrom" in proc.name().lower():
+                cpu = proc.cpu_times()
+                total += cpu.user + cpu.system
+        except psutil.Error:
+            continue  # ended meanwhile
+    return total
+
+
+class Redraws(NamedTuple):
+    """Slider changes timed in the browser."""
+
+    seconds: list[float]  # wall time of each change, key press to painted
+    browser_cpu: float | None  # CPU seconds of chromium per change (all its processes)
+    server_cpu: float  # CPU seconds of this process (the server's threads) per change
+
+
+def redraw_times(page: Any, slider: str, changes: int) -> Redraws:
     """Seconds from an ArrowRight on the ``slider`` option's slider to every view drawn
     with the new run and painted, for each of ``changes`` key presses (in the page's
-    clock, so Playwright's own round trips are not counted)."""
+    clock, so Playwright's own round trips are not counted), and the CPU time they cost.
+
+    CPU time does not grow when other jobs share the machine, as the wall time does: on
+    a busy machine it is the better measure of a change."""
     page.evaluate(TIMING, list(VIEWS))
     handle = page.locator(f"#control-{slider} [role=slider]").first
     times = []
+    cpu0, own0 = browser_cpu_seconds(), time.process_time()
     for _ in range(changes):
         handle.focus()
         page.keyboard.press("ArrowRight")
         page.wait_for_function(ELAPSED, timeout=120_000)
         times.append(float(page.evaluate(ELAPSED)))
-    return times
+    cpu1, own1 = browser_cpu_seconds(), time.process_time()
+    browser = None if cpu0 is None or cpu1 is None else (cpu1 - cpu0) / changes
+    return Redraws(times, browser, (own1 - own0) / changes)
 
 
-def browser_times(url: str, repeats: int, screenshot: str | None) -> list[float] | None:
-    """Seconds from a slider key press to the redrawn views; None without a browser."""
+def browser_times(url: str, repeats: int, screenshot: str | None) -> Redraws | None:
+    """Slider key presses to the redrawn views, after one warm-up change; None without a
+    browser."""
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
@@ -188,7 +224,8 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> list[float]
         page.goto(url + "?slope=5")
         for view in VIEWS:
             page.wait_for_function(DRAWN, arg=[f"#{view}", "?"], timeout=120_000)
-        times = redraw_times(page, "slope", repeats + 1)
+        redraw_times(page, "slope", 1)  # the warm-up
+        changes = redraw_times(page, "slope", repeats)
         if screenshot:
             page.goto(url + "?slope=12#pin=preset%3DGS%26slope%3D12")
             page.wait_for_function(DRAWN, arg=["#trajectory", "?"], timeout=120_000)
@@ -198,7 +235,7 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> list[float]
             )
             page.screenshot(path=screenshot, clip={"x": 0, "y": 0, "width": 1400, "height": 1000})
         browser.close()
-    return times[1:]  # the first is the warm-up
+    return changes
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -217,7 +254,9 @@ def main(argv: list[str] | None = None) -> int:
         server.shutdown()
     report = {
         "server_callback_median_s": statistics.median(srv),
-        "browser_redraw_median_s": None if web is None else statistics.median(web),
+        "browser_redraw_median_s": None if web is None else statistics.median(web.seconds),
+        "browser_cpu_per_change_s": None if web is None else web.browser_cpu,
+        "server_cpu_per_change_s": None if web is None else web.server_cpu,
         "repeats": repeats,
         "turns": 20,
         "machine": machine(),
@@ -234,6 +273,10 @@ def main(argv: list[str] | None = None) -> int:
         else:
             print(f"browser: slider change to redrawn views: median "
                   f"{report['browser_redraw_median_s'] * 1e3:.0f} ms over {repeats}")  # fmt: skip
+            cpu = web.browser_cpu
+            print("CPU per change: chromium "
+                  + ("not measured (needs psutil)" if cpu is None else f"{cpu * 1e3:.0f} ms")
+                  + f", server {web.server_cpu * 1e3:.0f} ms")  # fmt: skip
     print(json.dumps(report))
     return 0
 
