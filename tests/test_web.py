@@ -7,6 +7,7 @@ process; every number is checked against the Python API for the same specificati
 
 from __future__ import annotations
 
+import base64
 import io
 import json
 import os
@@ -380,3 +381,23 @@ def test_carving_run_imports_no_web_code():
 def test_the_web_package_never_imports_the_command_line():
     for path in (ROOT / "src" / "carving" / "web").glob("*.py"):
         assert "carving.cli" not in path.read_text(), path
+
+
+def test_figures_keep_their_margins_and_hold_their_legend():
+    """The trajectory and panels are drawn with fixed margins (plotly.js would otherwise
+    draw them twice on a change), so the top margin must hold the legend: it grows with
+    the pinned runs' entries, and every point drawn is at most MAX_POINTS a run."""
+    from carving.web.callbacks import draw_state
+    from carving.web.figures import LEGEND_ROW_PX, MAX_POINTS, legend_margin
+
+    alone = draw_state("slope=12", [])
+    pinned = draw_state("slope=12", ["preset=GS&slope=12", "preset=SL&slope=12", "preset=DH"])
+    for a, b in zip(alone[:2], pinned[:2], strict=True):
+        assert a["layout"]["margin"]["autoexpand"] is False
+        assert b["layout"]["margin"]["t"] >= a["layout"]["margin"]["t"] + LEGEND_ROW_PX
+        axes = [v for k, v in a["layout"].items() if k.startswith(("xaxis", "yaxis"))]
+        assert axes and all(ax["type"] == "linear" and ax["tickangle"] == 0 for ax in axes)
+    assert legend_margin(["x"]) < legend_margin(["x" * 100, "y" * 100])
+    # the 20-turn run has 20 x 201 samples; it is drawn with at most MAX_POINTS points
+    line = alone[0]["data"][0]
+    assert 0 < len(base64.b64decode(line["x"]["bdata"])) // 4 <= MAX_POINTS + 20  # + gaps
