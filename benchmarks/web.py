@@ -7,8 +7,12 @@ What is measured, on a server of ``carving.web.app.create_app()`` in this proces
    for 20-turn runs of the paper's 15° run on slopes not seen before: simulation, the
    asymptotic turn, the figures and their JSON.  Median of ``--repeats`` requests.
 2. **browser** (when Playwright and Debian's ``chromium`` are installed): the time from an
-   ArrowRight key on the slope slider to the trajectory redrawn with the new run, in
-   headless chromium.  Median over ``--repeats`` changes after one warm-up change.
+   ArrowRight key on the slope slider to both views (the trajectory and the four panels)
+   drawn with the new run and the frame after painted, in headless chromium, timed in
+   the page's own clock.  Median over ``--repeats`` changes after one warm-up change.
+3. **CPU per change** (with psutil): the CPU seconds chromium's processes and this
+   process (the server) spend on those changes, divided by their number.  Unlike the
+   wall time, it does not grow when other jobs share the machine.
 
 The machine (CPU, cores, load average) is printed with the results: on a busy machine
 the times are inflated.  No time is asserted.  The last line of standard output is one
@@ -31,7 +35,7 @@ import threading
 import time
 import urllib.request
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
@@ -130,9 +134,83 @@ DRAWN = """([sel, previous]) => { const g = document.querySelector(sel + ' .js-p
     return !!(g && g.layout && g.layout.datarevision !== undefined
               && g.layout.datarevision !== previous); }"""
 
+#: The views a slider change redraws (their dcc.Graph ids).
+VIEWS = ("trajectory", "panels")
 
-def browser_times(url: str, repeats: int, screenshot: str | None) -> list[float] | None:
-    """Seconds from a slider key press to the redrawn trajectory; None without a browser."""
+#: Times, in the page's own clock, from a key press to every view drawn anew (plotly.js's
+#: ``plotly_afterplot`` with a new ``datarevision``) and the frame after it painted.
+TIMING = """(views) => {
+  const T = window.carvingTiming = {key: null, drawn: {}, end: null};
+  document.addEventListener('keydown', () => { T.key = performance.now(); T.drawn = {};
+                                               T.end = null; }, true);
+  for (const id of views) {
+    const gd = document.querySelector('#' + id + ' .js-plotly-plot');
+    gd.on('plotly_afterplot', () => {
+      if (T.key === null) return;
+      T.drawn[id] = gd.layout.datarevision;
+      const revs = views.map(v => T.drawn[v]);
+      if (revs.every(r => r !== undefined && r === revs[0]) && T.end === null) {
+        T.end = 0;  // drawn: now wait for the frame to be painted
+        requestAnimationFrame(() => setTimeout(() => { T.end = performance.now(); }, 0));
+      }
+    });
+  }
+}"""
+#: The seconds of the last change once it is drawn and painted, else null.
+ELAPSED = """() => { const T = window.carvingTiming;
+    return T.end ? (T.end - T.key) / 1000 : null; }"""
+
+
+def browser_cpu_seconds() -> float | None:
+    """CPU seconds (user + system) used so far by the chromium processes this process
+    started (renderer, GPU and browser processes); None without psutil."""
+    try:
+        import psutil
+    except ImportError:
+        return None
+    total = 0.0
+    for proc in psutil.Process().children(recursive=True):
+        try:
+            if "chrom" in proc.name().lower():
+                cpu = proc.cpu_times()
+                total += cpu.user + cpu.system
+        except psutil.Error:
+            continue  # ended meanwhile
+    return total
+
+
+class Redraws(NamedTuple):
+    """Slider changes timed in the browser."""
+
+    seconds: list[float]  # wall time of each change, key press to painted
+    browser_cpu: float | None  # CPU seconds of chromium per change (all its processes)
+    server_cpu: float  # CPU seconds of this process (the server's threads) per change
+
+
+def redraw_times(page: Any, slider: str, changes: int) -> Redraws:
+    """Seconds from an ArrowRight on the ``slider`` option's slider to every view drawn
+    with the new run and painted, for each of ``changes`` key presses (in the page's
+    clock, so Playwright's own round trips are not counted), and the CPU time they cost.
+
+    CPU time does not grow when other jobs share the machine, as the wall time does: on
+    a busy machine it is the better measure of a change."""
+    page.evaluate(TIMING, list(VIEWS))
+    handle = page.locator(f"#control-{slider} [role=slider]").first
+    times = []
+    cpu0, own0 = browser_cpu_seconds(), time.process_time()
+    for _ in range(changes):
+        handle.focus()
+        page.keyboard.press("ArrowRight")
+        page.wait_for_function(ELAPSED, timeout=120_000)
+        times.append(float(page.evaluate(ELAPSED)))
+    cpu1, own1 = browser_cpu_seconds(), time.process_time()
+    browser = None if cpu0 is None or cpu1 is None else (cpu1 - cpu0) / changes
+    return Redraws(times, browser, (own1 - own0) / changes)
+
+
+def browser_times(url: str, repeats: int, screenshot: str | None) -> Redraws | None:
+    """Slider key presses to the redrawn views, after one warm-up change; None without a
+    browser."""
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
@@ -144,18 +222,10 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> list[float]
         browser = p.chromium.launch(executable_path=executable, args=["--no-sandbox"])
         page = browser.new_page(viewport={"width": 1400, "height": 1000})
         page.goto(url + "?slope=5")
-        page.wait_for_function(DRAWN, arg=["#trajectory", "?"], timeout=120_000)
-        handle = page.locator("#control-slope [role=slider]").first
-        times = []
-        for _ in range(repeats + 1):
-            before = page.evaluate(
-                "document.querySelector('#trajectory .js-plotly-plot').layout.datarevision"
-            )
-            handle.focus()
-            start = time.perf_counter()
-            page.keyboard.press("ArrowRight")
-            page.wait_for_function(DRAWN, arg=["#trajectory", before], timeout=120_000)
-            times.append(time.perf_counter() - start)
+        for view in VIEWS:
+            page.wait_for_function(DRAWN, arg=[f"#{view}", "?"], timeout=120_000)
+        redraw_times(page, "slope", 1)  # the warm-up
+        changes = redraw_times(page, "slope", repeats)
         if screenshot:
             page.goto(url + "?slope=12#pin=preset%3DGS%26slope%3D12")
             page.wait_for_function(DRAWN, arg=["#trajectory", "?"], timeout=120_000)
@@ -165,16 +235,17 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> list[float]
             )
             page.screenshot(path=screenshot, clip={"x": 0, "y": 0, "width": 1400, "height": 1000})
         browser.close()
-    return times[1:]
+    return changes
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats (5)")
+    parser.add_argument("--repeats", type=int, default=15, help="changes timed (default 15)")
     parser.add_argument("--json-only", action="store_true", help="print only the JSON line")
     parser.add_argument("--screenshot", metavar="PNG", help="also save the page as PNG")
     args = parser.parse_args(argv)
-    repeats = 5 if args.quick else 15
+    repeats = 5 if args.quick else max(1, args.repeats)
     url, server = _serve()
     try:
         srv = server_times(url, repeats)
@@ -183,7 +254,9 @@ def main(argv: list[str] | None = None) -> int:
         server.shutdown()
     report = {
         "server_callback_median_s": statistics.median(srv),
-        "browser_redraw_median_s": None if web is None else statistics.median(web),
+        "browser_redraw_median_s": None if web is None else statistics.median(web.seconds),
+        "browser_cpu_per_change_s": None if web is None else web.browser_cpu,
+        "server_cpu_per_change_s": None if web is None else web.server_cpu,
         "repeats": repeats,
         "turns": 20,
         "machine": machine(),
@@ -198,8 +271,12 @@ def main(argv: list[str] | None = None) -> int:
         if web is None:
             print("browser: not measured (needs Playwright and chromium)")
         else:
-            print(f"browser: slider change to redrawn trajectory: median "
+            print(f"browser: slider change to redrawn views: median "
                   f"{report['browser_redraw_median_s'] * 1e3:.0f} ms over {repeats}")  # fmt: skip
+            cpu = web.browser_cpu
+            print("CPU per change: chromium "
+                  + ("not measured (needs psutil)" if cpu is None else f"{cpu * 1e3:.0f} ms")
+                  + f", server {web.server_cpu * 1e3:.0f} ms")  # fmt: skip
     print(json.dumps(report))
     return 0
 
