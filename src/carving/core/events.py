@@ -17,15 +17,14 @@ import numpy as np
 from carving.core.closure import lower_margin, upper_margin
 from carving.core.jit import formula
 from carving.core.system import (
-    P_COS_ALPHA,
     P_G_MAX,
     P_PHYSICAL,
     P_R_MIN,
     P_SHEAR,
     P_TAN_PHI_MAX,
     P_U_STOP,
-    closure_cos,
-    coefficients_cos,
+    local_closure,
+    local_coefficients,
     radius_times_g,
 )
 
@@ -50,13 +49,24 @@ BALANCE_MARGIN_MIN = 1e-12
 
 @formula
 def margins(beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
-    """Evaluate every margin at (β, u) into ``out``; see :func:`margins_cos`."""
-    margins_cos(math.cos(beta), u, p, out)
+    """Evaluate every margin at (β, u) at the start of a turn into ``out``; see
+    :func:`margins_local`."""
+    margins_local(math.cos(beta), math.sin(beta), u, 0.0, p, out)
 
 
 @formula
 def margins_cos(cos_beta: float, u: float, p: np.ndarray, out: np.ndarray) -> None:
-    """Evaluate every margin at (β, u), given ``cos β``, into ``out`` (length :data:`N_MARGINS`).
+    """:func:`margins` given ``cos β`` of a β in [0, π]."""
+    margins_local(cos_beta, math.sqrt(max(1.0 - cos_beta * cos_beta, 0.0)), u, 0.0, p, out)
+
+
+@formula
+def margins_local(
+    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray, out: np.ndarray
+) -> None:
+    """Evaluate every margin into ``out`` (length :data:`N_MARGINS`) at a point of a turn:
+    cos β ``cb``, sin β ``sb``, squared speed ``u`` and the turn's own distance down the
+    fall line ``y_fall`` [R_sc] (see :func:`carving.core.system.local_coefficients`).
 
     Disabled limits give the constant 1.0.  The margins, in code order:
 
@@ -64,7 +74,8 @@ def margins_cos(cos_beta: float, u: float, p: np.ndarray, out: np.ndarray) -> No
     2. balance ``1 − a'² + min(b', 0)²`` (upper speed limit; eqs. cc1d, b-dissapear);
     3. stop ``v² − v_stop²``;
     4. inclination ``tan Φ_max · R − |R tan Φ|``;
-    5. g-force ``g_max · R − cos α · R/cos Φ`` (g = cos α / cos Φ, eq. g-force);
+    5. g-force ``g_max · R − cos α · R/cos Φ`` (g = cos α / cos Φ, eq. g-force; cos α is
+       the local ``normal`` where the slope varies);
     6. ski bending ``R − R_min``;
     7. snow shear ``C R sqrt(1 − R²) − (R tan Φ)²`` (tan²Φ ≤ C tan Ψ, eq. Phi-cond
        generalised to an angulated skier; see :mod:`carving.analysis.inclination_limits`).
@@ -72,7 +83,7 @@ def margins_cos(cos_beta: float, u: float, p: np.ndarray, out: np.ndarray) -> No
     Each is multiplied by R where needed so that it stays finite as R → 0.  Called
     from Python, this runs as plain Python (see :func:`carving.core.jit.formula`).
     """
-    ap, bp, _b = coefficients_cos(cos_beta, u, p)
+    ap, bp, _a, _b, _drive, _normal = local_coefficients(cb, sb, u, y_fall, p)
     out[0] = lower_margin(ap, bp) if p[P_PHYSICAL] != 0.0 else 1.0
     out[1] = upper_margin(ap, bp)
     out[2] = u - p[P_U_STOP]
@@ -85,9 +96,9 @@ def margins_cos(cos_beta: float, u: float, p: np.ndarray, out: np.ndarray) -> No
         # costs two square roots, and set the disabled margins to their constant.
         out[3] = out[4] = out[5] = out[6] = 1.0
         return
-    R, _b, rtphi, r_over_cos = closure_cos(cos_beta, u, p)
+    R, rtphi, r_over_cos, _drive, normal = local_closure(cb, sb, u, y_fall, p)
     out[3] = tmax * R - abs(rtphi) if tmax < math.inf else 1.0
-    out[4] = gmax * R - radius_times_g(r_over_cos, p[P_COS_ALPHA]) if gmax < math.inf else 1.0
+    out[4] = gmax * R - radius_times_g(r_over_cos, normal) if gmax < math.inf else 1.0
     out[5] = R - rmin if rmin > 0.0 else 1.0
     if c < math.inf:
         out[6] = c * R * math.sqrt(max(1.0 - R * R, 0.0)) - rtphi * rtphi

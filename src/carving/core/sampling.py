@@ -13,7 +13,7 @@ import numpy as np
 
 from carving.core.dop853 import dense_state
 from carving.core.jit import internal, jit
-from carving.core.system import N_STATE, P_COS_ALPHA, S_U, closure_at, g_force
+from carving.core.system import N_STATE, S_U, S_Y, g_force, local_closure
 
 # Columns of the sample table written by :func:`evaluate`.
 C_U, C_X, C_Y, C_T, C_R, C_TAN_PSI, C_TAN_PHI, C_G = range(8)
@@ -71,14 +71,17 @@ def _copy_node(nodes_y: np.ndarray, i: int, out: np.ndarray) -> None:
 
 
 @internal
-def _quantity(which: int, beta: float, u: float, p: np.ndarray) -> float:
-    """Quantity to maximise: −R, tan Φ or the g-force (R guarded away from zero)."""
-    R, _b, rtphi, r_over_cos = closure_at(beta, u, p)
+def _quantity(which: int, beta: float, u: float, y_fall: float, p: np.ndarray) -> float:
+    """Quantity to maximise: −R, tan Φ or the g-force (R guarded away from zero), at β,
+    squared speed u and the turn's own distance down the fall line ``y_fall``."""
+    R, rtphi, r_over_cos, _drive, normal = local_closure(
+        math.cos(beta), math.sin(beta), u, y_fall, p
+    )
     if which == MIN_RADIUS:
         return -R
     if which == MAX_TAN_PHI:
         return rtphi / max(R, 1e-300)
-    return g_force(R, r_over_cos, p[P_COS_ALPHA])
+    return g_force(R, r_over_cos, normal)
 
 
 @internal
@@ -95,7 +98,9 @@ def evaluate(
     for r in range(betas.shape[0]):
         beta = betas[r]
         state_at(nodes_beta, nodes_y, dense, beta, s)
-        R, _b, rtphi, r_over_cos = closure_at(beta, s[S_U], p)
+        R, rtphi, r_over_cos, _drive, normal = local_closure(
+            math.cos(beta), math.sin(beta), s[S_U], s[S_Y], p
+        )
         Rg = max(R, 1e-300)
         out[r, C_U] = s[0]
         out[r, C_X] = s[1]
@@ -104,7 +109,7 @@ def evaluate(
         out[r, C_R] = R
         out[r, C_TAN_PSI] = math.sqrt(max(1.0 - R * R, 0.0)) / Rg
         out[r, C_TAN_PHI] = rtphi / Rg
-        out[r, C_G] = g_force(R, r_over_cos, p[P_COS_ALPHA])
+        out[r, C_G] = g_force(R, r_over_cos, normal)
     return out
 
 
@@ -123,7 +128,7 @@ def extremum(
     best = 0
     fbest = -math.inf
     for i in range(n):
-        f = _quantity(which, nodes_beta[i], nodes_y[i, S_U], p)
+        f = _quantity(which, nodes_beta[i], nodes_y[i, S_U], nodes_y[i, S_Y], p)
         if f > fbest:
             fbest = f
             best = i
@@ -131,13 +136,13 @@ def extremum(
         return nodes_beta[0], (-fbest if which == MIN_RADIUS else fbest)
     lo = nodes_beta[max(best - 1, 0)]
     hi = nodes_beta[min(best + 1, n - 1)]
-    s = np.empty(1)
+    s = np.empty(S_Y + 1)  # u, x and y of the state
     x1 = hi - _GOLDEN * (hi - lo)
     x2 = lo + _GOLDEN * (hi - lo)
     state_at(nodes_beta, nodes_y, dense, x1, s)
-    f1 = _quantity(which, x1, s[0], p)
+    f1 = _quantity(which, x1, s[S_U], s[S_Y], p)
     state_at(nodes_beta, nodes_y, dense, x2, s)
-    f2 = _quantity(which, x2, s[0], p)
+    f2 = _quantity(which, x2, s[S_U], s[S_Y], p)
     for _ in range(80):
         if hi - lo <= 1e-12:
             break
@@ -146,13 +151,13 @@ def extremum(
             x2, f2 = x1, f1
             x1 = hi - _GOLDEN * (hi - lo)
             state_at(nodes_beta, nodes_y, dense, x1, s)
-            f1 = _quantity(which, x1, s[0], p)
+            f1 = _quantity(which, x1, s[S_U], s[S_Y], p)
         else:
             lo = x1
             x1, f1 = x2, f2
             x2 = lo + _GOLDEN * (hi - lo)
             state_at(nodes_beta, nodes_y, dense, x2, s)
-            f2 = _quantity(which, x2, s[0], p)
+            f2 = _quantity(which, x2, s[S_U], s[S_Y], p)
     if f1 >= f2:
         bx, fx = x1, f1
     else:

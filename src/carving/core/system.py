@@ -54,7 +54,12 @@ P_R_MIN = 10  #: limit on the turn radius from below, R ≥ R_min [R_sc] (0: non
 P_SHEAR = 11  #: snow-shear constant C of tan²Φ ≤ C tan Ψ (inf: none)
 P_U_STOP = 12  #: squared speed below which the skier counts as stopped
 P_LOAD = 13  #: λ, inside-ski loading term of tan Ψ = η tan Φ + A + λ sec Ψ (0: none)
-N_PARAMETERS = 14
+#: Index in p where the arrays of a terrain profile start (0: a plane slope).  A vector with
+#: a terrain or a balance schedule is longer than :data:`N_PARAMETERS`: the arrays follow.
+P_TERRAIN = 14
+#: Index in p where the table of a balance schedule starts (0: constant η and A).
+P_SCHEDULE = 15
+N_PARAMETERS = 16
 
 # --- state layout ------------------------------------------------------------------------------
 S_U = 0
@@ -138,6 +143,8 @@ def pack_parameters(
     p[..., P_SHEAR] = c
     p[..., P_U_STOP] = STOP_SPEED * STOP_SPEED
     p[..., P_LOAD] = lam
+    p[..., P_TERRAIN] = 0.0
+    p[..., P_SCHEDULE] = 0.0
     return p
 
 
@@ -157,6 +164,43 @@ def coefficients_cos(cos_beta: float, u: float, p: np.ndarray) -> tuple[float, f
     """:func:`coefficients` given ``cos β``."""
     ap, bp = effective_coefficients(u, cos_beta, p[P_TAN_ALPHA], p[P_ETA], p[P_OFFSET], p[P_LOAD])
     return ap, bp, -cos_beta * p[P_TAN_ALPHA]
+
+
+@formula
+def local_coefficients(
+    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """``(a', b', a, b, drive, normal)`` at a point of a turn: the closure's coefficients
+    where the slope and the balance law may vary along the turn.
+
+    ``cb``, ``sb`` are cos β and sin β, ``u`` the squared speed and ``y_fall`` the turn's
+    own distance down the fall line [R_sc] (the state's ``y``).  ``a`` and ``b`` are the
+    coefficients of ``tan Φ = a ξ + b``, ``drive`` the gravity term of the speed equation
+    per ``sin β`` (tan α on a plane) and ``normal`` the acceleration pressing the skier
+    into the snow [g] (cos α on a plane; the g-force is ``normal / cos Φ``).  On a plane
+    slope with a constant balance law these are :func:`coefficients_cos` with
+    ``a = u``, ``drive = tan α`` and ``normal = cos α``, bit for bit.
+    """
+    eta = p[P_ETA]
+    offset = p[P_OFFSET]
+    a = u
+    ta = p[P_TAN_ALPHA]
+    drive = ta
+    normal = p[P_COS_ALPHA]
+    ap, bp = effective_coefficients(a, cb, ta, eta, offset, p[P_LOAD])
+    return ap, bp, a, -cb * ta, drive, normal
+
+
+@formula
+def local_closure(
+    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray
+) -> tuple[float, float, float, float, float]:
+    """``(R, R tan Φ, R / cos Φ, drive, normal)`` at a point of a turn
+    (see :func:`local_coefficients` and :func:`closure_cos`)."""
+    ap, bp, a, b, drive, normal = local_coefficients(cb, sb, u, y_fall, p)
+    R = radius(ap, bp)
+    rtphi = a + b * R
+    return R, rtphi, math.sqrt(R * R + rtphi * rtphi), drive, normal
 
 
 @formula
@@ -181,7 +225,8 @@ def closure_at(beta: float, u: float, p: np.ndarray) -> tuple[float, float, floa
 @formula
 def radius_times_g(r_over_cos: float, cos_alpha: float) -> float:
     """``R g = cos α · R / cos Φ`` [R_sc · g]: the g-force ``g = cos α / cos Φ`` (eq. g-force,
-    the normal force ``m g cos α / cos Φ``) times R, finite as ``R → 0``."""
+    the normal force ``m g cos α / cos Φ``) times R, finite as ``R → 0``.  Where the slope
+    varies, ``cos α`` is the local ``normal`` of :func:`local_coefficients`."""
     return cos_alpha * r_over_cos
 
 
@@ -201,11 +246,13 @@ def rhs(beta: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
 def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     """:func:`rhs` given ``cos β`` and ``sin β`` (the integrator reuses them across stages)."""
     u = y[S_U]
-    ta = p[P_TAN_ALPHA]
-    R, _b, _rtphi, r_over_cos = closure_cos(cb, u, p)
+    R, _rtphi, r_over_cos, drive, normal = local_closure(cb, sb, u, y[S_Y], p)
     mu = p[P_MU]
     K = p[P_K]
-    dy[S_U] = 2.0 * (R * sb * ta - mu * r_over_cos - K * u * R)
+    # The friction term is μ N / (m g cos α cos Φ) times R; on a plane N = m g cos α and
+    # the ratio normal / cos α is 1.0 exactly.
+    friction = mu * r_over_cos * (normal / p[P_COS_ALPHA])
+    dy[S_U] = 2.0 * (R * sb * drive - friction - K * u * R)
     dy[S_X] = -p[P_SIGN] * R * cb
     dy[S_Y] = R * sb
     # Past the stop the speed is clamped so that a step straddling it stays finite.
@@ -216,15 +263,15 @@ def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray)
         # (the quadratures take no part in step control).
         Rg = max(R, 1e-300)
         xi = 1.0 / Rg
-        rg = radius_times_g(r_over_cos, p[P_COS_ALPHA])
+        rg = radius_times_g(r_over_cos, normal)
         dy[Q_V] = v
         dy[Q_XI] = xi
         dy[Q_G] = rg * xi
-        dy[Q_FRICTION] = mu * r_over_cos * xi
+        dy[Q_FRICTION] = friction * xi
         dy[Q_DRAG] = K * u
         dy[Q_PATH] = R
         dy[Q_INV_V] = 1.0 / v
         dy[Q_G_TIME] = rg / v
-        dy[Q_GEOMETRIC_TIME] = sb * ta * R / v
-        dy[Q_FRICTION_TIME] = mu * r_over_cos / v
+        dy[Q_GEOMETRIC_TIME] = sb * drive * R / v
+        dy[Q_FRICTION_TIME] = friction / v
         dy[Q_DRAG_TIME] = K * u * R / v

@@ -44,11 +44,10 @@ from carving.core.events import (
     NO_BALANCE,
     STEP_LIMIT,
     STEP_UNDERFLOW,
-    margins,
-    margins_cos,
+    margins_local,
 )
 from carving.core.jit import formula, internal, jit
-from carving.core.system import P_PHYSICAL, S_U, coefficients, rhs
+from carving.core.system import P_PHYSICAL, S_U, S_Y, local_coefficients, rhs
 
 SAFETY = 0.9
 MIN_FACTOR = 0.2
@@ -58,17 +57,42 @@ ROOT_XTOL = 1e-14  #: tolerance in θ (fraction of a step) of event location
 
 @formula
 def raw_lower_margin(beta: float, u: float, p: np.ndarray) -> float:
-    """``a' + b'`` regardless of the root policy (for counter-inclination)."""
-    ap, bp, _b = coefficients(beta, u, p)
+    """``a' + b'`` at the start of a turn regardless of the root policy (for
+    counter-inclination); see :func:`raw_lower_margin_local`."""
+    return raw_lower_margin_local(math.cos(beta), math.sin(beta), u, 0.0, p)
+
+
+@formula
+def raw_lower_margin_local(cb: float, sb: float, u: float, y_fall: float, p: np.ndarray) -> float:
+    """``a' + b'`` at a point of a turn (cos β, sin β, u and the turn's own distance down
+    the fall line, :func:`carving.core.system.local_coefficients`)."""
+    ap, bp, _a, _b, _drive, _normal = local_coefficients(cb, sb, u, y_fall, p)
     return lower_margin(ap, bp)
 
 
 @internal
-def _event_value(j: int, beta: float, u: float, p: np.ndarray, scratch: np.ndarray) -> float:
-    """Margin j at (β, u); j = −1 is the raw lower margin."""
+def _dense_point(
+    beta: float, h: float, rc: np.ndarray, theta: float
+) -> tuple[float, float, float, float]:
+    """``(cos β, sin β, u, y)`` at fraction θ of a step on its continuous extension."""
+    b = beta + theta * h
+    return (
+        math.cos(b),
+        math.sin(b),
+        dense_component(rc, S_U, theta),
+        dense_component(rc, S_Y, theta),
+    )
+
+
+@internal
+def _event_value(
+    j: int, beta: float, h: float, rc: np.ndarray, theta: float, p: np.ndarray, scratch: np.ndarray
+) -> float:
+    """Margin j at fraction θ of the step; j = −1 is the raw lower margin."""
+    cb, sb, u, yf = _dense_point(beta, h, rc, theta)
     if j < 0:
-        return raw_lower_margin(beta, u, p)
-    margins(beta, u, p, scratch)
+        return raw_lower_margin_local(cb, sb, u, yf, p)
+    margins_local(cb, sb, u, yf, p, scratch)
     return scratch[j]
 
 
@@ -136,7 +160,7 @@ def _locate(
         else:
             b += tol if m > 0.0 else -tol
         b = min(max(b, ta), tb)
-        f_b = _event_value(j, beta + b * h, dense_component(rc, S_U, b), p, scratch)
+        f_b = _event_value(j, beta, h, rc, b, p, scratch)
     # Return the bracket end on the feasible side.
     if f_b >= 0.0:
         return b
@@ -176,19 +200,19 @@ def _interior_minimum(
     hi = min(guess + 0.25, 1.0)
     x1 = hi - g * (hi - lo)
     x2 = lo + g * (hi - lo)
-    f1 = _event_value(j, beta + x1 * h, dense_component(rc, S_U, x1), p, scratch)
-    f2 = _event_value(j, beta + x2 * h, dense_component(rc, S_U, x2), p, scratch)
+    f1 = _event_value(j, beta, h, rc, x1, p, scratch)
+    f2 = _event_value(j, beta, h, rc, x2, p, scratch)
     for _ in range(60):
         if f1 < 0.0 or f2 < 0.0 or hi - lo <= ROOT_XTOL:
             break
         if f1 <= f2:
             hi, x2, f2 = x2, x1, f1
             x1 = hi - g * (hi - lo)
-            f1 = _event_value(j, beta + x1 * h, dense_component(rc, S_U, x1), p, scratch)
+            f1 = _event_value(j, beta, h, rc, x1, p, scratch)
         else:
             lo, x1, f1 = x1, x2, f2
             x2 = lo + g * (hi - lo)
-            f2 = _event_value(j, beta + x2 * h, dense_component(rc, S_U, x2), p, scratch)
+            f2 = _event_value(j, beta, h, rc, x2, p, scratch)
     # Any point below zero will do: the crossing is then bracketed by [0, that point].
     return (x1, f1) if f1 <= f2 else (x2, f2)
 
@@ -204,7 +228,8 @@ def _lower_crossing(
     lo, hi = 0.0, tb
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        negative = raw_lower_margin(beta + mid * h, dense_component(rc, S_U, mid), p) < 0.0
+        cb, sb, u, yf = _dense_point(beta, h, rc, mid)
+        negative = raw_lower_margin_local(cb, sb, u, yf, p) < 0.0
         if negative == rising:
             lo = mid
         else:
@@ -265,14 +290,14 @@ def _copy_2d(dst: np.ndarray, src: np.ndarray) -> None:
 
 
 @internal
-def _start_event(beta: float, u: float, p: np.ndarray, m_start: np.ndarray) -> int:
+def _start_event(beta: float, y: np.ndarray, p: np.ndarray, m_start: np.ndarray) -> int:
     """Code of the first margin already violated at the start (COMPLETED if none).
 
     On the upper limit itself (zero balance margin: R = 0 or a double root) there is no
     turn.  A margin that is NaN (parameters beyond what float64 represents) counts as
     violated, so such a turn ends at once instead of stepping on NaN.
     """
-    margins(beta, u, p, m_start)
+    margins_local(math.cos(beta), math.sin(beta), y[S_U], y[S_Y], p, m_start)
     for j in range(N_MARGINS):
         if not m_start[j] >= 0.0 or (j == NO_BALANCE - 1 and m_start[j] <= BALANCE_MARGIN_MIN):
             return j + 1
@@ -314,7 +339,8 @@ def _first_event(
     for the minimum.
     """
     if screen:
-        margins(beta + 0.5 * h, dense_component(rc, S_U, 0.5), p, m_mid)
+        cb, sb, u, yf = _dense_point(beta, h, rc, 0.5)
+        margins_local(cb, sb, u, yf, p, m_mid)
     theta_event = 2.0
     code = COMPLETED
     for j in range(N_MARGINS):
@@ -461,10 +487,10 @@ def integrate_turn_compiled(
     counter = 0.0
     beta = beta0
 
-    status = _start_event(beta, y[S_U], p, m_start)
+    status = _start_event(beta, y, p, m_start)
     if status != COMPLETED:
         return TurnOutcome(status, beta, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0)
-    low0 = raw_lower_margin(beta, y[S_U], p)
+    low0 = raw_lower_margin_local(math.cos(beta), math.sin(beta), y[S_U], y[S_Y], p)
     track_counter = p[P_PHYSICAL] == 0.0
 
     rhs(beta, y, p, k[0])
@@ -502,7 +528,7 @@ def integrate_turn_compiled(
 
         # Accepted step: locate the earliest event inside it (see _first_event).
         beta_new = beta_end if last else beta + h
-        margins_cos(cos_end, ynew[S_U], p, m_end)
+        margins_local(cos_end, sin_end, ynew[S_U], ynew[S_Y], p, m_end)
         screen = _needs_screen(m_prev, m_start, m_end, h_prev, h)
         need_rc = store or screen
         for j in range(N_MARGINS):
@@ -517,11 +543,9 @@ def integrate_turn_compiled(
 
         if track_counter:
             if theta_stop < 1.0:
-                low1 = raw_lower_margin(
-                    beta + theta_stop * h, dense_component(rc, S_U, theta_stop), p
-                )
+                low1 = _event_value(-1, beta, h, rc, theta_stop, p, scratch)
             else:
-                low1 = raw_lower_margin(beta_new, ynew[S_U], p)
+                low1 = raw_lower_margin_local(cos_end, sin_end, ynew[S_U], ynew[S_Y], p)
             if (low0 < 0.0) != (low1 < 0.0) and not need_rc:
                 dense_coefficients(beta, cb, sb, y, ynew, k, h, p, ytmp, rc)
                 n_rhs += DENSE_STAGES
