@@ -507,6 +507,8 @@ def test_termination_values_and_codes():
         "g_force_limit",
         "ski_bending_limit",
         "snow_shear_limit",
+        "airborne",
+        "end_of_terrain",
         "step_limit",
         "step_underflow",
     ]
@@ -519,6 +521,8 @@ def test_termination_values_and_codes():
         "G_FORCE_LIMIT": events.G_FORCE_LIMIT,
         "SKI_BENDING_LIMIT": events.SKI_BENDING_LIMIT,
         "SNOW_SHEAR_LIMIT": events.SNOW_SHEAR_LIMIT,
+        "AIRBORNE": events.AIRBORNE,
+        "END_OF_TERRAIN": events.END_OF_TERRAIN,
         "STEP_LIMIT": events.STEP_LIMIT,
         "STEP_UNDERFLOW": events.STEP_UNDERFLOW,
     }

@@ -16,12 +16,14 @@ import numpy as np
 
 from carving.core.closure import lower_margin, upper_margin
 from carving.core.jit import formula
+from carving.core.terrain import terrain_left, terrain_normal
 from carving.core.system import (
     P_G_MAX,
     P_PHYSICAL,
     P_R_MIN,
     P_SHEAR,
     P_TAN_PHI_MAX,
+    P_TERRAIN,
     P_U_STOP,
     local_closure,
     local_coefficients,
@@ -37,10 +39,12 @@ INCLINATION_LIMIT = 4
 G_FORCE_LIMIT = 5
 SKI_BENDING_LIMIT = 6
 SNOW_SHEAR_LIMIT = 7
-STEP_LIMIT = 8  #: the solver gave up: too many steps
-STEP_UNDERFLOW = 9  #: the solver gave up: the step size fell below resolution
+AIRBORNE = 8  #: the normal acceleration fell to zero: the skier left the snow
+END_OF_TERRAIN = 9  #: the turn reached the end of the terrain profile
+STEP_LIMIT = 10  #: the solver gave up: too many steps
+STEP_UNDERFLOW = 11  #: the solver gave up: the step size fell below resolution
 
-N_MARGINS = 7  #: margins 0..6 end a turn with code margin + 1
+N_MARGINS = 9  #: margins 0..8 end a turn with code margin + 1
 
 #: A turn cannot start with a balance margin at or below this: on the upper limit the
 #: turn radius is zero (R ≈ sqrt(margin)) and the g-force unbounded.
@@ -79,6 +83,9 @@ def margins_local(
     6. ski bending ``R − R_min``;
     7. snow shear ``C R sqrt(1 − R²) − (R tan Φ)²`` (tan²Φ ≤ C tan Ψ, eq. Phi-cond
        generalised to an angulated skier; see :mod:`carving.analysis.inclination_limits`).
+    8. airborne: the normal acceleration n ≥ 0 [g] on a terrain profile
+       (:func:`carving.core.terrain.terrain_normal`; docs/terrain.md);
+    9. end of terrain: the distance left to the end of the profile [R_sc].
 
     Each is multiplied by R where needed so that it stays finite as R → 0.  Called
     from Python, this runs as plain Python (see :func:`carving.core.jit.formula`).
@@ -87,6 +94,11 @@ def margins_local(
     out[0] = lower_margin(ap, bp) if p[P_PHYSICAL] != 0.0 else 1.0
     out[1] = upper_margin(ap, bp)
     out[2] = u - p[P_U_STOP]
+    if p[P_TERRAIN] != 0.0:
+        out[7] = terrain_normal(sb, u, y_fall, p)
+        out[8] = terrain_left(y_fall, p)
+    else:
+        out[7] = out[8] = 1.0
     tmax = p[P_TAN_PHI_MAX]
     gmax = p[P_G_MAX]
     rmin = p[P_R_MIN]

@@ -36,6 +36,7 @@ import numpy as np
 
 from carving.core.closure import effective_coefficients, radius
 from carving.core.jit import formula, internal, jit
+from carving.core.terrain import terrain_point
 
 ArrayLike = float | np.ndarray
 
@@ -99,6 +100,7 @@ def pack_parameters(
     R_min: ArrayLike = 0.0,
     shear: ArrayLike = math.inf,
     load: ArrayLike = 0.0,
+    terrain: np.ndarray | None = None,
 ) -> np.ndarray:
     """Build the parameter vector the compiled core reads (no validation here).
 
@@ -124,6 +126,9 @@ def pack_parameters(
         tan²Φ ≤ shear · tan Ψ.  ``inf`` (or 0 for ``R_min``) disables a limit.
     load : float or ndarray
         Inside-ski loading term λ of the balance law (appendix LIS) [-].
+    terrain : ndarray or None
+        The terrain block (:mod:`carving.core.terrain`), appended after the parameters of
+        a single vector; None: a plane slope.
     """
     values = (tan_alpha, mu, K, eta, offset, tan_phi_max, g_max, R_min, shear, load)
     cols = np.broadcast_arrays(*(np.asarray(c, dtype=float) for c in values))
@@ -145,6 +150,9 @@ def pack_parameters(
     p[..., P_LOAD] = lam
     p[..., P_TERRAIN] = 0.0
     p[..., P_SCHEDULE] = 0.0
+    if terrain is not None:
+        p = np.concatenate((p, terrain))
+        p[P_TERRAIN] = float(N_PARAMETERS)
     return p
 
 
@@ -187,6 +195,9 @@ def local_coefficients(
     ta = p[P_TAN_ALPHA]
     drive = ta
     normal = p[P_COS_ALPHA]
+    if p[P_TERRAIN] != 0.0:
+        # A profile varying down the fall line (carving.core.terrain, docs/terrain.md).
+        a, ta, drive, normal = terrain_point(cb, sb, u, y_fall, p)
     ap, bp = effective_coefficients(a, cb, ta, eta, offset, p[P_LOAD])
     return ap, bp, a, -cb * ta, drive, normal
 

@@ -20,6 +20,8 @@ class Termination(Enum):
     G_FORCE_LIMIT = "g_force_limit"
     SKI_BENDING_LIMIT = "ski_bending_limit"
     SNOW_SHEAR_LIMIT = "snow_shear_limit"
+    AIRBORNE = "airborne"
+    END_OF_TERRAIN = "end_of_terrain"
     STEP_LIMIT = "step_limit"
     STEP_UNDERFLOW = "step_underflow"
 
@@ -59,6 +61,8 @@ def _codes() -> dict[Termination, int]:
         Termination.G_FORCE_LIMIT: events.G_FORCE_LIMIT,
         Termination.SKI_BENDING_LIMIT: events.SKI_BENDING_LIMIT,
         Termination.SNOW_SHEAR_LIMIT: events.SNOW_SHEAR_LIMIT,
+        Termination.AIRBORNE: events.AIRBORNE,
+        Termination.END_OF_TERRAIN: events.END_OF_TERRAIN,
         Termination.STEP_LIMIT: events.STEP_LIMIT,
         Termination.STEP_UNDERFLOW: events.STEP_UNDERFLOW,
     }
@@ -84,6 +88,11 @@ _MESSAGES = {
     Termination.G_FORCE_LIMIT: "the g-force reached the set maximum",
     Termination.SKI_BENDING_LIMIT: "the turn radius fell to the smallest the skis can bend to",
     Termination.SNOW_SHEAR_LIMIT: "the shear stress on the snow reached its critical value",
+    Termination.AIRBORNE: (
+        "the skier left the snow: the normal acceleration g cos α + κ v_s² fell to zero "
+        "over a crest (docs/terrain.md)"
+    ),
+    Termination.END_OF_TERRAIN: "the turn reached the end of the terrain profile",
     Termination.STEP_LIMIT: "the solver stopped: the step limit was reached",
     Termination.STEP_UNDERFLOW: "the solver stopped: the step size fell below resolution",
 }

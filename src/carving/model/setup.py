@@ -11,6 +11,7 @@ from carving.model.balance import BalanceLaw, RootPolicy
 from carving.model.errors import InitialStateError, ParameterError, check_range, check_whole
 from carving.model.limits import Limits
 from carving.model.parameters import ModelParameters, SkierSki
+from carving.model.terrain import TerrainProfile
 from carving.model.transitions import Transition
 
 #: Most turns a run may have.
@@ -152,6 +153,10 @@ class RunSetup:
         default): every turn ends at ``turn_end_deg``, every transition is
         ``transition`` and every turn has ``balance``, exactly the run without them.
         With controls, ``turn_end_deg`` and ``transition`` are not used.
+    terrain : TerrainProfile or None
+        A slope whose steepness varies down the fall line (docs/terrain.md); the run
+        starts at the profile's start, the scales use the run's slope α as α_ref and
+        the skier's R_sc converts the profile's metres.  None (the default): the plane.
     """
 
     parameters: ModelParameters = field(default_factory=lambda: ModelParameters(15.0))
@@ -166,6 +171,7 @@ class RunSetup:
     skier: SkierSki | None = None
     name: str = "custom"
     controls: tuple[TurnControl, ...] = ()
+    terrain: TerrainProfile | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.parameters, ModelParameters):
@@ -209,6 +215,7 @@ class RunSetup:
             check_controls(self)
         if self.skier is not None:
             self.skier.check_consistent(self.parameters)
+        check_terrain(self)
         check_representable(self)
         check_initial_state(self)
 
@@ -254,7 +261,27 @@ class RunSetup:
             r,
             c,
             law.load,
+            terrain=self.terrain_block(),
         )
+
+    def terrain_block(self, start: float = 0.0) -> np.ndarray | None:
+        """The terrain block of the core's parameters with the turn starting ``start``
+        [R_sc] down the profile (None on a plane)."""
+        if self.terrain is None:
+            return None
+        assert self.skier is not None  # check_terrain
+        r = self.skier.sidecut_radius
+        return self.terrain.core_block(r, start * r)
+
+    def check_plane(self, what: str) -> None:
+        """Raise :class:`ParameterError` if the run has a terrain: ``what`` (the batch core:
+        asymptotic turns, sweeps of turns, courses) works on a plane slope only."""
+        if self.terrain is not None:
+            raise ParameterError(
+                "terrain",
+                f"is not supported by {what}, which works on a plane slope only; simulate "
+                "the run instead (carving run --terrain)",
+            )
 
     def with_changes(self, **changes: object) -> RunSetup:
         """A copy with some fields replaced (validated anew)."""
@@ -296,6 +323,19 @@ def upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg
     bp = -balance.eta * math.cos(math.radians(beta_deg)) * parameters.tan_alpha + balance.offset
     m = min(bp, 0.0)
     return math.sqrt(max(math.sqrt(1.0 + m * m) - balance.load, 0.0) / balance.eta)
+
+
+def check_terrain(setup: RunSetup) -> None:
+    """Raise :class:`ParameterError` unless a terrain profile can be skied by this run: the
+    profile's metres need the skier's sidecut radius."""
+    if setup.terrain is None:
+        return
+    if not isinstance(setup.terrain, TerrainProfile):
+        raise ParameterError("terrain", "must be a TerrainProfile or None")
+    if setup.skier is None:
+        raise ParameterError(
+            "terrain", "needs the skier's sidecut radius R_sc (a skier; not with K = 0)"
+        )
 
 
 def check_controls(setup: RunSetup) -> None:

@@ -10,6 +10,7 @@ from carving.core import sampling
 from carving.core.batch import start_of_turn
 from carving.core.system import (
     N_FULL,
+    P_TERRAIN,
     P_COS_ALPHA,
     P_K,
     P_MU,
@@ -31,6 +32,7 @@ from carving.core.system import (
     S_X,
     S_Y,
 )
+from carving.core.terrain import T_START
 from carving.core.turn import TurnOutcome, integrate_turn, raw_lower_margin
 from carving.model.reasons import Termination
 from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
@@ -87,6 +89,8 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
         else:
             beta = start_of_turn(i, beta_ini, beta_end, steering, state)
             p = params[right]
+        if setup.terrain is not None:
+            p = on_profile(p, origin[1])  # where this turn starts down the profile
         out = integrate_turn(
             p,
             beta,
@@ -113,6 +117,14 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
         message=_message(setup, turns),
         scales=setup.skier.scales(setup.parameters.slope_deg) if setup.skier else None,
     )
+
+
+def on_profile(p: np.ndarray, start: float) -> np.ndarray:
+    """A copy of the parameter vector ``p`` of a terrain run with the turn starting
+    ``start`` [R_sc] down the profile (the run starts at the profile's start)."""
+    p = p.copy()
+    p[int(p[P_TERRAIN]) + T_START] = start
+    return p
 
 
 def _message(setup: RunSetup, turns: list[Turn]) -> str:
