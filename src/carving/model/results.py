@@ -12,13 +12,16 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from carving.model.parameters import Scales
 from carving.model.reasons import Termination
 from carving.model.setup import RunSetup, SolverOptions
+
+if TYPE_CHECKING:
+    from carving.model.terrain_run import Landing, TakeOff, TurnSlopes
 
 #: Columns of the sample table, with their units.
 SAMPLE_COLUMNS: dict[str, str] = {
@@ -224,6 +227,8 @@ class Turn:
     reason: Termination
     samples: TurnSamples
     summary: TurnSummary
+    #: The local slopes of a turn over a terrain profile (None on a plane).
+    slopes: TurnSlopes | None = None
 
     @property
     def completed(self) -> bool:
@@ -236,6 +241,8 @@ class Turn:
         d.update(self.summary.as_dict(scales))
         d["reason"] = self.reason.value
         d["completed"] = self.completed
+        if self.slopes is not None:
+            d.update(self.slopes.as_dict())
         return d
 
 
@@ -266,6 +273,10 @@ class RunResult:
     status: Termination
     message: str
     scales: Scales | None
+    #: Where the skier left the snow (a run over a terrain profile ending ``airborne``).
+    takeoff: TakeOff | None = None
+    #: The end of the flight after the take-off (``RunSetup.flight``).
+    landing: Landing | None = None
 
     @property
     def completed(self) -> bool:
@@ -325,6 +336,12 @@ class RunResult:
             cols["v_ms"] = cols["v"] * s.carving_speed
             cols["v_kmh"] = cols["v"] * s.carving_speed_kmh
             cols["R_m"] = cols["R"] * s.sidecut_radius
+            if self.setup.terrain is not None:
+                # The run starts at the profile's start: y is the arc length down it.
+                here = self.setup.terrain.at(cols["y_m"])
+                cols["horizontal_m"] = here.horizontal
+                cols["elevation_m"] = here.elevation
+                cols["slope_deg"] = here.slope_deg
         return cols
 
     def to_dict(self) -> dict[str, Any]:
@@ -388,6 +405,16 @@ class RunResult:
             },
             "turns": [t.as_dict(self.scales) for t in self.turns],
         }
+        if st.terrain is not None:
+            params["terrain"] = {
+                "name": st.terrain.name,
+                "length_m": st.terrain.length,
+                "flight": st.flight,
+            }
+        if self.takeoff is not None:
+            data["takeoff"] = self.takeoff.as_dict()
+        if self.landing is not None:
+            data["landing"] = self.landing.as_dict()
         if omitted:
             data["omitted"] = omitted
         return data

@@ -157,6 +157,9 @@ class RunSetup:
         A slope whose steepness varies down the fall line (docs/terrain.md); the run
         starts at the profile's start, the scales use the run's slope α as α_ref and
         the skier's R_sc converts the profile's metres.  None (the default): the plane.
+    flight : bool
+        Follow the ballistic flight of a skier who leaves the snow over the terrain to
+        the landing (needs ``terrain``).
     """
 
     parameters: ModelParameters = field(default_factory=lambda: ModelParameters(15.0))
@@ -172,6 +175,7 @@ class RunSetup:
     name: str = "custom"
     controls: tuple[TurnControl, ...] = ()
     terrain: TerrainProfile | None = None
+    flight: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.parameters, ModelParameters):
@@ -329,6 +333,8 @@ def check_terrain(setup: RunSetup) -> None:
     """Raise :class:`ParameterError` unless a terrain profile can be skied by this run: the
     profile's metres need the skier's sidecut radius."""
     if setup.terrain is None:
+        if setup.flight:
+            raise ParameterError("flight", "needs a terrain (a plane slope has no take-off)")
         return
     if not isinstance(setup.terrain, TerrainProfile):
         raise ParameterError("terrain", "must be a TerrainProfile or None")

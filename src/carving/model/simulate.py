@@ -37,6 +37,7 @@ from carving.core.turn import TurnOutcome, integrate_turn, raw_lower_margin
 from carving.model.reasons import Termination
 from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
 from carving.model.setup import RunSetup, SolverOptions
+from carving.model.terrain_run import terrain_outcome
 
 
 def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunResult:
@@ -109,13 +110,17 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
         state = out.y.copy()
         origin = origin + state[S_X : S_T + 1]
     status = turns[-1].reason
+    scales = setup.skier.scales(setup.parameters.slope_deg) if setup.skier else None
+    turns, takeoff, landing = terrain_outcome(setup, turns, scales)
     return RunResult(
         setup=setup,
         solver=solver,
         turns=tuple(turns),
         status=status,
         message=_message(setup, turns),
-        scales=setup.skier.scales(setup.parameters.slope_deg) if setup.skier else None,
+        scales=scales,
+        takeoff=takeoff,
+        landing=landing,
     )
 
 

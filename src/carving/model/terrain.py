@@ -77,19 +77,25 @@ class TerrainProfile:
     distance : tuple of float
         Horizontal distance down the fall line [m], strictly increasing.
     elevation : tuple of float
-        Elevation [m] at each distance.
+        Elevation [m] at each distance, above the plane of slope ``plane_deg`` through
+        the first point.
     name : str
         Where it comes from (a named shape as written, or a file name).
     smoothing : float or None
         ``lam`` of scipy's ``make_smoothing_spline`` (None: chosen by generalised
         cross-validation, for measured points); 0 interpolates the points exactly (named
         shapes, whose points are exact).
+    plane_deg : float
+        Slope [deg] of a plane the elevations are measured from (0: absolute
+        elevations).  Named shapes give their base plane here and only the feature as
+        points, so that a plane is exact to rounding.
     """
 
     distance: tuple[float, ...]
     elevation: tuple[float, ...]
     name: str = "profile"
     smoothing: float | None = 0.0
+    plane_deg: float = 0.0
 
     def __post_init__(self) -> None:
         d = np.asarray(self.distance, dtype=float)
@@ -113,6 +119,12 @@ class TerrainProfile:
             math.isfinite(self.smoothing) and self.smoothing >= 0.0
         ):
             raise ParameterError("terrain smoothing", f"must be ≥ 0, got {self.smoothing}")
+        if not (math.isfinite(self.plane_deg) and abs(self.plane_deg) < MAX_PROFILE_SLOPE_DEG):
+            raise ParameterError(
+                "terrain plane_deg",
+                f"must be in (-{MAX_PROFILE_SLOPE_DEG:g}, {MAX_PROFILE_SLOPE_DEG:g}) [deg], "
+                f"got {self.plane_deg}",
+            )
         object.__setattr__(self, "distance", tuple(float(x) for x in d))
         object.__setattr__(self, "elevation", tuple(float(x) for x in z))
         curve = self.curve  # built once here: a profile that cannot be skied fails now
@@ -127,7 +139,12 @@ class TerrainProfile:
     @functools.cached_property
     def curve(self) -> ProfileCurve:
         """The smoothed profile on a uniform grid of arc length."""
-        return _curve(np.asarray(self.distance), np.asarray(self.elevation), self.smoothing)
+        return _curve(
+            np.asarray(self.distance),
+            np.asarray(self.elevation),
+            self.smoothing,
+            math.tan(math.radians(self.plane_deg)),
+        )
 
     @property
     def length(self) -> float:
@@ -181,11 +198,19 @@ def _spline(d: np.ndarray, z: np.ndarray, smoothing: float | None) -> Callable[.
     return make_smoothing_spline(d, z, lam=smoothing)  # type: ignore[no-any-return]
 
 
-def _curve(d: np.ndarray, z: np.ndarray, smoothing: float | None) -> ProfileCurve:
-    """Smooth, reparametrise by arc length and sample on a uniform grid of ``s``."""
+def _curve(
+    d: np.ndarray, z: np.ndarray, smoothing: float | None, plane: float
+) -> ProfileCurve:
+    """Smooth, reparametrise by arc length and sample on a uniform grid of ``s``; the
+    elevation is ``z`` above the plane of gradient ``plane`` (tan of its slope)."""
     from scipy.interpolate import CubicHermiteSpline
 
-    spl = _spline(d, z, smoothing)
+    feature = _spline(d, z, smoothing)
+
+    def spl(x: np.ndarray, nu: int = 0) -> np.ndarray:
+        plane_part = -plane * (x - d[0]) if nu == 0 else (-plane if nu == 1 else 0.0)
+        return feature(x, nu) + plane_part  # type: ignore[no-any-return]
+
     # Arc length s(X) on a fine grid by 3-point Gauss–Legendre per interval (error ~ h⁶).
     fine = np.linspace(d[0], d[-1], max(8 * d.size, int((d[-1] - d[0]) / 0.02) + 2))
     fine = fine[: min(fine.size, 4 * MAX_CORE_NODES)]
@@ -228,23 +253,24 @@ class _Shape(NamedTuple):
 
 
 def _gradient(x: np.ndarray, v: Mapping[str, float]) -> np.ndarray:
-    """z of a slope whose gradient tan α changes smoothly from tan α₁ to tan α₂."""
+    """z above the plane of α₁ of a slope whose gradient tan α changes smoothly from
+    tan α₁ to tan α₂."""
     t1, t2 = math.tan(math.radians(v["from"])), math.tan(math.radians(v["to"]))
     length, at = v["length"], v["at"]
     tau = np.clip((x - at) / length, 0.0, 1.0)
     # ∫₀^τ smootherstep = τ⁶ − 3τ⁵ + 5τ⁴/2, then a straight continuation past the end.
     ramp = length * tau**4 * (tau * (tau - 3.0) + 2.5) + np.maximum(x - at - length, 0.0)
-    return -(t1 * x + (t2 - t1) * ramp)
+    return -(t2 - t1) * ramp  # above the plane of slope α₁
 
 
 def _knoll(x: np.ndarray, v: Mapping[str, float], sign: float) -> np.ndarray:
-    plane = -x * math.tan(math.radians(v["slope"]))
+    """A bump (sign +1) or dip (−1) above the plane of the shape's ``slope``."""
     size = v["height"] if sign > 0.0 else v["depth"]
-    return plane + sign * size * _bump(x, v["at"], v["length"])
+    return sign * size * _bump(x, v["at"], v["length"])
 
 
 SHAPES: dict[str, _Shape] = {
-    "constant": _Shape(("slope", "total"), lambda x, v: -x * math.tan(math.radians(v["slope"]))),
+    "constant": _Shape(("slope", "total"), lambda x, v: np.zeros_like(x)),
     "gradient": _Shape(("from", "to", "length", "at", "total"), _gradient),
     "knoll": _Shape(
         ("height", "length", "at", "slope", "total"), lambda x, v: _knoll(x, v, 1.0)
@@ -345,4 +371,5 @@ def shape_profile(text: str, slope_deg: float) -> TerrainProfile:
     total = values["total"]
     x = np.linspace(0.0, total, int(total / SHAPE_SAMPLING_M) + 1)
     z = SHAPES[name].elevation(x, values)
-    return TerrainProfile(tuple(x), tuple(z - z[0]), name=text, smoothing=0.0)
+    plane = values["from"] if name == "gradient" else values["slope"]
+    return TerrainProfile(tuple(x), tuple(z), name=text, smoothing=0.0, plane_deg=plane)
