@@ -116,6 +116,7 @@ class TurnMap:
     def from_setup(cls, setup: RunSetup, solver: SolverOptions | None = None) -> TurnMap:
         """The map of ``setup``'s linked turns (its initial state is not used)."""
         _check_setup(setup)
+        setup.check_plane("the asymptotic turn (the turn map of the batch core)")
         solver = _solver(solver)
         beta_start, u_factor = turn_link(
             math.radians(setup.turn_end_deg), setup.transition.steering

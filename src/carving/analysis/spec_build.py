@@ -43,6 +43,7 @@ from carving.model.setup import RunSetup, SolverOptions
 from carving.model.spec import RunSpec
 from carving.model.spec_options import OPTION_BY_NAME, OptionError
 from carving.model.spec_skier import parameters_from_options, skier_from_options
+from carving.model.terrain import TerrainProfile, is_shape, shape_profile
 from carving.model.transitions import Transition
 
 
@@ -66,7 +67,12 @@ class BuiltRun(NamedTuple):
     spec: RunSpec
 
 
-def build_run(spec: RunSpec | Mapping[str, Any], *, shortest: bool = True) -> BuiltRun:
+def build_run(
+    spec: RunSpec | Mapping[str, Any],
+    *,
+    shortest: bool = True,
+    terrain: TerrainProfile | None = None,
+) -> BuiltRun:
     """The run setup and solver options that ``spec`` (or a mapping of options) describes.
 
     Parameters
@@ -78,6 +84,9 @@ def build_run(spec: RunSpec | Mapping[str, Any], *, shortest: bool = True) -> Bu
         the run once per option given.  With False the returned ``spec`` is ``spec`` as
         given and only the run is built: the fast path for many runs (a study's points),
         with the same setup and solver options.
+    terrain : TerrainProfile, optional
+        The profile of a ``terrain`` option that names a file, read by the caller
+        (:func:`carving.io.terrain_files.read_terrain`; ``carving run`` does so).
 
     Raises
     ------
@@ -86,14 +95,14 @@ def build_run(spec: RunSpec | Mapping[str, Any], *, shortest: bool = True) -> Bu
     """
     if not isinstance(spec, RunSpec):
         spec = RunSpec.from_mapping(spec)
-    setup, solver = _assemble(spec)
+    setup, solver = _assemble(spec, terrain)
     if not shortest:
         # Named after the preset exactly when the shortest specification would be the
         # preset alone, i.e. when the run is the preset's own.
         if spec.preset in RUN_PRESETS and (setup, solver) == _preset_run(str(spec.preset)):
             setup = replace(setup, name=str(spec.preset))
         return BuiltRun(setup, solver, spec)
-    short = _shortest(spec, (setup, solver))
+    short = _shortest(spec, (setup, solver), terrain)
     if not short.values and short.preset in RUN_PRESETS:
         setup = replace(setup, name=short.preset)
     return BuiltRun(setup, solver, short)
@@ -145,7 +154,9 @@ def _base(preset: str) -> tuple[RunSetup, SkierSki]:
     return base, base.skier or slalom()
 
 
-def _assemble(spec: RunSpec) -> tuple[RunSetup, SolverOptions]:
+def _assemble(
+    spec: RunSpec, terrain: TerrainProfile | None = None
+) -> tuple[RunSetup, SolverOptions]:
     v = dict(spec.values)
     base, base_skier = _base(str(spec.preset))
     with _named_by_options(v):
@@ -163,6 +174,8 @@ def _assemble(spec: RunSpec) -> tuple[RunSetup, SolverOptions]:
             limits=_limits(v, base.limits, skier, params),
             skier=skier,
             name="custom",
+            terrain=_terrain(v, params, terrain),
+            flight=bool(v.get("flight", False)),
         )
         solver = SolverOptions(
             rtol=v.get("rtol", SolverOptions.rtol),
@@ -171,7 +184,9 @@ def _assemble(spec: RunSpec) -> tuple[RunSetup, SolverOptions]:
     return setup, solver
 
 
-def _shortest(spec: RunSpec, built: tuple[RunSetup, SolverOptions]) -> RunSpec:
+def _shortest(
+    spec: RunSpec, built: tuple[RunSetup, SolverOptions], terrain: TerrainProfile | None = None
+) -> RunSpec:
     """``spec`` without the options that do not change ``built``.
 
     Options are dropped one at a time, each removal checked against ``built`` (so the
@@ -184,12 +199,31 @@ def _shortest(spec: RunSpec, built: tuple[RunSetup, SolverOptions]) -> RunSpec:
         for name in shortest.given:
             try:
                 trial = shortest.without(name)
-                same = _assemble(trial) == built
+                same = _assemble(trial, terrain) == built
             except ParameterError:
                 continue  # needed by another option, or the run cannot do without it
             if same:
                 shortest, changed = trial, True
     return shortest
+
+
+def _terrain(
+    v: Mapping[str, Any], params: ModelParameters, loaded: TerrainProfile | None
+) -> TerrainProfile | None:
+    """The profile of the ``terrain`` option: a named shape on the run's slope, or the
+    file the caller read (``loaded``)."""
+    text = v.get("terrain")
+    if text is None:
+        return None
+    if is_shape(str(text)):
+        return shape_profile(str(text), params.slope_deg)
+    if loaded is None:
+        raise OptionError(
+            "terrain",
+            f"names a file ({text}): read it with carving.io.terrain_files.read_terrain and "
+            "pass build_run(..., terrain=profile), as carving run does",
+        )
+    return loaded
 
 
 def _initial_speed(
@@ -299,6 +333,8 @@ _OPTION_OF = {
     "turn_end_deg": "beta_end",
     "turns": "turns",
     "steering_deg": "steering",
+    "terrain": "terrain",
+    "flight": "flight",
     "eta": "eta",
     "angulation_offset": "angulation_offset",
     "angulation_offset_deg": "angulation_offset",

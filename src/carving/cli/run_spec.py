@@ -12,6 +12,7 @@ from typing import NamedTuple
 from carving.analysis.spec_build import BuiltRun, build_run
 from carving.cli.common import UsageError
 from carving.io.spec_files import SpecFileError, read_spec_toml
+from carving.io.terrain_files import TerrainFileError, read_terrain_option
 from carving.model.spec import RunSpec
 from carving.model.spec_options import OPTION_BY_NAME, OPTIONS, OptionError
 
@@ -47,7 +48,9 @@ def build_from_args(args: argparse.Namespace) -> CommandRun:
         in_file = {"preset", *base.given} - set(given)
     try:
         spec = base.updated(given)
-        return CommandRun(spec, build_run(spec))
+        return CommandRun(spec, build_run(spec, terrain=read_terrain_option(spec)))
+    except TerrainFileError as err:
+        raise UsageError("--terrain", err.requirement) from None
     except OptionError as err:
         if not err.option:  # an unknown name: not possible on the command line itself
             raise UsageError("--spec", err.requirement) from None

@@ -18,6 +18,11 @@ from carving.model.spec_options import OPTION_BY_NAME, OPTIONS, Option
 #: Titles and descriptions of the option groups in ``--help``.
 GROUPS = {
     "slope": ("slope and snow", None),
+    "terrain": (
+        "terrain (a slope whose steepness varies down the fall line; docs/terrain.md)",
+        "A profile along the fall line, uniform across the slope; the run starts at its "
+        "start and the scales use --slope as the reference slope.",
+    ),
     "skier": (
         "skier and skis",
         "K = R_sc / L_g sets the dimensionless run; R_sc and L_g = 2m/(C_d A rho) set the "

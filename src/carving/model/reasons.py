@@ -89,8 +89,8 @@ _MESSAGES = {
     Termination.SKI_BENDING_LIMIT: "the turn radius fell to the smallest the skis can bend to",
     Termination.SNOW_SHEAR_LIMIT: "the shear stress on the snow reached its critical value",
     Termination.AIRBORNE: (
-        "the skier left the snow: the normal acceleration g cos α + κ v_s² fell to zero "
-        "over a crest (docs/terrain.md)"
+        "the skier left the snow: over a crest the normal acceleration (gravity's normal "
+        "component plus the curvature term) fell to zero (docs/terrain.md)"
     ),
     Termination.END_OF_TERRAIN: "the turn reached the end of the terrain profile",
     Termination.STEP_LIMIT: "the solver stopped: the step limit was reached",

@@ -119,7 +119,8 @@ class Option:
         Its name in mappings, TOML files and URLs; the flag is ``--`` + the name with
         dashes (``v0_kmh``: ``--v0-kmh``).
     kind : str
-        ``"float"``, ``"int"``, ``"bool"`` or ``"choice"``.
+        ``"float"``, ``"int"``, ``"bool"``, ``"choice"`` or ``"text"`` (a line of text:
+        a file name or a named shape).
     help : str
         What it sets, in a few words.  Other options are named between single
         backquotes (e.g. "with `mass`"), which the command line's help turns into
@@ -138,8 +139,8 @@ class Option:
     choices : tuple of str or callable
         Valid names of a choice (a callable is asked when first needed).
     group : str
-        The group of the command line's help: ``preset``, ``slope``, ``skier``,
-        ``run``, ``limits`` or ``solver``.
+        The group of the command line's help: ``preset``, ``slope``, ``terrain``,
+        ``skier``, ``run``, ``limits`` or ``solver``.
     metavar : str
         Placeholder of the value in the command line's help.
     range_note : str
@@ -189,6 +190,8 @@ class Option:
                 return check_whole(self.name, value, int(self.low), int(self.high))
             if self.kind == "bool":
                 return self._parse_bool(value)
+            if self.kind == "text":
+                return _parse_text(self.name, value)
             names = self.valid_choices()
             if not isinstance(value, str):
                 raise ParameterError(self.name, f"must be one of {', '.join(names)}, got {value!r}")
@@ -244,6 +247,13 @@ class Option:
         if isinstance(self.default, float):
             return _number(self.default)
         return self.format(self.default)
+
+
+def _parse_text(name: str, value: object) -> str:
+    """A non-empty line of text (a file name or a named shape)."""
+    if not isinstance(value, str) or not value.strip() or "\n" in value or len(value) > 4096:
+        raise OptionError(name, f"must be a non-empty line of text, got {value!r}")
+    return value.strip()
 
 
 def _number(x: float) -> str:
@@ -303,6 +313,17 @@ OPTIONS: tuple[Option, ...] = (
         0.0, None, True, group="skier", metavar="M",
     ),
     # --- the run
+    # --- terrain (docs/terrain.md)
+    Option(
+        "terrain", "text", "slope profile down the fall line: a CSV file (distance_m,"
+        "elevation_m), a GPX track or a shape NAME[:key=value,...]", group="terrain",
+        metavar="FILE|SHAPE",
+        range_note="a .csv or .gpx file, or constant:DEG, gradient:..., knoll:..., compression:...",
+    ),
+    Option(
+        "flight", "bool", "follow the flight after a take-off over the `terrain` to the landing",
+        default=False, group="terrain",
+    ),
     Option("v0", "float", "initial speed", "v_ini", "V_sc", 0.57, 0.0, MAX_SPEED, True),
     Option(
         "v0_kmh", "float", "initial speed in km/h, instead of `v0`", "v_ini", "km/h", None, 0.0,
@@ -404,4 +425,5 @@ REQUIRES: tuple[tuple[str, str], ...] = (
     ("air_density", "drag_area"),
     ("critical_shear", "hardness"),
     ("hardness", "critical_shear"),
+    ("flight", "terrain"),
 )
