@@ -8,6 +8,7 @@ import math
 from carving.cli.common import UsageError, check_outputs, write_text
 from carving.cli.run_spec import build_from_args
 from carving.cli.setup_args import add_run_options
+from carving.cli.terrain_report import flight_lines, terrain_lines
 from carving.io.files import parquet_available, write_run_csv, write_run_json, write_run_parquet
 from carving.io.spec_files import write_spec_toml
 from carving.model.results import RunResult
@@ -153,7 +154,8 @@ def format_run(result: RunResult) -> str:
         "  <v>, <1/R>: the turn's mean speed and mean curvature, averaged over beta "
         "(the paper's mean turn values, eq. s5)"
     )
-    lines += ["", f"status: {result.status.value}: {result.message}"]
+    lines += terrain_lines(result)
+    lines += ["", f"status: {result.status.value}: {result.message}", *flight_lines(result)]
     last = result.turns[-1].summary
     lines.append(
         f"last turn: force budget (eq. s5, beta-averages) geometric {last.geometric_term:.4f}, "

@@ -22,7 +22,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -32,12 +32,15 @@ from carving.model.errors import ParameterError
 #: Steepest slope a profile may have anywhere [deg] (a skiable slope; the closure divides
 #: by cos α).
 MAX_PROFILE_SLOPE_DEG = 75.0
-#: Grid step of α(s) handed to the core [m] (the cubic Hermite error is ~ h⁴ α'''' / 384).
-CORE_STEP_M = 0.1
+#: Grid step of α(s) handed to the core [m]: the take-off on a 5 m knoll moves by 2e-5 deg
+#: from 0.02 to 0.01 m (tests/test_terrain.py has the independent check).
+CORE_STEP_M = 0.02
 #: Most grid nodes of α(s) (bounds the work and the parameter vector).
 MAX_CORE_NODES = 200_001
-#: Horizontal sampling of a named shape before its spline [m].
-SHAPE_SAMPLING_M = 0.05
+#: Horizontal sampling of the points of a named shape [m] (its curve is exact).
+SHAPE_SAMPLING_M = 0.25
+#: A feature's elevation above its base plane and its derivatives: f(x, nu) = d^nu z/dx^nu.
+Feature = Callable[[np.ndarray, int], np.ndarray]
 #: Least number of points of a profile.
 MIN_POINTS = 4
 #: Most points of a profile read from a file.
@@ -89,6 +92,9 @@ class TerrainProfile:
         Slope [deg] of a plane the elevations are measured from (0: absolute
         elevations).  Named shapes give their base plane here and only the feature as
         points, so that a plane is exact to rounding.
+    feature : callable or None
+        The exact elevation above the plane and its derivatives, ``feature(x, nu)``
+        (named shapes): used instead of a spline of the points.
     """
 
     distance: tuple[float, ...]
@@ -96,6 +102,7 @@ class TerrainProfile:
     name: str = "profile"
     smoothing: float | None = 0.0
     plane_deg: float = 0.0
+    feature: Feature | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         d = np.asarray(self.distance, dtype=float)
@@ -144,6 +151,7 @@ class TerrainProfile:
             np.asarray(self.elevation),
             self.smoothing,
             math.tan(math.radians(self.plane_deg)),
+            self.feature,
         )
 
     @property
@@ -152,15 +160,22 @@ class TerrainProfile:
         return float(self.curve.s[-1])
 
     def at(self, s: np.ndarray | float) -> ProfilePoint:
-        """The profile at arc length ``s`` [m] from its start (linear between grid nodes
-        of the curve, which are 0.1 m apart)."""
+        """The profile at arc length ``s`` [m] from its start (held at its ends): cubic
+        Hermite interpolation between the grid nodes of :attr:`curve` with the exact
+        derivatives dX/ds = cos α, dz/ds = −sin α and dα/ds, as the core evaluates α."""
+        h = self._hermite
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        return ProfilePoint(h[0](s), h[1](s), np.degrees(h[2](s)), -h[2](s, 1))
+
+    @functools.cached_property
+    def _hermite(self) -> tuple[Callable[..., np.ndarray], ...]:
+        from scipy.interpolate import CubicHermiteSpline
+
         c = self.curve
-        s = np.clip(np.asarray(s, dtype=float), 0.0, c.s[-1])
-        return ProfilePoint(
-            np.interp(s, c.s, c.horizontal),
-            np.interp(s, c.s, c.elevation),
-            np.degrees(np.interp(s, c.s, c.alpha)),
-            -np.interp(s, c.s, c.dalpha),
+        return (
+            CubicHermiteSpline(c.s, c.horizontal, np.cos(c.alpha)),
+            CubicHermiteSpline(c.s, c.elevation, -np.sin(c.alpha)),
+            CubicHermiteSpline(c.s, c.alpha, c.dalpha),
         )
 
     def core_block(self, sidecut_radius: float, start: float = 0.0) -> np.ndarray:
@@ -199,13 +214,14 @@ def _spline(d: np.ndarray, z: np.ndarray, smoothing: float | None) -> Callable[.
 
 
 def _curve(
-    d: np.ndarray, z: np.ndarray, smoothing: float | None, plane: float
+    d: np.ndarray, z: np.ndarray, smoothing: float | None, plane: float, exact: Feature | None
 ) -> ProfileCurve:
     """Smooth, reparametrise by arc length and sample on a uniform grid of ``s``; the
-    elevation is ``z`` above the plane of gradient ``plane`` (tan of its slope)."""
+    elevation is ``z`` (or ``exact``) above the plane of gradient ``plane`` (tan of its
+    slope)."""
     from scipy.interpolate import CubicHermiteSpline
 
-    feature = _spline(d, z, smoothing)
+    feature = _spline(d, z, smoothing) if exact is None else exact
 
     def spl(x: np.ndarray, nu: int = 0) -> np.ndarray:
         plane_part = -plane * (x - d[0]) if nu == 0 else (-plane if nu == 1 else 0.0)
@@ -235,48 +251,57 @@ def _curve(
 
 
 # --- named shapes ---------------------------------------------------------------------------
-def _smootherstep(t: np.ndarray) -> np.ndarray:
-    """6t⁵ − 15t⁴ + 10t³ on [0, 1] (C² at both ends), 0 before and 1 after."""
-    t = np.clip(t, 0.0, 1.0)
-    return t * t * t * (t * (6.0 * t - 15.0) + 10.0)
 
 
-def _bump(x: np.ndarray, centre: float, length: float) -> np.ndarray:
-    """(1 − τ²)³ with τ = 2(x − centre)/length on |τ| ≤ 1, else 0: a C² bump of height 1."""
-    tau = np.clip(2.0 * (x - centre) / length, -1.0, 1.0)
-    return (1.0 - tau * tau) ** 3
+def _bump(tau: np.ndarray, nu: int) -> np.ndarray:
+    """d^nu/dτ^nu of (1 − τ²)³ on |τ| ≤ 1, 0 outside: a C² bump of height 1."""
+    inside = np.abs(tau) < 1.0
+    t = np.where(inside, tau, 0.0)
+    w = 1.0 - t * t
+    value = (w**3, -6.0 * t * w * w, 24.0 * t * t * w - 6.0 * w * w)[nu]
+    return np.where(inside, value, 0.0)
+
+
+def _ramp(tau: np.ndarray, nu: int) -> np.ndarray:
+    """d^nu/dτ^nu of ∫₀^τ S with S = 6τ⁵ − 15τ⁴ + 10τ³ (C² at both ends) on [0, 1],
+    continued straight (slope 1) past τ = 1."""
+    t = np.clip(tau, 0.0, 1.0)
+    if nu == 0:
+        return t**4 * (t * (t - 3.0) + 2.5) + np.maximum(tau - 1.0, 0.0)
+    if nu == 1:
+        return t**3 * (t * (6.0 * t - 15.0) + 10.0)
+    return np.where((tau > 0.0) & (tau < 1.0), 30.0 * t * t * (t - 1.0) ** 2, 0.0)
 
 
 class _Shape(NamedTuple):
     keys: tuple[str, ...]
-    elevation: Callable[[np.ndarray, Mapping[str, float]], np.ndarray]
+    feature: Callable[[Mapping[str, float]], Feature]  #: the feature of given parameters
+    plane: str  #: the parameter that is the slope of the base plane
 
 
-def _gradient(x: np.ndarray, v: Mapping[str, float]) -> np.ndarray:
+def _gradient(v: Mapping[str, float]) -> Feature:
     """z above the plane of α₁ of a slope whose gradient tan α changes smoothly from
-    tan α₁ to tan α₂."""
-    t1, t2 = math.tan(math.radians(v["from"])), math.tan(math.radians(v["to"]))
+    tan α₁ to tan α₂ over ``length`` from ``at``."""
+    dt = math.tan(math.radians(v["to"])) - math.tan(math.radians(v["from"]))
     length, at = v["length"], v["at"]
-    tau = np.clip((x - at) / length, 0.0, 1.0)
-    # ∫₀^τ smootherstep = τ⁶ − 3τ⁵ + 5τ⁴/2, then a straight continuation past the end.
-    ramp = length * tau**4 * (tau * (tau - 3.0) + 2.5) + np.maximum(x - at - length, 0.0)
-    return -(t2 - t1) * ramp  # above the plane of slope α₁
+    return lambda x, nu: -dt * length ** (1 - nu) * _ramp((x - at) / length, nu)
 
 
-def _knoll(x: np.ndarray, v: Mapping[str, float], sign: float) -> np.ndarray:
-    """A bump (sign +1) or dip (−1) above the plane of the shape's ``slope``."""
-    size = v["height"] if sign > 0.0 else v["depth"]
-    return sign * size * _bump(x, v["at"], v["length"])
+def _knoll(v: Mapping[str, float], sign: float) -> Feature:
+    """A bump (sign +1) or dip (−1) of base ``length`` centred at ``at``."""
+    size = sign * (v["height"] if sign > 0.0 else v["depth"])
+    half, at = 0.5 * v["length"], v["at"]
+    return lambda x, nu: size * half ** (-nu) * _bump((x - at) / half, nu)
 
 
 SHAPES: dict[str, _Shape] = {
-    "constant": _Shape(("slope", "total"), lambda x, v: np.zeros_like(x)),
-    "gradient": _Shape(("from", "to", "length", "at", "total"), _gradient),
+    "constant": _Shape(("slope", "total"), lambda v: lambda x, nu: np.zeros_like(x), "slope"),
+    "gradient": _Shape(("from", "to", "length", "at", "total"), _gradient, "from"),
     "knoll": _Shape(
-        ("height", "length", "at", "slope", "total"), lambda x, v: _knoll(x, v, 1.0)
+        ("height", "length", "at", "slope", "total"), lambda v: _knoll(v, 1.0), "slope"
     ),
     "compression": _Shape(
-        ("depth", "length", "at", "slope", "total"), lambda x, v: _knoll(x, v, -1.0)
+        ("depth", "length", "at", "slope", "total"), lambda v: _knoll(v, -1.0), "slope"
     ),
 }
 
@@ -370,6 +395,13 @@ def shape_profile(text: str, slope_deg: float) -> TerrainProfile:
     name, values = _parse_shape(text, slope_deg)
     total = values["total"]
     x = np.linspace(0.0, total, int(total / SHAPE_SAMPLING_M) + 1)
-    z = SHAPES[name].elevation(x, values)
-    plane = values["from"] if name == "gradient" else values["slope"]
-    return TerrainProfile(tuple(x), tuple(z), name=text, smoothing=0.0, plane_deg=plane)
+    shape = SHAPES[name]
+    feature = shape.feature(values)
+    return TerrainProfile(
+        tuple(x),
+        tuple(feature(x, 0)),
+        name=text,
+        smoothing=0.0,
+        plane_deg=values[shape.plane],
+        feature=feature,
+    )

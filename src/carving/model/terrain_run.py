@@ -141,6 +141,23 @@ def turn_slopes(profile: TerrainProfile, turn: Turn, scales: Scales) -> TurnSlop
     )
 
 
+def geometric_term(
+    profile: TerrainProfile, turn: Turn, scales: Scales, slope_ref_deg: float
+) -> float:
+    """The β-average of the gravity term ``sin β · sin α(s) / cos α_ref`` of eq. s5 over a
+    turn on the profile (Simpson's rule on the turn's samples; on a plane the summary's
+    exact ``tan α (cos β₀ − cos β₁)/Δβ``)."""
+    from scipy.integrate import simpson
+
+    smp = turn.samples
+    if smp.beta.size < 2 or smp.beta[-1] <= smp.beta[0]:
+        return turn.summary.geometric_term
+    alpha = np.radians(profile.at(np.asarray(smp.y) * scales.sidecut_radius).slope_deg)
+    c_ref = math.cos(math.radians(slope_ref_deg))
+    f = np.sin(smp.beta) * np.sin(alpha) / c_ref
+    return float(simpson(f, x=smp.beta) / (smp.beta[-1] - smp.beta[0]))
+
+
 def take_off(profile: TerrainProfile, turn: Turn, scales: Scales) -> TakeOff:
     """The take-off at the end of an airborne ``turn``."""
     smp = turn.samples
@@ -217,7 +234,17 @@ def terrain_outcome(
     profile = setup.terrain
     if profile is None or scales is None:
         return turns, None, None
-    turns = [replace(t, slopes=turn_slopes(profile, t, scales)) for t in turns]
+    turns = [
+        replace(
+            t,
+            slopes=turn_slopes(profile, t, scales),
+            summary=replace(
+                t.summary,
+                geometric_term=geometric_term(profile, t, scales, setup.parameters.slope_deg),
+            ),
+        )
+        for t in turns
+    ]
     last = turns[-1]
     if last.reason is not Termination.AIRBORNE:
         return turns, None, None
