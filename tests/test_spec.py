@@ -150,6 +150,7 @@ EXAMPLES: list[dict[str, Any]] = [
     {"snow": "race-track"},
     {"critical_shear": 0.5, "hardness": 0.2},
     {"rtol": 1e-8, "samples": 51},
+    {"terrain": "knoll:height=1,length=6,at=30", "flight": True, "turns": 3},
 ]
 
 
@@ -225,6 +226,8 @@ def _bad_values(opt) -> list[tuple[Any, str]]:
         return [("maybe", "true or false")]
     if opt.kind == "choice":
         return [("no-such-name", "one of " + ", ".join(opt.valid_choices()))]
+    if opt.kind == "text":
+        return [("  ", "non-empty line of text")]
     shown = opt.range_text() if not opt.range_note else f"> {opt.low:g}"
     cases: list[tuple[Any, str]] = [("abc", shown), (math.nan, shown)]
     if opt.low is not None:
@@ -493,6 +496,8 @@ TYPICAL: dict[str, st.SearchStrategy[Any]] = {
     "hardness": st.floats(0.005, 0.5),
     "rtol": st.floats(1e-12, 1e-6),
     "samples": st.integers(2, 500),
+    "terrain": st.sampled_from(["knoll", "constant:12", "gradient:to=10,length=20"]),
+    "flight": st.booleans(),
 }
 
 

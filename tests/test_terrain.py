@@ -40,9 +40,10 @@ def _normal(result: carving.RunResult, turn: carving.Turn) -> np.ndarray:
     here = st.terrain.at(turn.samples.y * r)
     c_ref = math.cos(math.radians(st.parameters.slope_deg))
     u = turn.samples.v**2
-    return np.cos(np.radians(here.slope_deg)) + here.curvature * r * u * c_ref * np.sin(
-        turn.samples.beta
-    ) ** 2
+    return (
+        np.cos(np.radians(here.slope_deg))
+        + here.curvature * r * u * c_ref * np.sin(turn.samples.beta) ** 2
+    )
 
 
 def test_core_reads_the_parameter_layout_of_system():
@@ -125,7 +126,10 @@ def test_take_off_agrees_with_an_independent_integration():
             return -t0, 0.0
         w = 1.0 - tau * tau
         dtau = 2.0 / length
-        return (-t0 - 6.0 * height * tau * w * w * dtau, height * (24.0 * tau * tau * w - 6.0 * w * w) * dtau**2)
+        return (
+            -t0 - 6.0 * height * tau * w * w * dtau,
+            height * (24.0 * tau * tau * w - 6.0 * w * w) * dtau**2,
+        )
 
     def local(beta: float, w: np.ndarray) -> tuple[float, float, float, float]:
         u, x = w
@@ -142,7 +146,9 @@ def test_take_off_agrees_with_an_independent_integration():
     def rhs(beta: float, w: np.ndarray) -> list[float]:
         alpha, n, tan_phi, R = local(beta, w)
         friction = p.friction * n / c_ref * R * math.sqrt(1.0 + tan_phi**2)
-        du = 2.0 * (R * math.sin(beta) * math.sin(alpha) / c_ref - friction - p.sidecut_parameter * w[0] * R)
+        du = 2.0 * (
+            R * math.sin(beta) * math.sin(alpha) / c_ref - friction - p.sidecut_parameter * w[0] * R
+        )
         return [du, r_sc * R * math.sin(beta) * math.cos(alpha)]
 
     def airborne(beta: float, w: np.ndarray) -> float:
@@ -214,7 +220,10 @@ def test_results_do_not_depend_on_the_profile_sampling(tmp_path):
     for step in (0.5, 2.0):
         x = np.arange(0.0, 200.0 + step / 2, step)
         path = tmp_path / f"p{step}.csv"
-        path.write_text("distance_m,elevation_m\n" + "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(x, z(x), strict=True)))
+        path.write_text(
+            "distance_m,elevation_m\n"
+            + "".join(f"{a:.17g},{b:.17g}\n" for a, b in zip(x, z(x), strict=True))
+        )
         prof = read_terrain(path)
         setup = build_run({"turns": 6}).setup.with_changes(terrain=prof)
         runs.append(carving.simulate_run(setup))

@@ -140,6 +140,7 @@ def preset_values(preset: str) -> dict[str, Any]:
         "max_g": lim.max_g_force,
         "min_radius": lim.min_radius,
         "ski_bending": False,
+        "flight": base.flight,
         "rtol": SolverOptions.rtol,
         "samples": SolverOptions.samples_per_turn,
     }

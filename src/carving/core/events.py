@@ -16,7 +16,6 @@ import numpy as np
 
 from carving.core.closure import lower_margin, upper_margin
 from carving.core.jit import formula
-from carving.core.terrain import terrain_left, terrain_normal
 from carving.core.system import (
     P_G_MAX,
     P_PHYSICAL,
@@ -29,6 +28,7 @@ from carving.core.system import (
     local_coefficients,
     radius_times_g,
 )
+from carving.core.terrain import terrain_left, terrain_normal
 
 # Termination codes.  The margins use the same numbers as indices (minus one).
 COMPLETED = 0

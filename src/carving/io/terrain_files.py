@@ -144,16 +144,18 @@ def _read_gpx(path: Path) -> tuple[list[float], list[float]]:
         raise TerrainFileError(path, "every track point needs an elevation (<ele>)")
     distance: list[float] = []
     elevation: list[float] = []
+    kept = points[:1]
     for p in points:
+        d = 0.0
         if distance:
-            d = distance[-1] + _great_circle(prev.latitude, prev.longitude, p.latitude, p.longitude)
+            q = kept[-1]
+            d = distance[-1] + _great_circle(q.latitude, q.longitude, p.latitude, p.longitude)
             if d - distance[-1] < MIN_GPX_SPACING_M:
-                continue
-        else:
-            d = 0.0
+                continue  # a GPS standing still: keep the first point
+            kept.append(p)
         distance.append(d)
+        assert p.elevation is not None  # checked above
         elevation.append(float(p.elevation))
-        prev = p
     return distance, elevation
 
 

@@ -10,12 +10,12 @@ from carving.core import sampling
 from carving.core.batch import start_of_turn
 from carving.core.system import (
     N_FULL,
-    P_TERRAIN,
     P_COS_ALPHA,
     P_K,
     P_MU,
     P_PHYSICAL,
     P_TAN_ALPHA,
+    P_TERRAIN,
     Q_DRAG,
     Q_DRAG_TIME,
     Q_FRICTION,

@@ -209,8 +209,8 @@ def _spline(d: np.ndarray, z: np.ndarray, smoothing: float | None) -> Callable[.
     from scipy.interpolate import CubicSpline, make_smoothing_spline
 
     if smoothing == 0.0:
-        return CubicSpline(d, z, bc_type="not-a-knot")  # type: ignore[no-any-return]
-    return make_smoothing_spline(d, z, lam=smoothing)  # type: ignore[no-any-return]
+        return CubicSpline(d, z, bc_type="not-a-knot")
+    return make_smoothing_spline(d, z, lam=smoothing)
 
 
 def _curve(
@@ -225,7 +225,7 @@ def _curve(
 
     def spl(x: np.ndarray, nu: int = 0) -> np.ndarray:
         plane_part = -plane * (x - d[0]) if nu == 0 else (-plane if nu == 1 else 0.0)
-        return feature(x, nu) + plane_part  # type: ignore[no-any-return]
+        return feature(x, nu) + plane_part
 
     # Arc length s(X) on a fine grid by 3-point Gauss–Legendre per interval (error ~ h⁶).
     fine = np.linspace(d[0], d[-1], max(8 * d.size, int((d[-1] - d[0]) / 0.02) + 2))
@@ -240,7 +240,7 @@ def _curve(
     # X(s) as a cubic Hermite spline with dX/ds = 1/sqrt(1 + z'²).
     x_of_s = CubicHermiteSpline(s_fine, fine, 1.0 / np.sqrt(1.0 + slope_fine**2))
     length = float(s_fine[-1])
-    n = min(int(math.ceil(length / CORE_STEP_M)) + 1, MAX_CORE_NODES)
+    n = min(math.ceil(length / CORE_STEP_M) + 1, MAX_CORE_NODES)
     s = np.linspace(0.0, length, n)
     x = np.clip(x_of_s(s), d[0], d[-1])
     z1, z2 = spl(x, 1), spl(x, 2)
@@ -368,7 +368,9 @@ def _parse_shape(text: str, slope_deg: float) -> tuple[str, dict[str, float]]:
     if out["total"] == 0.0:
         out["total"] = out.get("at", 0.0) + out.get("length", 0.0) + 150.0
     if "at" in out and out["at"] + 0.5 * out.get("length", 0.0) > out["total"]:
-        raise ParameterError("terrain", f"{name}: the feature must end before total = {out['total']:g} m")
+        raise ParameterError(
+            "terrain", f"{name}: the feature must end before total = {out['total']:g} m"
+        )
     return name, out
 
 
