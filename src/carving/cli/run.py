@@ -95,6 +95,9 @@ def main(args: argparse.Namespace) -> int:
     if args.plot or args.trajectory_plot or args.panels_plot:
         from carving.plotting.run import plot_run, plot_trajectory, plot_turn_panels, save_figure
 
+        if result.setup.terrain is not None:  # the trajectory above the profile
+            from carving.plotting.terrain import plot_terrain_run as plot_run
+            from carving.plotting.terrain import plot_terrain_run as plot_trajectory
         for path, draw in (
             (args.plot, plot_run),
             (args.trajectory_plot, plot_trajectory),

@@ -25,6 +25,8 @@ MAX_FLIGHT_TIME = 60.0
 #: Relative and absolute tolerances of the flight's integration.
 FLIGHT_RTOL = 1e-10
 FLIGHT_ATOL = 1e-10
+#: Points of the flight path kept for plotting.
+FLIGHT_SAMPLES = 60
 
 
 class FlightStart(NamedTuple):
@@ -46,12 +48,15 @@ class FlightEnd(NamedTuple):
         Time of flight [s].
     position, velocity : tuple of float
         Position [m] and velocity [m/s] in (X, Y, Z) at the end.
+    path : ndarray
+        Positions along the flight, evenly spaced in time, for plotting.
     """
 
     landed: bool
     time: float
     position: tuple[float, float, float]
     velocity: tuple[float, float, float]
+    path: np.ndarray  #: positions (X, Y, Z) [m] along the flight, shape (FLIGHT_SAMPLES, 3)
 
 
 def fly(
@@ -107,13 +112,14 @@ def fly(
         atol=FLIGHT_ATOL,
         events=(height, beyond),
         max_step=0.05,
+        dense_output=True,
     )
     for which, landed in ((0, True), (1, False)):
         if sol.t_events[which].size:
-            return _end(landed, float(sol.t_events[which][0]), sol.y_events[which][0])
-    return _end(False, float(sol.t[-1]), sol.y[:, -1])
-
-
-def _end(landed: bool, t: float, w: np.ndarray) -> FlightEnd:
-    x, y, z, vx, vy, vz = (float(c) for c in w)
-    return FlightEnd(landed, t, (x, y, z), (vx, vy, vz))
+            t_end, w_end = float(sol.t_events[which][0]), sol.y_events[which][0]
+            break
+    else:
+        landed, t_end, w_end = False, float(sol.t[-1]), sol.y[:, -1]
+    path = sol.sol(np.linspace(0.0, t_end, FLIGHT_SAMPLES))[:3].T
+    x, y, z, vx, vy, vz = (float(c) for c in w_end)
+    return FlightEnd(landed, t_end, (x, y, z), (vx, vy, vz), path)

@@ -4,7 +4,7 @@ turn's extrema, the take-off of a skier who left the snow and, optionally, the l
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -114,10 +114,14 @@ class Landing:
     normal_speed_ms: float
     fall_height_m: float
     slope_deg: float
+    #: The flight path, (arc length s of the profile below the skier, elevation) [m].
+    path: tuple[tuple[float, float], ...] = field(default=(), repr=False)
 
     def as_dict(self) -> dict[str, Any]:
-        """The landing for files."""
-        return asdict(self)
+        """The landing for files (without the path)."""
+        d = asdict(self)
+        del d["path"]
+        return d
 
 
 def turn_slopes(profile: TerrainProfile, turn: Turn, scales: Scales) -> TurnSlopes:
@@ -223,6 +227,9 @@ def landing(profile: TerrainProfile, start: TakeOff, scales: Scales) -> Landing:
         normal_speed_ms=v_n,
         fall_height_m=v_n * v_n / (2.0 * scales.gravity),
         slope_deg=math.degrees(alpha),
+        path=tuple(
+            (float(np.interp(px, c.horizontal, c.s)), float(pz)) for px, _py, pz in end.path
+        ),
     )
 
 

@@ -28,6 +28,11 @@ GUIDE_COLOUR = "0.45"
 #: Colour of a measured track overlaid on the web explorer's runs (Okabe & Ito orange:
 #: none of the ski classes' colours, nor the black of other skis and run ends).
 TRACK_OVERLAY_COLOUR = "#E69F00"
+#: Colour of the ground of a terrain profile (docs/terrain.md).
+TERRAIN_COLOUR = "0.6"
+#: Colour of a take-off, its flight and its landing (Okabe & Ito sky blue: none of the
+#: ski classes' colours).
+FLIGHT_COLOUR = "#56B4E9"
 
 
 def ski_class_colour(ski_class: str | None) -> str:
