@@ -11,6 +11,7 @@ from carving.cli.setup_args import add_run_options
 from carving.cli.terrain_report import flight_lines, terrain_lines
 from carving.io.files import parquet_available, write_run_csv, write_run_json, write_run_parquet
 from carving.io.spec_files import write_spec_toml
+from carving.io.terrain_files import write_terrain_csv
 from carving.model.results import RunResult
 from carving.model.setup import RunSetup, SolverOptions
 from carving.model.simulate import simulate_run
@@ -51,6 +52,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     out.add_argument("--trajectory-plot", metavar="FILE", help="write the trajectory alone")
     out.add_argument("--panels-plot", metavar="FILE", help="write the four panels alone")
+    out.add_argument(
+        "--write-terrain",
+        metavar="FILE",
+        help="write the smoothed --terrain profile as CSV (distance_m, elevation_m, s_m, "
+        "slope_deg, curvature_per_m; readable by --terrain)",
+    )
     out.add_argument("--quiet", action="store_true", help="print no table")
     p.set_defaults(handler=main, command_name="run")
 
@@ -67,6 +74,7 @@ def main(args: argparse.Namespace) -> int:
             "trajectory_plot": FIGURE_SUFFIXES,
             "panels_plot": FIGURE_SUFFIXES,
             "save_spec": (".toml",),
+            "write_terrain": (".csv",),
         },
     )
     on_stdout = [flag for flag, path in _outputs(args) if path == "-"]
@@ -79,6 +87,8 @@ def main(args: argparse.Namespace) -> int:
             "--parquet", "needs pyarrow (a dependency of carving): pip install pyarrow"
         )
     run = build_from_args(args)
+    if args.write_terrain is not None and run.built.setup.terrain is None:
+        raise UsageError("--write-terrain", "needs --terrain")
     _check_resources(args, run.built.setup, run.built.solver)
     result = simulate_run(run.built.setup, run.built.solver)
 
@@ -92,6 +102,8 @@ def main(args: argparse.Namespace) -> int:
         write_run_csv(result, args.csv)
     if args.parquet is not None:
         write_run_parquet(result, args.parquet)
+    if args.write_terrain is not None and result.setup.terrain is not None:
+        write_terrain_csv(result.setup.terrain, args.write_terrain)
     if args.plot or args.trajectory_plot or args.panels_plot:
         from carving.plotting.run import plot_run, plot_trajectory, plot_turn_panels, save_figure
 

@@ -17,6 +17,9 @@ import csv
 import math
 from pathlib import Path
 
+import numpy as np
+
+from carving.io.files import write_csv
 from carving.model.errors import ParameterError
 from carving.model.spec import RunSpec
 from carving.model.terrain import MAX_POINTS, TerrainProfile, is_shape
@@ -61,6 +64,28 @@ def read_terrain(path: str | Path) -> TerrainProfile:
         return TerrainProfile(tuple(distance), tuple(elevation), name=p.name, smoothing=None)
     except ParameterError as err:
         raise TerrainFileError(path, err.requirement) from None
+
+
+#: Spacing of the points :func:`write_terrain_csv` writes [m].
+WRITE_SPACING_M = 0.25
+
+
+def write_terrain_csv(profile: TerrainProfile, path: str | Path) -> None:
+    """Write the smoothed profile every :data:`WRITE_SPACING_M` of arc length (atomically):
+    the columns :func:`read_terrain` reads, then s [m], α [deg] and κ [1/m]."""
+    n = max(int(profile.length / WRITE_SPACING_M), 3) + 1
+    s = np.linspace(0.0, profile.length, n)
+    here = profile.at(s)
+    write_csv(
+        {
+            "distance_m": here.horizontal,
+            "elevation_m": here.elevation,
+            "s_m": s,
+            "slope_deg": here.slope_deg,
+            "curvature_per_m": here.curvature,
+        },
+        path,
+    )
 
 
 def read_terrain_option(spec: RunSpec) -> TerrainProfile | None:

@@ -125,9 +125,9 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
 
 
 def on_profile(p: np.ndarray, start: float) -> np.ndarray:
-    """A copy of the parameter vector ``p`` of a terrain run with the turn starting
-    ``start`` [R_sc] down the profile (the run starts at the profile's start)."""
-    p = p.copy()
+    """The parameter vector ``p`` of a terrain run, set in place for a turn starting
+    ``start`` [R_sc] down the profile (the run starts at the profile's start; a turn's
+    vector is used only until the next turn sets it)."""
     p[int(p[P_TERRAIN]) + T_START] = start
     return p
 

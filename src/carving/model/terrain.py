@@ -167,6 +167,11 @@ class TerrainProfile:
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
         return ProfilePoint(h[0](s), h[1](s), np.degrees(h[2](s)), -h[2](s, 1))
 
+    def slope_deg_at(self, s: np.ndarray | float) -> np.ndarray:
+        """The local slope angle α [deg] at arc length ``s`` [m] (as :meth:`at`)."""
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        return np.degrees(self._hermite[2](s))
+
     @functools.cached_property
     def _hermite(self) -> tuple[Callable[..., np.ndarray], ...]:
         from scipy.interpolate import CubicHermiteSpline

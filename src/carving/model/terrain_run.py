@@ -125,21 +125,22 @@ class Landing:
 
 
 def turn_slopes(profile: TerrainProfile, turn: Turn, scales: Scales) -> TurnSlopes:
-    """The local slopes of one turn (linear in β between its samples, which are dense)."""
+    """The local slopes of one turn (its position linear in β between its samples, which
+    are dense)."""
     smp, sm = turn.samples, turn.summary
     s_m = np.asarray(smp.y) * scales.sidecut_radius
     beta = smp.beta_deg
-
-    def slope_at(b: float) -> float:
-        s = float(np.interp(b, beta, s_m)) if beta.size > 1 else float(s_m[0])
-        return float(profile.at(s).slope_deg)
-
+    marks = (sm.beta_at_R_min_deg, sm.beta_at_phi_max_deg, sm.beta_at_g_max_deg)
+    at_marks = np.interp(marks, beta, s_m) if beta.size > 1 else np.full(3, s_m[0])
+    start, end, r_min, phi_max, g_max = profile.slope_deg_at(
+        np.concatenate(([s_m[0], s_m[-1]], at_marks))
+    )
     return TurnSlopes(
-        slope_start_deg=float(profile.at(s_m[0]).slope_deg),
-        slope_end_deg=float(profile.at(s_m[-1]).slope_deg),
-        slope_at_R_min_deg=slope_at(sm.beta_at_R_min_deg),
-        slope_at_phi_max_deg=slope_at(sm.beta_at_phi_max_deg),
-        slope_at_g_max_deg=slope_at(sm.beta_at_g_max_deg),
+        slope_start_deg=float(start),
+        slope_end_deg=float(end),
+        slope_at_R_min_deg=float(r_min),
+        slope_at_phi_max_deg=float(phi_max),
+        slope_at_g_max_deg=float(g_max),
         s_start_m=float(s_m[0]),
         s_end_m=float(s_m[-1]),
     )
@@ -149,17 +150,25 @@ def geometric_term(
     profile: TerrainProfile, turn: Turn, scales: Scales, slope_ref_deg: float
 ) -> float:
     """The β-average of the gravity term ``sin β · sin α(s) / cos α_ref`` of eq. s5 over a
-    turn on the profile (Simpson's rule on the turn's samples; on a plane the summary's
-    exact ``tan α (cos β₀ − cos β₁)/Δβ``)."""
-    from scipy.integrate import simpson
-
+    turn on the profile, by Simpson's rule on the turn's samples (even in β); on a plane
+    the summary's exact ``tan α (cos β₀ − cos β₁)/Δβ``."""
     smp = turn.samples
-    if smp.beta.size < 2 or smp.beta[-1] <= smp.beta[0]:
+    n = smp.beta.size
+    if n < 3 or smp.beta[-1] <= smp.beta[0]:
         return turn.summary.geometric_term
-    alpha = np.radians(profile.at(np.asarray(smp.y) * scales.sidecut_radius).slope_deg)
-    c_ref = math.cos(math.radians(slope_ref_deg))
-    f = np.sin(smp.beta) * np.sin(alpha) / c_ref
-    return float(simpson(f, x=smp.beta) / (smp.beta[-1] - smp.beta[0]))
+    alpha = np.radians(profile.slope_deg_at(np.asarray(smp.y) * scales.sidecut_radius))
+    f = np.sin(smp.beta) * np.sin(alpha) / math.cos(math.radians(slope_ref_deg))
+    if n % 2 == 0:  # Simpson needs an odd count: the last interval by the trapezoid rule
+        return float((_simpson(f[:-1]) * (n - 2) + 0.5 * (f[-2] + f[-1])) / (n - 1))
+    return _simpson(f)
+
+
+def _simpson(f: np.ndarray) -> float:
+    """Mean of f over evenly spaced points (an odd number of them) by Simpson's rule."""
+    w = np.full(f.size, 2.0)
+    w[1::2] = 4.0
+    w[0] = w[-1] = 1.0
+    return float(w @ f / (3.0 * (f.size - 1)))
 
 
 def take_off(profile: TerrainProfile, turn: Turn, scales: Scales) -> TakeOff:
