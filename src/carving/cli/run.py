@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from carving.cli.common import UsageError, check_outputs, write_text
 from carving.cli.run_spec import build_from_args
@@ -15,6 +17,9 @@ from carving.io.terrain_files import write_terrain_csv
 from carving.model.results import RunResult
 from carving.model.setup import RunSetup, SolverOptions
 from carving.model.simulate import simulate_run
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -107,12 +112,15 @@ def main(args: argparse.Namespace) -> int:
     if args.plot or args.trajectory_plot or args.panels_plot:
         from carving.plotting.run import plot_run, plot_trajectory, plot_turn_panels, save_figure
 
+        whole: Callable[[RunResult], Figure] = plot_run
+        alone: Callable[[RunResult], Figure] = plot_trajectory
         if result.setup.terrain is not None:  # the trajectory above the profile
-            from carving.plotting.terrain import plot_terrain_run as plot_run
-            from carving.plotting.terrain import plot_terrain_run as plot_trajectory
+            from carving.plotting.terrain import plot_terrain_run
+
+            whole = alone = plot_terrain_run
         for path, draw in (
-            (args.plot, plot_run),
-            (args.trajectory_plot, plot_trajectory),
+            (args.plot, whole),
+            (args.trajectory_plot, alone),
             (args.panels_plot, plot_turn_panels),
         ):
             if path:

@@ -114,12 +114,12 @@ def fly(
         max_step=0.05,
         dense_output=True,
     )
-    for which, landed in ((0, True), (1, False)):
-        if sol.t_events[which].size:
-            t_end, w_end = float(sol.t_events[which][0]), sol.y_events[which][0]
-            break
-    else:
-        landed, t_end, w_end = False, float(sol.t[-1]), sol.y[:, -1]
+    landed = sol.t_events[0].size > 0
+    if landed or sol.t_events[1].size:  # on the snow, or past the profile's end
+        which = 0 if landed else 1
+        t_end, w_end = float(sol.t_events[which][0]), sol.y_events[which][0]
+    else:  # MAX_FLIGHT_TIME reached
+        t_end, w_end = float(sol.t[-1]), sol.y[:, -1]
     path = sol.sol(np.linspace(0.0, t_end, FLIGHT_SAMPLES))[:3].T
     x, y, z, vx, vy, vz = (float(c) for c in w_end)
     return FlightEnd(landed, t_end, (x, y, z), (vx, vy, vz), path)
