@@ -265,7 +265,11 @@ def gallery_page() -> tuple[str, dict[str, bytes]]:
         "to adapt it. The captions are the paper's.",
         "",
     ]
-    headings = {"schematic": "Schematics", "result": "Result figures"}
+    headings = {
+        "schematic": "Schematics",
+        "result": "Result figures",
+        "extension": "Extensions beyond the paper",
+    }
     for kind in KINDS:
         parts += [f"## {headings[kind]}", ""]
         for w in written:

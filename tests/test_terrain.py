@@ -289,3 +289,17 @@ def test_batch_core_refuses_a_terrain():
     setup = build_run({"terrain": "knoll"}).setup
     with pytest.raises(carving.ParameterError, match="plane slope only"):
         TurnMap.from_setup(setup)
+
+
+def test_gallery_figures_show_the_profile_and_the_take_off():
+    from carving.figures import terrain_airborne, terrain_gradient
+
+    air = terrain_airborne()
+    assert air.data["end_reason"] == "airborne"
+    assert air.data["takeoff"]["turn"] == 1 and air.data["landing"]["landed"] is True
+    labels = [ax.get_xlabel() for ax in air.figure.axes] + [
+        ax.get_ylabel() for ax in air.figure.axes
+    ]
+    assert all("[" in text for text in labels if text)  # units on every axis
+    grad = terrain_gradient()
+    assert grad.data["slope_end_deg"] == pytest.approx(8.0, abs=1e-6)

@@ -55,6 +55,7 @@ from carving.figures.schematics_balance import angulation, canting, inclination
 from carving.figures.schematics_ski import figure5
 from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
 from carving.figures.sidecut import fig_comb, fig_tr_comb
+from carving.figures.terrain import terrain_airborne, terrain_gradient
 from carving.figures.turn360 import fig_a
 
 __all__ = [
@@ -90,5 +91,7 @@ __all__ = [
     "figure7",
     "figure_names",
     "inclination",
+    "terrain_airborne",
+    "terrain_gradient",
     "write_figures",
 ]

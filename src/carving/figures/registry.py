@@ -37,6 +37,7 @@ from carving.figures.schematics_balance import angulation, canting, inclination
 from carving.figures.schematics_ski import figure5
 from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
 from carving.figures.sidecut import fig_comb, fig_tr_comb
+from carving.figures.terrain import terrain_airborne, terrain_gradient
 from carving.figures.turn360 import fig_a
 from carving.io.files import write_json
 from carving.model.errors import ParameterError
@@ -315,9 +316,37 @@ PAPER_ORDER = (
     "figure5",
 )
 
+#: Figures of the model's extensions beyond the paper (kind ``"extension"``), after the
+#: paper's own, one entry each.
+_EXTENSIONS = (
+    FigureSpec(
+        "terrain-gradient",
+        "The paper's 15° run (SL skis) over a slope that flattens smoothly to 8° over 40 m: "
+        "the trajectory on the unrolled slope above the profile, with the local slope α(s).",
+        "Terrain (docs/terrain.md)",
+        (),
+        terrain_gradient,
+        kind="extension",
+    ),
+    FigureSpec(
+        "terrain-airborne",
+        "A slow skier (SL, 0.3 V_sc) on a 30° slope meets a 1 m high, 5 m long knoll in the "
+        "Upper-C of the first turn, below the lower speed limit (squared root policy): the "
+        "pressure on the snow falls to zero over the crest, the skier takes off (▲) and the "
+        "flight with air drag lands further down (▼).",
+        "Terrain (docs/terrain.md)",
+        (),
+        terrain_airborne,
+        kind="extension",
+    ),
+)
+
 _BY_LABEL = {spec.label: spec for spec in (*_SCHEMATICS, *_RESULTS)}
-#: The paper's figures, schematics and results, in the paper's order, by label.
-FIGURES: dict[str, FigureSpec] = {label: _BY_LABEL[label] for label in PAPER_ORDER}
+#: The paper's figures, schematics and results, in the paper's order, by label, then the
+#: extensions' figures.
+FIGURES: dict[str, FigureSpec] = {label: _BY_LABEL[label] for label in PAPER_ORDER} | {
+    spec.label: spec for spec in _EXTENSIONS
+}
 
 #: File formats written by default.
 DEFAULT_FORMATS = ("png", "pdf")
@@ -326,7 +355,7 @@ FORMATS = ("png", "pdf", "svg")
 #: Name of the manifest written beside the figures.
 MANIFEST = "figures.json"
 #: The kinds of figure, in the order the manifest and the gallery list them.
-KINDS = ("schematic", "result")
+KINDS = ("schematic", "result", "extension")
 #: The paper the figures come from, as the manifest names it.
 PAPER = "Komissarov 2018, Modelling of carving turns in alpine skiing, doi:10.31236/osf.io/u4ryc"
 
