@@ -43,6 +43,7 @@ _EXPORTS = {
     "Scales": "carving.model.parameters",
     "SkierSki": "carving.model.parameters",
     "SolverOptions": "carving.model.setup",
+    "TerrainProfile": "carving.model.terrain",
     "Termination": "carving.model.reasons",
     "Transition": "carving.model.transitions",
     "Turn": "carving.model.results",
@@ -57,6 +58,7 @@ _EXPORTS = {
     "inside_ski_loading": "carving.model.balance",
     "lower_speed_limit": "carving.model.setup",
     "run_preset": "carving.model.presets",
+    "shape_profile": "carving.model.terrain",
     "simulate_run": "carving.model.simulate",
     "simulate_turns": "carving.model.batch",
     "skier_preset": "carving.model.presets",
@@ -93,6 +95,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
     from carving.model.setup import RunSetup, SolverOptions, lower_speed_limit, upper_speed_limit
     from carving.model.simulate import simulate_run
+    from carving.model.terrain import TerrainProfile, shape_profile
     from carving.model.transitions import Transition, ideal_transition, steered_transition
 
 
@@ -126,6 +129,7 @@ __all__ = [
     "SkierSki",
     "SolverOptions",
     "Termination",
+    "TerrainProfile",
     "Transition",
     "Turn",
     "TurnSamples",
@@ -140,6 +144,7 @@ __all__ = [
     "inside_ski_loading",
     "lower_speed_limit",
     "run_preset",
+    "shape_profile",
     "simulate_run",
     "simulate_turns",
     "skier_preset",
