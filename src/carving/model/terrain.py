@@ -41,6 +41,9 @@ MAX_CORE_NODES = 200_001
 SHAPE_SAMPLING_M = 0.25
 #: A feature's elevation above its base plane and its derivatives: f(x, nu) = d^nu z/dx^nu.
 Feature = Callable[[np.ndarray, int], np.ndarray]
+#: Profile after a named shape's feature when ``total`` is not given [m]: room for the
+#: default run's 20 turns (about 12 m each down the fall line).
+DEFAULT_RUNOUT_M = 400.0
 #: Least number of points of a profile.
 MIN_POINTS = 4
 #: Most points of a profile read from a file.
@@ -316,7 +319,7 @@ SHAPE_DEFAULTS: dict[str, float] = {
     "at": 40.0,
     "height": 1.5,
     "depth": 1.5,
-    "total": 0.0,  # 0: at + length + 150 m
+    "total": 0.0,  # 0: at + length + DEFAULT_RUNOUT_M
 }
 
 #: Valid range of each parameter (lengths in metres, angles in degrees).
@@ -371,7 +374,7 @@ def _parse_shape(text: str, slope_deg: float) -> tuple[str, dict[str, float]]:
     defaults = {**SHAPE_DEFAULTS, "slope": slope_deg, "from": slope_deg, "to": slope_deg}
     out = {k: values.get(k, defaults[k]) for k in shape.keys}
     if out["total"] == 0.0:
-        out["total"] = out.get("at", 0.0) + out.get("length", 0.0) + 150.0
+        out["total"] = out.get("at", 0.0) + out.get("length", 0.0) + DEFAULT_RUNOUT_M
     if "at" in out and out["at"] + 0.5 * out.get("length", 0.0) > out["total"]:
         raise ParameterError(
             "terrain", f"{name}: the feature must end before total = {out['total']:g} m"
