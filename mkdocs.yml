@@ -39,6 +39,7 @@ nav:
       - Web explorer: web.md
       - Parameter studies: studies.md
       - Finite transitions: transitions.md
+      - Terrain (varying slope, take-off): terrain.md
   - Gallery of the paper's figures: gallery.md
   - Validation report: validation.md
   - API reference:

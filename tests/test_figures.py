@@ -75,7 +75,7 @@ SCHEMATIC_LABELS = {
     "figure5",
 }
 PAPER_LABELS = set(PAPER_ORDER)
-#: Every figure written: the paper's and those of the model's extensions (kind "extension").
+#: The figures of the model's extensions beyond the paper, listed after the paper's own.
 EXTENSION_LABELS = {label for label, spec in FIGURES.items() if spec.kind == "extension"}
 ALL_LABELS = PAPER_LABELS | EXTENSION_LABELS
 TRAJECTORIES = ("fig-tr-r1", "fig-tr-r2", "fig-tr-r3", "fig-tr-comb", "fig-tr-a", "fig-tr-r4")
@@ -136,6 +136,9 @@ def test_registry_has_every_figure_of_the_paper_in_its_order():
     assert [label for label in FIGURES if label not in EXTENSION_LABELS] == PAPER_ORDER
     assert figure_names() == list(FIGURES)
     assert list(FIGURES)[: len(PAPER_ORDER)] == PAPER_ORDER  # the extensions come after
+    assert {"terrain-gradient", "terrain-airborne", "ext-crossover", "ext-skid"} <= set(
+        figure_names("extension")
+    )
     assert set(figure_names("schematic")) == SCHEMATIC_LABELS
     assert set(figure_names("result")) == PAPER_LABELS - SCHEMATIC_LABELS
     if PAPER_TEX.exists():

@@ -4,15 +4,22 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from carving.cli.common import UsageError, check_outputs, write_text
 from carving.cli.run_spec import build_from_args
 from carving.cli.setup_args import add_run_options
+from carving.cli.terrain_report import flight_lines, terrain_lines
 from carving.io.files import parquet_available, write_run_csv, write_run_json, write_run_parquet
 from carving.io.spec_files import write_spec_toml
+from carving.io.terrain_files import write_terrain_csv
 from carving.model.results import RunResult
 from carving.model.setup import RunSetup, SolverOptions
 from carving.model.simulate import simulate_run
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
@@ -50,6 +57,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     out.add_argument("--trajectory-plot", metavar="FILE", help="write the trajectory alone")
     out.add_argument("--panels-plot", metavar="FILE", help="write the four panels alone")
+    out.add_argument(
+        "--write-terrain",
+        metavar="FILE",
+        help="write the smoothed --terrain profile as CSV (distance_m, elevation_m, s_m, "
+        "slope_deg, curvature_per_m; readable by --terrain)",
+    )
     out.add_argument("--quiet", action="store_true", help="print no table")
     p.set_defaults(handler=main, command_name="run")
 
@@ -66,6 +79,7 @@ def main(args: argparse.Namespace) -> int:
             "trajectory_plot": FIGURE_SUFFIXES,
             "panels_plot": FIGURE_SUFFIXES,
             "save_spec": (".toml",),
+            "write_terrain": (".csv",),
         },
     )
     on_stdout = [flag for flag, path in _outputs(args) if path == "-"]
@@ -78,6 +92,8 @@ def main(args: argparse.Namespace) -> int:
             "--parquet", "needs pyarrow (a dependency of carving): pip install pyarrow"
         )
     run = build_from_args(args)
+    if args.write_terrain is not None and run.built.setup.terrain is None:
+        raise UsageError("--write-terrain", "needs --terrain")
     _check_resources(args, run.built.setup, run.built.solver)
     result = simulate_run(run.built.setup, run.built.solver)
 
@@ -91,12 +107,20 @@ def main(args: argparse.Namespace) -> int:
         write_run_csv(result, args.csv)
     if args.parquet is not None:
         write_run_parquet(result, args.parquet)
+    if args.write_terrain is not None and result.setup.terrain is not None:
+        write_terrain_csv(result.setup.terrain, args.write_terrain)
     if args.plot or args.trajectory_plot or args.panels_plot:
         from carving.plotting.run import plot_run, plot_trajectory, plot_turn_panels, save_figure
 
+        whole: Callable[[RunResult], Figure] = plot_run
+        alone: Callable[[RunResult], Figure] = plot_trajectory
+        if result.setup.terrain is not None:  # the trajectory above the profile
+            from carving.plotting.terrain import plot_terrain_run
+
+            whole = alone = plot_terrain_run
         for path, draw in (
-            (args.plot, plot_run),
-            (args.trajectory_plot, plot_trajectory),
+            (args.plot, whole),
+            (args.trajectory_plot, alone),
             (args.panels_plot, plot_turn_panels),
         ):
             if path:
@@ -157,7 +181,8 @@ def format_run(result: RunResult) -> str:
         "(the paper's mean turn values, eq. s5)"
     )
     lines += _transition_table(result)
-    lines += ["", f"status: {result.status.value}: {result.message}"]
+    lines += terrain_lines(result)
+    lines += ["", f"status: {result.status.value}: {result.message}", *flight_lines(result)]
     last = result.turns[-1].summary
     lines.append(
         f"last turn: force budget (eq. s5, beta-averages) geometric {last.geometric_term:.4f}, "

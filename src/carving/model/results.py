@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -20,6 +20,9 @@ from carving.model.parameters import Scales
 from carving.model.reasons import Termination
 from carving.model.setup import RunSetup, SolverOptions
 from carving.model.transition_record import TransitionRecord
+
+if TYPE_CHECKING:
+    from carving.model.terrain_run import Landing, TakeOff, TurnSlopes
 
 #: Columns of the sample table, with their units.
 SAMPLE_COLUMNS: dict[str, str] = {
@@ -229,6 +232,8 @@ class Turn:
     samples: TurnSamples
     summary: TurnSummary
     transition_after: TransitionRecord | None = None
+    #: The local slopes of a turn over a terrain profile (None on a plane).
+    slopes: TurnSlopes | None = None
 
     @property
     def completed(self) -> bool:
@@ -244,6 +249,8 @@ class Turn:
         d["completed"] = self.completed
         if self.transition_after is not None:
             d.update(self.transition_after.summary.as_dict(scales, mass))
+        if self.slopes is not None:
+            d.update(self.slopes.as_dict())
         return d
 
 
@@ -275,6 +282,10 @@ class RunResult:
     status: Termination
     message: str
     scales: Scales | None
+    #: Where the skier left the snow (a run over a terrain profile ending ``airborne``).
+    takeoff: TakeOff | None = None
+    #: The end of the flight after the take-off (``RunSetup.flight``).
+    landing: Landing | None = None
 
     @property
     def completed(self) -> bool:
@@ -348,6 +359,12 @@ class RunResult:
             cols["v_ms"] = cols["v"] * s.carving_speed
             cols["v_kmh"] = cols["v"] * s.carving_speed_kmh
             cols["R_m"] = cols["R"] * s.sidecut_radius
+            if self.setup.terrain is not None:
+                # The run starts at the profile's start: y is the arc length down it.
+                here = self.setup.terrain.at(cols["y_m"])
+                cols["horizontal_m"] = here.horizontal
+                cols["elevation_m"] = here.elevation
+                cols["slope_deg"] = here.slope_deg
         return cols
 
     def _transition_columns(self, turn: Turn) -> dict[str, np.ndarray]:
@@ -435,6 +452,16 @@ class RunResult:
                 t.as_dict(self.scales, st.skier.mass if st.skier else None) for t in self.turns
             ],
         }
+        if st.terrain is not None:
+            params["terrain"] = {
+                "name": st.terrain.name,
+                "length_m": st.terrain.length,
+                "flight": st.flight,
+            }
+        if self.takeoff is not None:
+            data["takeoff"] = self.takeoff.as_dict()
+        if self.landing is not None:
+            data["landing"] = self.landing.as_dict()
         if omitted:
             data["omitted"] = omitted
         return data

@@ -11,6 +11,7 @@ from carving.model.balance import BalanceLaw, RootPolicy
 from carving.model.errors import InitialStateError, ParameterError, check_range, check_whole
 from carving.model.limits import Limits
 from carving.model.parameters import ModelParameters, SkierSki
+from carving.model.terrain import TerrainProfile
 from carving.model.transitions import Transition
 
 #: Most turns a run may have.
@@ -153,6 +154,13 @@ class RunSetup:
         ``transition`` and every turn has ``balance``, exactly the run without them.
         With controls, ``turn_end_deg`` and the steering of ``transition`` are not used
         (its crossover and skidded phase are: :meth:`transition_after`).
+    terrain : TerrainProfile or None
+        A slope whose steepness varies down the fall line (docs/terrain.md); the run
+        starts at the profile's start, the scales use the run's slope α as α_ref and
+        the skier's R_sc converts the profile's metres.  None (the default): the plane.
+    flight : bool
+        Follow the ballistic flight of a skier who leaves the snow over the terrain to
+        the landing (needs ``terrain``).
     """
 
     parameters: ModelParameters = field(default_factory=lambda: ModelParameters(15.0))
@@ -167,6 +175,8 @@ class RunSetup:
     skier: SkierSki | None = None
     name: str = "custom"
     controls: tuple[TurnControl, ...] = ()
+    terrain: TerrainProfile | None = None
+    flight: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.parameters, ModelParameters):
@@ -210,6 +220,7 @@ class RunSetup:
             check_controls(self)
         if self.skier is not None:
             self.skier.check_consistent(self.parameters)
+        check_terrain(self)
         check_representable(self)
         check_transition_plane(self)
         check_initial_state(self)
@@ -264,7 +275,27 @@ class RunSetup:
             r,
             c,
             law.load,
+            terrain=self.terrain_block(),
         )
+
+    def terrain_block(self, start: float = 0.0) -> np.ndarray | None:
+        """The terrain block of the core's parameters with the turn starting ``start``
+        [R_sc] down the profile (None on a plane)."""
+        if self.terrain is None:
+            return None
+        assert self.skier is not None  # check_terrain
+        r = self.skier.sidecut_radius
+        return self.terrain.core_block(r, start * r)
+
+    def check_plane(self, what: str) -> None:
+        """Raise :class:`ParameterError` if the run has a terrain: ``what`` (the batch core:
+        asymptotic turns, sweeps of turns, courses) works on a plane slope only."""
+        if self.terrain is not None:
+            raise ParameterError(
+                "terrain",
+                f"is not supported by {what}, which works on a plane slope only; simulate "
+                "the run instead (carving run --terrain)",
+            )
 
     def with_changes(self, **changes: object) -> RunSetup:
         """A copy with some fields replaced (validated anew)."""
@@ -308,6 +339,21 @@ def upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg
     return math.sqrt(max(math.sqrt(1.0 + m * m) - balance.load, 0.0) / balance.eta)
 
 
+def check_terrain(setup: RunSetup) -> None:
+    """Raise :class:`ParameterError` unless a terrain profile can be skied by this run: the
+    profile's metres need the skier's sidecut radius."""
+    if setup.terrain is None:
+        if setup.flight:
+            raise ParameterError("flight", "needs a terrain (a plane slope has no take-off)")
+        return
+    if not isinstance(setup.terrain, TerrainProfile):
+        raise ParameterError("terrain", "must be a TerrainProfile or None")
+    if setup.skier is None:
+        raise ParameterError(
+            "terrain", "needs the skier's sidecut radius R_sc (a skier; not with K = 0)"
+        )
+
+
 def check_controls(setup: RunSetup) -> None:
     """Raise :class:`ParameterError` unless the per-turn controls fit the run: one a turn,
     each turn ending after it starts (eq. str1: turn i + 1 starts at 180° − β_fin,i + Δβ_i)
@@ -334,11 +380,14 @@ def check_controls(setup: RunSetup) -> None:
 def check_transition_plane(setup: RunSetup) -> None:
     """Raise :class:`ParameterError` for finite transitions on a terrain profile: the
     crossover and the skidded phase are derived on the plane slope (docs/transitions.md)."""
-    if getattr(setup, "terrain", None) is not None and not setup.transition.is_instantaneous:
+    finite = not setup.transition.is_instantaneous or any(
+        not c.transition.is_instantaneous for c in setup.controls
+    )
+    if setup.terrain is not None and finite:
         raise ParameterError(
-            "transition",
-            "must be instantaneous (no crossover, no skidded phase) on a terrain profile: "
-            "finite transitions are modelled on the plane slope only",
+            "terrain",
+            "cannot be combined with a finite transition (a transition time or length, or "
+            "a skidded phase): finite transitions are modelled on the plane slope only",
         )
 
 

@@ -26,6 +26,7 @@ from carving.core.system import (
     P_MU,
     P_PHYSICAL,
     P_TAN_ALPHA,
+    P_TERRAIN,
     Q_DRAG,
     Q_DRAG_TIME,
     Q_FRICTION,
@@ -42,10 +43,12 @@ from carving.core.system import (
     S_X,
     S_Y,
 )
+from carving.core.terrain import T_START
 from carving.core.turn import TurnOutcome, integrate_turn, raw_lower_margin
 from carving.model.reasons import Termination
 from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
 from carving.model.setup import RunSetup, SolverOptions
+from carving.model.terrain_run import terrain_outcome
 from carving.model.transition_build import transition_record
 
 
@@ -110,6 +113,8 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
             if code != COMPLETED:
                 status = Termination.from_code(code)
                 break
+        if setup.terrain is not None:
+            p = on_profile(p, origin[1])  # where this turn starts down the profile
         out = integrate_turn(
             p,
             beta,
@@ -129,13 +134,17 @@ def simulate_run(setup: RunSetup, solver: SolverOptions | None = None) -> RunRes
         state = out.y.copy()
         origin = origin + state[S_X : S_T + 1]
         p_before = p
+    scales = setup.skier.scales(setup.parameters.slope_deg) if setup.skier else None
+    turns, takeoff, landing = terrain_outcome(setup, turns, scales)
     return RunResult(
         setup=setup,
         solver=solver,
         turns=tuple(turns),
         status=status,
         message=_message(setup, turns, status),
-        scales=setup.skier.scales(setup.parameters.slope_deg) if setup.skier else None,
+        scales=scales,
+        takeoff=takeoff,
+        landing=landing,
     )
 
 
@@ -148,6 +157,14 @@ def _displacement(record: np.ndarray) -> np.ndarray:
             record[PH_STRAIGHT_T] + record[PH_SKID_T],
         ]
     )
+
+
+def on_profile(p: np.ndarray, start: float) -> np.ndarray:
+    """The parameter vector ``p`` of a terrain run, set in place for a turn starting
+    ``start`` [R_sc] down the profile (the run starts at the profile's start; a turn's
+    vector is used only until the next turn sets it)."""
+    p[int(p[P_TERRAIN]) + T_START] = start
+    return p
 
 
 def _message(setup: RunSetup, turns: list[Turn], status: Termination) -> str:

@@ -31,6 +31,11 @@ TRACK_OVERLAY_COLOUR = "#E69F00"
 #: Colour of the skidded phases of finite transitions on a trajectory (Okabe & Ito
 #: reddish purple is the counter-inclined band's; sky blue is free).
 SKID_PHASE_COLOUR = "#56B4E9"
+#: Colour of the ground of a terrain profile (docs/terrain.md).
+TERRAIN_COLOUR = "0.6"
+#: Colour of a take-off, its flight and its landing: the skidded phases' sky blue (the
+#: parts of a run off the carving edge; a run over a terrain has no skidded phase).
+FLIGHT_COLOUR = SKID_PHASE_COLOUR
 
 
 def ski_class_colour(ski_class: str | None) -> str:
