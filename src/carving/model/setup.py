@@ -380,10 +380,8 @@ def check_controls(setup: RunSetup) -> None:
 def check_transition_plane(setup: RunSetup) -> None:
     """Raise :class:`ParameterError` for finite transitions on a terrain profile: the
     crossover and the skidded phase are derived on the plane slope (docs/transitions.md)."""
-    finite = not setup.transition.is_instantaneous or any(
-        not c.transition.is_instantaneous for c in setup.controls
-    )
-    if setup.terrain is not None and finite:
+    # Per-turn controls set only the steering; the crossover and skid are the run's.
+    if setup.terrain is not None and not setup.transition.is_instantaneous:
         raise ParameterError(
             "terrain",
             "cannot be combined with a finite transition (a transition time or length, or "
