@@ -380,8 +380,9 @@ def check_controls(setup: RunSetup) -> None:
 def check_transition_plane(setup: RunSetup) -> None:
     """Raise :class:`ParameterError` for finite transitions on a terrain profile: the
     crossover and the skidded phase are derived on the plane slope (docs/transitions.md)."""
-    # Per-turn controls set only the steering; the crossover and skid are the run's.
-    if setup.terrain is not None and not setup.transition.is_instantaneous:
+    # Per-turn controls set the steering, which makes a skidded phase of the run's.
+    finite = not all(setup.transition_after(i).is_instantaneous for i in range(setup.turns - 1))
+    if setup.terrain is not None and finite:
         raise ParameterError(
             "terrain",
             "cannot be combined with a finite transition (a transition time or length, or "
