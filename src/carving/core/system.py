@@ -36,6 +36,7 @@ import numpy as np
 
 from carving.core.closure import effective_coefficients, radius
 from carving.core.jit import formula, internal, jit
+from carving.core.schedule import scheduled_balance
 
 ArrayLike = float | np.ndarray
 
@@ -183,6 +184,9 @@ def local_coefficients(
     """
     eta = p[P_ETA]
     offset = p[P_OFFSET]
+    if p[P_SCHEDULE] != 0.0:
+        # Angulation that varies through the turn (carving.core.schedule).
+        eta, offset = scheduled_balance(cb, sb, p, int(p[P_SCHEDULE]))
     a = u
     ta = p[P_TAN_ALPHA]
     drive = ta

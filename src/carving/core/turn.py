@@ -47,7 +47,14 @@ from carving.core.events import (
     margins_local,
 )
 from carving.core.jit import formula, internal, jit
-from carving.core.system import P_PHYSICAL, S_U, S_Y, local_coefficients, rhs
+from carving.core.schedule import (
+    first_segment,
+    lands_on_breakpoints,
+    next_segment,
+    pin_segment,
+    segment_end,
+)
+from carving.core.system import P_PHYSICAL, P_SCHEDULE, S_U, S_Y, local_coefficients, rhs
 
 SAFETY = 0.9
 MIN_FACTOR = 0.2
@@ -487,6 +494,21 @@ def integrate_turn_compiled(
     counter = 0.0
     beta = beta0
 
+    # A balance schedule (carving.core.schedule): the integrator works on its own copy of
+    # p, in which it pins the segment of the law it steps in, and lands on every
+    # breakpoint (``next_break``) where the law jumps or has a kink.
+    sched = int(p[P_SCHEDULE])
+    seg, base = 0, 0.0
+    next_break = math.inf
+    if sched != 0:
+        p = p.copy()
+        if lands_on_breakpoints(p, sched):
+            seg, base = first_segment(p, sched, beta)
+            pin_segment(p, sched, seg)
+            next_break = segment_end(p, sched, seg, base)
+    # A breakpoint this close to β_fin is the turn's end itself.
+    break_tol = 1e-12 * max(1.0, abs(beta_end))
+
     status = _start_event(beta, y, p, m_start)
     if status != COMPLETED:
         return TurnOutcome(status, beta, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0)
@@ -511,6 +533,15 @@ def integrate_turn_compiled(
         last = h >= remaining * (1.0 - 1e-12)
         if last:
             h = remaining
+        # Cut the step to land on the next breakpoint of a balance schedule, as on β_fin.
+        h_wanted = h
+        at_break = False
+        if next_break < beta_end - break_tol:
+            to_break = next_break - beta
+            if h >= to_break * (1.0 - 1e-12):
+                h = to_break
+                at_break = True
+                last = False
         cos_end, sin_end = step(beta, cb, sb, y, h, p, k, ytmp, ynew)
         n_rhs += N_STAGES
         err = error_norm(y, ynew, k, h, rtol, atol)
@@ -527,7 +558,7 @@ def integrate_turn_compiled(
             continue
 
         # Accepted step: locate the earliest event inside it (see _first_event).
-        beta_new = beta_end if last else beta + h
+        beta_new = beta_end if last else (next_break if at_break else beta + h)
         margins_local(cos_end, sin_end, ynew[S_U], ynew[S_Y], p, m_end)
         screen = _needs_screen(m_prev, m_start, m_end, h_prev, h)
         need_rc = store or screen
@@ -575,6 +606,24 @@ def integrate_turn_compiled(
         h_prev = h
         h = min(h * _step_factor(err, previous_rejected), h_max)
         previous_rejected = False
+        if at_break:
+            # On a breakpoint: step on with the next segment's law.  Where the law jumps
+            # (a per-phase switch) R jumps too: the margins are checked anew with the new
+            # law, and a law with no balance here ends the turn here; the derivative is
+            # evaluated anew and the next step screened (h_prev = 0), its size no larger
+            # than the step wanted before the cut or the start-up estimate here.
+            seg, base = next_segment(p, sched, seg, base)
+            pin_segment(p, sched, seg)
+            next_break = segment_end(p, sched, seg, base)
+            status = _start_event(beta, y, p, m_start)
+            if status != COMPLETED:
+                break
+            low0 = raw_lower_margin_local(cb, sb, y[S_U], y[S_Y], p)
+            rhs(beta, y, p, k[0])
+            h_start = initial_step(beta, y, k[0], 1.0, p, rtol, atol, ytmp, k[1])
+            n_rhs += 2
+            h = min(h_wanted, h_start, h_max)
+            h_prev = 0.0
 
     kept = n_steps if store else -1
     return TurnOutcome(
