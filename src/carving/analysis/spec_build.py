@@ -39,6 +39,7 @@ from carving.model.presets import (
     skier_preset,
     slalom,
 )
+from carving.model.schedules import PhaseSchedule, TableSchedule
 from carving.model.setup import RunSetup, SolverOptions
 from carving.model.spec import RunSpec
 from carving.model.spec_options import OPTION_BY_NAME, OptionError
@@ -205,9 +206,21 @@ def _initial_speed(
 def _balance(v: Mapping[str, Any], base: BalanceLaw) -> BalanceLaw:
     """The law ``tan Ψ = η tan Φ + A + λ sec Ψ`` with the options' terms (eqs. ang-1,
     ang-2, appendix LIS) on top of ``base``."""
-    offset = base.offset
-    if "angulation_offset" in v:
+    offset, offset_schedule = base.offset, base.offset_schedule
+    if isinstance(v.get("angulation_offset"), (PhaseSchedule, TableSchedule)):
+        # A schedule of Θ(0) [deg] (the option's unit) becomes one of A = tan Θ(0).
+        offset_schedule = v["angulation_offset"].mapped(
+            lambda deg: angulation_offset_from_angle(deg).offset
+        )
+        offset = 0.0
+    elif "angulation_offset" in v:
         offset = angulation_offset_from_angle(v["angulation_offset"]).offset
+        offset_schedule = None
+    eta, eta_schedule = v.get("eta", base.eta), base.eta_schedule
+    if isinstance(eta, (PhaseSchedule, TableSchedule)):
+        eta, eta_schedule = 1.0, eta
+    elif "eta" in v:
+        eta_schedule = None
     load = base.load
     if "inside_load" in v:
         stance = {k: v[k] for k in ("stance_width", "edge_to_cm") if k in v}
@@ -215,7 +228,7 @@ def _balance(v: Mapping[str, Any], base: BalanceLaw) -> BalanceLaw:
             load = inside_ski_law(v["inside_load"], **stance).load
         except ParameterError as err:
             raise _loading_error(err, v) from None
-    return BalanceLaw(v.get("eta", base.eta), offset, load)
+    return BalanceLaw(eta, offset, load, eta_schedule, offset_schedule)
 
 
 def _loading_error(err: ParameterError, v: Mapping[str, Any]) -> ParameterError:

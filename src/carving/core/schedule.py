@@ -45,11 +45,15 @@ Piece = tuple[float, float, float, float]
 
 
 @formula
-def _segment_of(p: np.ndarray, s: int, phase: float) -> int:
-    """The segment that contains ``phase`` ∈ [0, 2π) (segments are closed on the left)."""
+def _segment_of(p: np.ndarray, s: int, phase: float, forward: bool) -> int:
+    """The segment that contains ``phase`` ∈ [0, 2π).  On a breakpoint: the segment that
+    ends there (the law the skier comes from), or with ``forward`` the one that starts
+    there (the law a turn starting there steps in)."""
     m = int(p[s + _M])
     k = 0
-    while k < m - 1 and phase >= p[s + _BREAKS + k + 1]:
+    while k < m - 1 and (
+        phase > p[s + _BREAKS + k + 1] or (forward and phase == p[s + _BREAKS + k + 1])
+    ):
         k += 1
     return k
 
@@ -62,7 +66,8 @@ def scheduled_balance(cb: float, sb: float, p: np.ndarray, s: int) -> tuple[floa
     β is taken as ``atan2(sb, cb)`` in [0, 2π).  In the pinned segment (while the
     integrator steps inside it) β is moved by whole turns to within π of the segment's
     middle, so that its ends evaluate on the segment's own line; otherwise the segment
-    is the one that contains β.
+    is the one that contains β, and on a breakpoint the one that ends there (so that a
+    turn that ends on a breakpoint is reported with the law it ended in).
     """
     beta = math.atan2(sb, cb)
     if beta < 0.0:
@@ -70,7 +75,7 @@ def scheduled_balance(cb: float, sb: float, p: np.ndarray, s: int) -> tuple[floa
     k = int(p[s + _PIN])
     m = int(p[s + _M])
     if k < 0:
-        k = _segment_of(p, s, beta)
+        k = _segment_of(p, s, beta, False)
     lo = p[s + _BREAKS + k]
     hi = p[s + _BREAKS + k + 1]
     mid = 0.5 * (lo + hi)
@@ -101,7 +106,7 @@ def first_segment(p: np.ndarray, s: int, beta: float) -> tuple[int, float]:
     if phase >= TWO_PI:  # rounding of the floor: β just below a whole turn
         phase -= TWO_PI
         base += TWO_PI
-    return _segment_of(p, s, phase), base
+    return _segment_of(p, s, phase, True), base
 
 
 @formula

@@ -13,9 +13,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import Enum
+from typing import Any
 
 from carving.model.errors import ParameterError, check_choice, check_range
 from carving.model.parameters import MAX_ETA
+from carving.model.schedules import Piece, Schedule, check_schedule
 
 #: Largest angulation offset A = tan Θ(0) [-] (Θ(0) = 89.94°), for the reason of
 #: :data:`carving.model.parameters.MAX_ETA`.
@@ -39,11 +41,20 @@ class BalanceLaw:
     load : float
         Inside-ski loading term λ = a w / L [-], in [0, 1) (appendix LIS; see
         :func:`inside_ski_loading`).  With ``sec Ψ = ξ`` it adds λ to ``a'``.
+    eta_schedule, offset_schedule : Schedule or None
+        η or A as a function of β through the turn (:mod:`carving.model.schedules`),
+        with values in the ranges of ``eta`` and ``offset``; None (the default): the
+        constant ``eta`` or ``offset``.  A scheduled quantity's constant field is not
+        used and must keep its default (1 or 0).  Analyses in closed form that need
+        one value take the law at a β (:meth:`at`) or refuse a schedule
+        (:meth:`require_constant`).
     """
 
     eta: float = 1.0
     offset: float = 0.0
     load: float = 0.0
+    eta_schedule: Schedule | None = None
+    offset_schedule: Schedule | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "eta", check_range("eta", self.eta, 1.0, MAX_ETA))
@@ -53,11 +64,56 @@ class BalanceLaw:
         object.__setattr__(
             self, "load", check_range("inside_ski_load", self.load, 0.0, 1.0, high_open=True)
         )
+        if self.eta_schedule is not None:
+            check_schedule("eta", self.eta_schedule, 1.0, MAX_ETA)
+            if self.eta != 1.0:
+                raise ParameterError("eta", "cannot be given with eta_schedule: give one")
+        if self.offset_schedule is not None:
+            check_schedule("angulation_offset", self.offset_schedule, 0.0, MAX_OFFSET)
+            if self.offset != 0.0:
+                raise ParameterError(
+                    "angulation_offset", "cannot be given with offset_schedule: give one"
+                )
+
+    @property
+    def is_scheduled(self) -> bool:
+        """True where η or A varies through the turn (a schedule)."""
+        return self.eta_schedule is not None or self.offset_schedule is not None
+
+    def at(self, beta_deg: float) -> BalanceLaw:
+        """The constant law that holds at traverse angle β [deg] (this law if constant)."""
+        if not self.is_scheduled:
+            return self
+        b = check_range("beta_deg", beta_deg, -720.0, 720.0, unit="deg")
+        eta = self.eta if self.eta_schedule is None else self.eta_schedule.value_at(b)
+        off = self.offset if self.offset_schedule is None else self.offset_schedule.value_at(b)
+        return BalanceLaw(eta, off, self.load)
+
+    def require_constant(self, what: str) -> BalanceLaw:
+        """This law, or a :class:`ParameterError` naming the scheduled quantity if
+        ``what`` (an analysis in closed form) cannot take a law that varies with β."""
+        if self.is_scheduled:
+            name = "eta" if self.eta_schedule is not None else "angulation_offset"
+            raise ParameterError(
+                name, f"is a schedule; {what} needs a constant balance law (give a number)"
+            )
+        return self
+
+    def pieces(self) -> tuple[list[Piece], list[Piece]]:
+        """η and A as linear pieces over β in [0°, 360°] (one piece where constant)."""
+        eta = [(0.0, 360.0, self.eta, self.eta)]
+        off = [(0.0, 360.0, self.offset, self.offset)]
+        return (
+            eta if self.eta_schedule is None else self.eta_schedule.pieces(),
+            off if self.offset_schedule is None else self.offset_schedule.pieces(),
+        )
 
     @property
     def is_stacked(self) -> bool:
         """True for the stacked skier of the Ideal Carving Equation (Φ = Ψ)."""
-        return self.eta == 1.0 and self.offset == 0.0 and self.load == 0.0
+        return (
+            self.eta == 1.0 and self.offset == 0.0 and self.load == 0.0 and not self.is_scheduled
+        )
 
     @property
     def offset_deg(self) -> float:
@@ -69,40 +125,57 @@ class BalanceLaw:
         if self.is_stacked:
             return "stacked (ICE, Φ = Ψ)"
         parts = []
-        if self.eta != 1.0:
+        if self.eta_schedule is not None:
+            parts.append(f"angulation ratio η = {self.eta_schedule.describe()}")
+        elif self.eta != 1.0:
             parts.append(f"angulation ratio η = {self.eta:g}")
-        if self.offset != 0.0:
+        if self.offset_schedule is not None:
+            deg = self.offset_schedule.mapped(lambda a: math.degrees(math.atan(a)))
+            parts.append(f"angulation offset Θ(0) [deg] = {deg.describe()}")
+        elif self.offset != 0.0:
             parts.append(f"angulation offset A = {self.offset:.4g} (Θ(0) = {self.offset_deg:.3g}°)")
         if self.load != 0.0:
             parts.append(f"inside-ski loading λ = {self.load:.4g}")
         return ", ".join(parts)
 
-    def as_dict(self) -> dict[str, float | str]:
-        """Law for files."""
-        return {
+    def as_dict(self) -> dict[str, Any]:
+        """Law for files.  A scheduled η or A is written as its text form (``eta``,
+        ``offset``, ``offset_deg``), with the schedule itself under ``eta_schedule`` or
+        ``offset_schedule`` (A values; :meth:`Schedule.as_dict`)."""
+        out: dict[str, Any] = {
             "law": self.kind,
             "eta": self.eta,
             "offset": self.offset,
             "offset_deg": self.offset_deg,
             "inside_ski_load": self.load,
         }
+        if self.eta_schedule is not None:
+            out["eta"] = self.eta_schedule.text()
+            out["eta_schedule"] = self.eta_schedule.as_dict()
+        if self.offset_schedule is not None:
+            out["offset"] = self.offset_schedule.text()
+            deg = self.offset_schedule.mapped(lambda a: math.degrees(math.atan(a)))
+            out["offset_deg"] = deg.text()
+            out["offset_schedule"] = self.offset_schedule.as_dict()
+        return out
 
     @property
     def kind(self) -> str:
         """``"stacked"`` or the terms present joined by ``+``: ``"ratio"``, ``"offset"``,
-        ``"inside-ski"`` (e.g. ``"ratio+offset"``)."""
+        ``"inside-ski"`` (e.g. ``"ratio+offset"``), with ``+schedule`` where η or A
+        varies through the turn."""
         if self.is_stacked:
             return "stacked"
         terms = [
             name
             for name, on in (
-                ("ratio", self.eta != 1.0),
-                ("offset", self.offset != 0.0),
+                ("ratio", self.eta != 1.0 or self.eta_schedule is not None),
+                ("offset", self.offset != 0.0 or self.offset_schedule is not None),
                 ("inside-ski", self.load != 0.0),
             )
             if on
         ]
-        return "+".join(terms)
+        return "+".join(terms) + ("+schedule" if self.is_scheduled else "")
 
 
 def stacked() -> BalanceLaw:

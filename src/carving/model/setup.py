@@ -241,7 +241,7 @@ class RunSetup:
         p = self.parameters
         law = self.balance if balance is None else balance
         t, g, r, c = self.limits.core_values()
-        return pack_parameters(
+        vector = pack_parameters(
             p.tan_alpha,
             p.friction,
             p.sidecut_parameter,
@@ -255,10 +255,32 @@ class RunSetup:
             c,
             law.load,
         )
+        if law.is_scheduled:
+            vector = _with_schedule(vector, law)
+        return vector
 
     def with_changes(self, **changes: object) -> RunSetup:
         """A copy with some fields replaced (validated anew)."""
         return replace(self, **changes)  # type: ignore[arg-type]
+
+
+def _with_schedule(vector: np.ndarray, law: BalanceLaw) -> np.ndarray:
+    """The parameter vector with the table of a scheduled balance law appended
+    (:mod:`carving.core.schedule`)."""
+    from carving.core.schedule import append_schedule, schedule_table
+    from carving.core.system import P_SCHEDULE
+
+    return append_schedule(vector, schedule_table(*law.pieces()), P_SCHEDULE)
+
+
+def _pin_first_segment(p: np.ndarray, beta: float) -> None:
+    """Pin in ``p`` the segment of its balance schedule that a turn starting at β [rad]
+    steps in, as the integrator does (on a breakpoint: the law after it)."""
+    from carving.core.schedule import first_segment, pin_segment
+    from carving.core.system import P_SCHEDULE
+
+    s = int(p[P_SCHEDULE])
+    pin_segment(p, s, first_segment(p, s, beta)[0])
 
 
 def _check_limit_args(parameters: object, balance: object, beta_deg: object) -> float:
@@ -277,9 +299,11 @@ def lower_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg
 
     From ``a' + b' ≥ 0``: ``v² ≥ cos β tan α − (A + λ)/η`` (eq. cc2d for the
     stacked skier: ``v² ≥ cos β tan α``).  Zero where any speed will do.  β [deg]
-    in [-720, 720] (a single turn reaches β_ini + 360°).
+    in [-720, 720] (a single turn reaches β_ini + 360°).  For a balance law that varies
+    with β, the law at β.
     """
     beta_deg = _check_limit_args(parameters, balance, beta_deg)
+    balance = balance.at(beta_deg)  # a law that varies with β: the one that holds here
     u = math.cos(math.radians(beta_deg)) * parameters.tan_alpha
     u -= (balance.offset + balance.load) / balance.eta
     return math.sqrt(u) if u > 0.0 else 0.0
@@ -290,9 +314,11 @@ def upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg
 
     From the upper margin ``1 − a'² + min(b', 0)² ≥ 0`` with ``a' = η v² + λ``:
     ``η v² + λ ≤ sqrt(1 + min(b', 0)²)`` (``v ≤ V_sc(η)`` of eq. upper-limit-ang in
-    the Lower-C, eq. cc2da in the Upper-C).  β [deg] in [-720, 720].
+    the Lower-C, eq. cc2da in the Upper-C).  β [deg] in [-720, 720].  For a balance law
+    that varies with β, the law at β.
     """
     beta_deg = _check_limit_args(parameters, balance, beta_deg)
+    balance = balance.at(beta_deg)  # a law that varies with β: the one that holds here
     bp = -balance.eta * math.cos(math.radians(beta_deg)) * parameters.tan_alpha + balance.offset
     m = min(bp, 0.0)
     return math.sqrt(max(math.sqrt(1.0 + m * m) - balance.load, 0.0) / balance.eta)
@@ -341,11 +367,13 @@ def check_initial_state(setup: RunSetup) -> None:
     p = setup.core_parameters(True, setup.balance_of(0))
     out = np.empty(core_events.N_MARGINS)
     beta = math.radians(setup.initial_traverse_deg)
+    if setup.balance_of(0).is_scheduled:
+        _pin_first_segment(p, beta)
     v = setup.initial_speed
     margins(beta, v * v, p, out)
     b0 = setup.initial_traverse_deg
     if out[core_events.LOWER_SPEED_LIMIT - 1] < 0.0:
-        law = setup.balance_of(0)
+        law = setup.balance_of(0).at(b0)
         low = lower_speed_limit(setup.parameters, law, b0)
         if law.eta * v * v + law.load > 1.0:
             # a' > 1 and a' + b' < 0 (only on slopes steeper than 45°): a genuine balance

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from carving.model.errors import ParameterError
+from carving.model.schedules import PhaseSchedule, TableSchedule
 from carving.model.spec_options import (
     ALTERNATIVES,
     DEFAULT_PRESET,
@@ -125,8 +126,12 @@ class RunSpec:
 
     # --- conversion -------------------------------------------------------------------------
     def to_mapping(self) -> dict[str, Any]:
-        """``{"preset": ..., option: value, ...}``: the preset and the options given."""
-        return {"preset": self.preset, **dict(self.values)}
+        """``{"preset": ..., option: value, ...}``: the preset and the options given, as
+        plain data (a schedule as its text form, e.g. ``"upper=1.0,lower=1.5"``, which
+        :meth:`from_mapping` reads back)."""
+        plain = {k: v.text() if isinstance(v, (PhaseSchedule, TableSchedule)) else v
+                 for k, v in self.values}  # fmt: skip
+        return {"preset": self.preset, **plain}
 
     def to_query(self) -> str:
         """URL query parameters that :meth:`from_query` turns back into this specification."""

@@ -19,6 +19,14 @@ from typing import Any
 from carving.model.balance import MAX_OFFSET_DEG
 from carving.model.errors import ParameterError, check_choice, check_range, check_whole
 from carving.model.parameters import MAX_ETA, MAX_FRICTION, SIDECUT_PARAMETER_RANGE
+from carving.model.schedules import (
+    PhaseSchedule,
+    Schedule,
+    TableSchedule,
+    check_schedule,
+    is_schedule_text,
+    parse_schedule,
+)
 from carving.model.setup import MAX_SPEED
 
 #: Valid range of the snow's critical shear stress S_c [N/mm²] and hardness H [N/mm³]: the
@@ -144,6 +152,11 @@ class Option:
         Placeholder of the value in the command line's help.
     range_note : str
         The valid range in words when it depends on other options.
+    schedulable : bool
+        A number that may instead vary with β through the turn (a float option only):
+        the value may also be a schedule (:mod:`carving.model.schedules`: text such as
+        ``upper=1,lower=1.5`` or ``0:1,90:1.4,180:1``, a TOML table ``{upper = 1,
+        lower = 1.5}`` or a list of ``[beta, value]`` pairs), each value in the range.
     """
 
     name: str
@@ -160,6 +173,7 @@ class Option:
     group: str = "run"
     metavar: str = "X"
     range_note: str = ""
+    schedulable: bool = False
 
     @property
     def flag(self) -> str:
@@ -174,16 +188,24 @@ class Option:
         """``value`` converted with the option's type (strings too) and checked against
         its range; raises :class:`OptionError` naming the option."""
         try:
+            if self.schedulable and _is_schedule(value):
+                return self._parse_schedule(value)
             if self.kind == "float":
-                return check_range(
-                    self.name,
-                    value,
-                    self.low,
-                    self.high,
-                    low_open=self.low_open,
-                    high_open=self.high_open,
-                    unit=self.unit,
-                )
+                try:
+                    return check_range(
+                        self.name,
+                        value,
+                        self.low,
+                        self.high,
+                        low_open=self.low_open,
+                        high_open=self.high_open,
+                        unit=self.unit,
+                    )
+                except ParameterError as err:
+                    if self.schedulable and isinstance(value, str):
+                        raise OptionError(self.name, f"{err.requirement} (or a schedule: "
+                                          f"upper=X,lower=Y or BETA:X,BETA:X,...)") from None
+                    raise
             if self.kind == "int":
                 assert self.low is not None and self.high is not None
                 return check_whole(self.name, value, int(self.low), int(self.high))
@@ -197,6 +219,26 @@ class Option:
             raise
         except ParameterError as err:
             raise OptionError(self.name, err.requirement) from None
+
+    def _parse_schedule(self, value: object) -> Schedule:
+        """A schedule given as text, a table or pairs, every value in the range."""
+        if isinstance(value, Mapping):
+            unknown = sorted(set(map(str, value)) - {"upper", "lower"})
+            if unknown or len(value) != 2:
+                raise ParameterError(
+                    self.name, f"per phase must be a table of upper and lower, got {dict(value)}"
+                )
+            value = PhaseSchedule(value["upper"], value["lower"])
+        elif isinstance(value, (list, tuple)):
+            if not all(isinstance(k, (list, tuple)) and len(k) == 2 for k in value):
+                raise ParameterError(
+                    self.name, f"as a table must be a list of [beta, value] pairs, got {value!r}"
+                )
+            value = TableSchedule(tuple(k[0] for k in value), tuple(k[1] for k in value))
+        elif isinstance(value, str):
+            value = parse_schedule(self.name, value)
+        assert self.low is not None and self.high is not None
+        return check_schedule(self.name, value, self.low, self.high, self.unit)
 
     def _parse_bool(self, value: object) -> bool:
         if isinstance(value, bool):
@@ -215,12 +257,17 @@ class Option:
             return "true" if value else "false"
         if isinstance(value, float):
             return repr(value)
-        return str(value)
+        return str(value)  # a schedule: its text form
 
     def range_text(self) -> str:
         """The valid values in words, e.g. ``(0, 90)``, ``> 0``, ``one of a, b``."""
         if self.range_note:
             return self.range_note
+        if self.schedulable:
+            return self._number_range() + ", or a schedule of such values"
+        return self._number_range()
+
+    def _number_range(self) -> str:
         if self.kind == "bool":
             return "true or false"
         if self.kind == "choice":
@@ -248,6 +295,13 @@ class Option:
 
 def _number(x: float) -> str:
     return f"{x:g}"
+
+
+def _is_schedule(value: object) -> bool:
+    """Whether an option's value is meant as a schedule rather than a number."""
+    if isinstance(value, (PhaseSchedule, TableSchedule, Mapping, list, tuple)):
+        return True
+    return isinstance(value, str) and is_schedule_text(value)
 
 
 OPTIONS: tuple[Option, ...] = (
@@ -323,11 +377,15 @@ OPTIONS: tuple[Option, ...] = (
         "Δβ", "deg", 0.0, 0.0, 90.0, False, True, metavar="DEG",
     ),
     Option(
-        "eta", "float", "angulation ratio tan Ψ / tan Φ (eq. ang-1)", "η", "", 1.0, 1.0, MAX_ETA,
+        "eta", "float", "angulation ratio tan Ψ / tan Φ (eq. ang-1); a number, or a schedule "
+        "through the turn: upper=X,lower=Y (per phase) or BETA:X,... (a table, β in deg; "
+        "docs/angulation-schedules.md)", "η", "", 1.0, 1.0, MAX_ETA, metavar="ETA|SCHEDULE",
+        schedulable=True,
     ),
     Option(
-        "angulation_offset", "float", "angulation offset: tan Ψ = tan Θ(0) + tan Φ (eq. ang-2)",
-        "Θ(0)", "deg", 0.0, 0.0, MAX_OFFSET_DEG, metavar="DEG",
+        "angulation_offset", "float", "angulation offset: tan Ψ = tan Θ(0) + tan Φ (eq. ang-2); "
+        "a number or a schedule, as for `eta`", "Θ(0)", "deg", 0.0, 0.0, MAX_OFFSET_DEG,
+        metavar="DEG|SCHEDULE", schedulable=True,
     ),
     Option(
         "inside_load", "float", "fraction of the load on the inside ski (appendix LIS)", "a",
