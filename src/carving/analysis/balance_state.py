@@ -82,8 +82,8 @@ def balance_state(
     in [−720, 720], for a balance law (default stacked)."""
     if balance is not None and not isinstance(balance, BalanceLaw):
         raise ParameterError("balance", f"must be a BalanceLaw, got {type(balance).__name__}")
-    law = balance or BalanceLaw()
     v, beta_deg = _check_state(parameters, speed, traverse_deg)
+    law = (balance or BalanceLaw()).at(beta_deg)  # a law that varies with β: the one here
     cos_beta = math.cos(math.radians(beta_deg))
     p = pack_parameters(
         parameters.tan_alpha,

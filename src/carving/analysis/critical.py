@@ -126,6 +126,7 @@ class SlopeSearch:
             value = getattr(self, name)
             if not isinstance(value, kind):
                 raise ParameterError(name, f"must be a {kind.__name__}, got {type(value).__name__}")
+        self.balance.require_constant("the critical-slope search")
         b1 = check_range("turn_end_deg", self.turn_end_deg, 90.0, 180.0, **_OPEN_DEG)
         object.__setattr__(self, "turn_end_deg", b1)
         self.transition.check_turn_end(b1)

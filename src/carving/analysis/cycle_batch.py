@@ -46,6 +46,7 @@ from carving.analysis.cycle import (
 )
 from carving.core.batch import SERIAL_BELOW, run_many, run_many_serial
 from carving.core.events import COMPLETED
+from carving.core.schedule import stack_parameter_rows
 from carving.model.errors import ParameterError
 from carving.model.setup import MAX_TURNS, RunSetup
 
@@ -74,7 +75,7 @@ class _Maps:
     def of(cls, setups: Sequence[RunSetup], maps: list[TurnMap]) -> _Maps:
         return cls(
             maps=maps,
-            params=np.array([m.core_parameters for m in maps]).reshape(len(maps), -1),
+            params=stack_parameter_rows([m.core_parameters for m in maps]),
             beta_start=np.array([m.beta_start for m in maps]),
             beta_end=np.array([m.beta_end for m in maps]),
             # math.cos, as TurnMap.evaluate does: the same start speeds to the last bit.

@@ -216,11 +216,11 @@ def _balance(v: Mapping[str, Any], base: BalanceLaw) -> BalanceLaw:
     elif "angulation_offset" in v:
         offset = angulation_offset_from_angle(v["angulation_offset"]).offset
         offset_schedule = None
-    eta, eta_schedule = v.get("eta", base.eta), base.eta_schedule
-    if isinstance(eta, (PhaseSchedule, TableSchedule)):
-        eta, eta_schedule = 1.0, eta
+    eta, eta_schedule = base.eta, base.eta_schedule
+    if isinstance(v.get("eta"), (PhaseSchedule, TableSchedule)):
+        eta, eta_schedule = 1.0, v["eta"]
     elif "eta" in v:
-        eta_schedule = None
+        eta, eta_schedule = v["eta"], None
     load = base.load
     if "inside_load" in v:
         stance = {k: v[k] for k in ("stance_width", "edge_to_cm") if k in v}

@@ -39,7 +39,7 @@ def _law(balance: object) -> BalanceLaw:
         return BalanceLaw()
     if not isinstance(balance, BalanceLaw):
         raise ParameterError("balance", f"must be a BalanceLaw, got {type(balance).__name__}")
-    return balance
+    return balance.require_constant("the speed limits in closed form")
 
 
 def _params(parameters: object) -> ModelParameters:

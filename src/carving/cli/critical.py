@@ -15,9 +15,10 @@ from carving.analysis.critical import (
 from carving.cli.common import UsageError, check_outputs
 from carving.io.files import write_json
 from carving.model.balance import BalanceLaw, RootPolicy
-from carving.model.errors import check_range
+from carving.model.errors import ParameterError, check_range
 from carving.model.parameters import MAX_ETA, check_friction, check_sidecut_parameter
 from carving.model.presets import SKIER_PRESETS, slalom
+from carving.model.schedules import is_schedule_text
 from carving.model.transitions import Transition
 
 DESCRIPTION = """Critical slopes of pure carving for given K and friction mu:
@@ -65,7 +66,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def check_eta(value: object) -> float:
-    """The angulation ratio η of the command line: in [1, :data:`MAX_ETA`]."""
+    """The angulation ratio η of the command line: in [1, :data:`MAX_ETA`].  These
+    analyses are in closed form for a constant law: a schedule is refused by name."""
+    if isinstance(value, str) and is_schedule_text(value):
+        raise ParameterError(
+            "eta",
+            f"must be a number here: the critical slopes and speed limits are in closed form "
+            f"for a constant balance law (a schedule, {value!r}, is for carving run)",
+        )
     return check_range("eta", value, 1.0, MAX_ETA)
 
 

@@ -26,6 +26,7 @@ the constant law exactly.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 
@@ -174,14 +175,13 @@ def schedule_table(eta_pieces: Sequence[Piece], offset_pieces: Sequence[Piece]) 
     """
     cuts = sorted({b for a, b, _, _ in (*eta_pieces, *offset_pieces)} | {0.0})
     segments: list[tuple[float, ...]] = []
-    for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
+    for lo, hi in itertools.pairwise(cuts):
         e0, e1 = _value_on(eta_pieces, lo, hi)
         a0, a1 = _value_on(offset_pieces, lo, hi)
-        seg = (lo, hi, e0, e1, a0, a1)
+        seg: tuple[float, ...] = (lo, hi, e0, e1, a0, a1)
         if segments and _same_line(segments[-1], seg):
             prev = segments[-1]
-            seg = (prev[0], hi, prev[2], e1, prev[4], a1)
-            segments[-1] = seg
+            segments[-1] = (prev[0], hi, prev[2], e1, prev[4], a1)
         else:
             segments.append(seg)
     m = len(segments)
@@ -191,9 +191,9 @@ def schedule_table(eta_pieces: Sequence[Piece], offset_pieces: Sequence[Piece]) 
     table[_PIN] = -1.0
     table[_CUTS] = 0.0 if constant else 1.0
     table[_BREAKS] = 0.0
-    for k, seg in enumerate(segments):
-        table[_BREAKS + k + 1] = math.radians(seg[1])
-        table[_BREAKS + m + 1 + 4 * k : _BREAKS + m + 5 + 4 * k] = seg[2:]
+    for k, (_lo, hi, *values) in enumerate(segments):
+        table[_BREAKS + k + 1] = math.radians(hi)
+        table[_BREAKS + m + 1 + 4 * k : _BREAKS + m + 5 + 4 * k] = values
     return table
 
 
@@ -201,4 +201,18 @@ def append_schedule(p: np.ndarray, table: np.ndarray, slot: int) -> np.ndarray:
     """``p`` (one vector) with ``table`` appended and its start written to ``p[slot]``."""
     out = np.concatenate([p, table])
     out[slot] = float(p.shape[0])
+    return out
+
+
+def stack_parameter_rows(vectors: Sequence[np.ndarray]) -> np.ndarray:
+    """Parameter vectors as the rows of one array for :func:`carving.core.batch.run_many`.
+
+    A vector with a balance schedule is longer than one without, and schedules differ in
+    length: each row is padded with zeros to the longest (the tables are found from each
+    row's own ``p[P_SCHEDULE]``, so the padding is never read).
+    """
+    width = max((v.shape[-1] for v in vectors), default=0)
+    out = np.zeros((len(vectors), width))
+    for i, v in enumerate(vectors):
+        out[i, : v.shape[-1]] = v
     return out

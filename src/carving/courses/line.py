@@ -23,6 +23,7 @@ from carving.model.course import Course, heading_to_traverse
 from carving.model.errors import ParameterError
 from carving.model.parameters import Scales
 from carving.model.results import RunResult
+from carving.model.schedules import PhaseSchedule, TableSchedule
 from carving.model.setup import RunSetup, SolverOptions, TurnControl
 from carving.model.simulate import simulate_run
 from carving.model.spec import RunSpec
@@ -111,6 +112,9 @@ def base_run(course: Course, spec: RunSpec | Mapping[str, Any] | None = None) ->
     for name in spec.given:
         if name in COURSE_OPTIONS:
             raise ParameterError(name, "is set by the course (its slope, start and gates)")
+        if isinstance(spec.get(name), (PhaseSchedule, TableSchedule)):
+            # The line's reports and its angulation search hold η and A per turn.
+            raise ParameterError(name, "must be a number for a course (not a schedule)")
     heading = course.start.heading_deg
     if heading is None:
         beta0 = FREE_START_TRAVERSE_DEG  # replaced by the optimiser's choice

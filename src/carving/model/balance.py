@@ -111,9 +111,7 @@ class BalanceLaw:
     @property
     def is_stacked(self) -> bool:
         """True for the stacked skier of the Ideal Carving Equation (Φ = Ψ)."""
-        return (
-            self.eta == 1.0 and self.offset == 0.0 and self.load == 0.0 and not self.is_scheduled
-        )
+        return self.eta == 1.0 and self.offset == 0.0 and self.load == 0.0 and not self.is_scheduled
 
     @property
     def offset_deg(self) -> float:

@@ -137,9 +137,7 @@ class TableSchedule:
                 "schedule", f"needs one value per knot, got {len(betas)} β and {len(values)}"
             )
         if not 1 <= len(betas) <= MAX_KNOTS:
-            raise ParameterError(
-                "schedule", f"must have 1 to {MAX_KNOTS} knots, got {len(betas)}"
-            )
+            raise ParameterError("schedule", f"must have 1 to {MAX_KNOTS} knots, got {len(betas)}")
         for i, b in enumerate(betas):
             if not 0.0 <= b <= 360.0:
                 raise ParameterError(

@@ -203,8 +203,11 @@ class Option:
                     )
                 except ParameterError as err:
                     if self.schedulable and isinstance(value, str):
-                        raise OptionError(self.name, f"{err.requirement} (or a schedule: "
-                                          f"upper=X,lower=Y or BETA:X,BETA:X,...)") from None
+                        raise OptionError(
+                            self.name,
+                            f"{err.requirement} (or a schedule: "
+                            f"upper=X,lower=Y or BETA:X,BETA:X,...)",
+                        ) from None
                     raise
             if self.kind == "int":
                 assert self.low is not None and self.high is not None

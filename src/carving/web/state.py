@@ -215,8 +215,10 @@ def used_values(built: BuiltRun) -> dict[str, Any]:
         beta_end=st.turn_end_deg,
         turns=st.turns,
         steering=st.transition.steering_deg,
-        eta=law.eta,
-        angulation_offset=law.offset_deg,
+        eta=law.eta if law.eta_schedule is None else spec.get("eta"),
+        angulation_offset=law.offset_deg
+        if law.offset_schedule is None
+        else spec.get("angulation_offset"),
         root=st.root_policy.value,
         max_inclination=lim.max_inclination_deg,
         max_g=lim.max_g_force,
