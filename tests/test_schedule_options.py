@@ -35,7 +35,7 @@ def test_options_accept_a_number_or_a_schedule() -> None:
     assert eta.parse("0:1,90:1.4,180:1") == TableSchedule((0.0, 90.0, 180.0), (1.0, 1.4, 1.0))
     assert eta.parse({"upper": 1.0, "lower": 2.0}) == PhaseSchedule(1.0, 2.0)  # TOML table
     assert eta.parse([[0, 1.0], [90, 1.2]]) == TableSchedule((0.0, 90.0), (1.0, 1.2))
-    assert "or a schedule" in eta.range_text()
+    assert "or a schedule" in eta.help
     # the option's range holds for every value: Θ(0) in [0, 89.94] deg
     offset = OPTION_BY_NAME["angulation_offset"]
     assert offset.parse("upper=0,lower=89.94") == PhaseSchedule(0.0, 89.94)

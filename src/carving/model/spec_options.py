@@ -202,7 +202,7 @@ class Option:
                         unit=self.unit,
                     )
                 except ParameterError as err:
-                    if self.schedulable and isinstance(value, str):
+                    if self.schedulable:
                         raise OptionError(
                             self.name,
                             f"{err.requirement} (or a schedule: "
@@ -266,11 +266,6 @@ class Option:
         """The valid values in words, e.g. ``(0, 90)``, ``> 0``, ``one of a, b``."""
         if self.range_note:
             return self.range_note
-        if self.schedulable:
-            return self._number_range() + ", or a schedule of such values"
-        return self._number_range()
-
-    def _number_range(self) -> str:
         if self.kind == "bool":
             return "true or false"
         if self.kind == "choice":
@@ -381,13 +376,13 @@ OPTIONS: tuple[Option, ...] = (
     ),
     Option(
         "eta", "float", "angulation ratio tan Ψ / tan Φ (eq. ang-1); a number, or a schedule "
-        "through the turn: upper=X,lower=Y (per phase) or BETA:X,... (a table, β in deg; "
-        "docs/angulation-schedules.md)", "η", "", 1.0, 1.0, MAX_ETA, metavar="ETA|SCHEDULE",
-        schedulable=True,
+        "through the turn, each value in range: upper=X,lower=Y (per phase) or BETA:X,... (a "
+        "table, β in deg; docs: Angulation schedules)", "η", "", 1.0, 1.0, MAX_ETA,
+        metavar="ETA|SCHEDULE", schedulable=True,
     ),
     Option(
         "angulation_offset", "float", "angulation offset: tan Ψ = tan Θ(0) + tan Φ (eq. ang-2); "
-        "a number or a schedule, as for `eta`", "Θ(0)", "deg", 0.0, 0.0, MAX_OFFSET_DEG,
+        "a number or a schedule of numbers in range, as for `eta`", "Θ(0)", "deg", 0.0, 0.0, MAX_OFFSET_DEG,
         metavar="DEG|SCHEDULE", schedulable=True,
     ),
     Option(
