@@ -265,7 +265,11 @@ def gallery_page() -> tuple[str, dict[str, bytes]]:
         "to adapt it. The captions are the paper's.",
         "",
     ]
-    headings = {"schematic": "Schematics", "result": "Result figures"}
+    headings = {
+        "schematic": "Schematics",
+        "result": "Result figures",
+        "extension": "Extensions of the model (not figures of the paper)",
+    }
     for kind in KINDS:
         parts += [f"## {headings[kind]}", ""]
         for w in written:

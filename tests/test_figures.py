@@ -75,6 +75,9 @@ SCHEMATIC_LABELS = {
     "figure5",
 }
 PAPER_LABELS = set(PAPER_ORDER)
+#: Figures of the model's extensions (kind "extension"), after the paper's.
+EXTENSION_ORDER = ["ext-angulation-phases"]
+ALL_LABELS = PAPER_LABELS | set(EXTENSION_ORDER)
 TRAJECTORIES = ("fig-tr-r1", "fig-tr-r2", "fig-tr-r3", "fig-tr-comb", "fig-tr-a", "fig-tr-r4")
 
 pytestmark = pytest.mark.slow
@@ -130,8 +133,9 @@ def _data(written, label):
 
 
 def test_registry_has_every_figure_of_the_paper_in_its_order():
-    assert list(FIGURES) == PAPER_ORDER
-    assert figure_names() == PAPER_ORDER
+    assert list(FIGURES) == PAPER_ORDER + EXTENSION_ORDER
+    assert figure_names() == PAPER_ORDER + EXTENSION_ORDER
+    assert figure_names("extension") == EXTENSION_ORDER
     assert set(figure_names("schematic")) == SCHEMATIC_LABELS
     assert set(figure_names("result")) == PAPER_LABELS - SCHEMATIC_LABELS
     if PAPER_TEX.exists():
@@ -159,14 +163,14 @@ def test_command_line_formats_are_the_writers():
 
 def test_every_figure_written_as_png_and_pdf(written):
     out, data, _ = written
-    assert set(data) == PAPER_LABELS
-    for label in PAPER_LABELS:
+    assert set(data) == ALL_LABELS
+    for label in ALL_LABELS:
         assert data[label]["files"] == [f"{label}.png", f"{label}.pdf"]
         for suffix in ("png", "pdf"):
             assert (out / f"{label}.{suffix}").is_file(), (label, suffix)
     # Nothing but the figures, the manifest and no temporary files left behind.
     names = {p.name for p in out.iterdir()}
-    assert names == {f"{lab}.{s}" for lab in PAPER_LABELS for s in ("png", "pdf")} | {
+    assert names == {f"{lab}.{s}" for lab in ALL_LABELS for s in ("png", "pdf")} | {
         "figures.json"
     }
 
@@ -181,7 +185,7 @@ def _png_dpi(b: bytes) -> float:
 
 def test_png_files_are_complete_at_300_dpi(written):
     out = written[0]
-    for label in PAPER_LABELS:
+    for label in ALL_LABELS:
         b = (out / f"{label}.png").read_bytes()
         assert b[:8] == b"\x89PNG\r\n\x1a\n", label
         assert b[-12:-4] == b"\x00\x00\x00\x00IEND", label  # the IEND chunk closes the file
@@ -194,7 +198,7 @@ def test_png_files_are_complete_at_300_dpi(written):
 
 def test_pdf_files_are_complete_with_truetype_fonts(written):
     out = written[0]
-    for label in PAPER_LABELS:
+    for label in ALL_LABELS:
         b = (out / f"{label}.pdf").read_bytes()
         assert b.startswith(b"%PDF-"), label
         assert b.rstrip().endswith(b"%%EOF"), label

@@ -363,3 +363,42 @@ def test_text_round_trips() -> None:
     assert PhaseSchedule(1.0, 2.0).value_at(270.0) == 2.0
     assert PhaseSchedule(1.0, 2.0).value_at(270.000001) == 1.0
     assert PhaseSchedule(1.0, 2.0).value_at(450.0) == 1.0  # β modulo 360°
+
+
+# --- the gallery figure ------------------------------------------------------------------------
+
+
+def test_fall_line_closure_in_closed_form() -> None:
+    """At β = 90° the closure has b = −cos β tan α = 0, so R = sqrt(1 − a'²) with
+    a' = η v² (the radius formula of carving.core.closure at b' = 0): the jump of R at a
+    per-phase switch of η, as the docs state it."""
+    for eta, v in ((1.0, 0.69), (1.5, 0.69), (1.2, 0.5)):
+        expected = math.sqrt(1.0 - (eta * v * v) ** 2)
+        got = float(balance_radius(v, HALF_PI, math.tan(math.radians(15.0)), eta=eta))
+        assert got == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_gallery_figure_of_angulation_per_phase() -> None:
+    from carving.figures import FIGURES, ext_angulation_phases
+
+    assert FIGURES["ext-angulation-phases"].kind == "extension"
+    pf = ext_angulation_phases()
+    d = pf.data
+    assert all(d[k]["completed"] for k in ("stacked", "constant", "per_phase"))
+    switch = d["switch"]
+    assert switch["R_lower"] < switch["R_upper"]
+    # the per-phase turn's samples next to the fall line: each phase's closure there
+    turn = carving.simulate_run(
+        carving.run_preset("5deg").with_changes(
+            turns=6, balance=BalanceLaw(eta_schedule=PhaseSchedule(1.0, 1.5))
+        )
+    ).turns[-1]
+    s = turn.samples
+    below = np.flatnonzero(s.beta < HALF_PI)[-1]
+    above = np.flatnonzero(s.beta > HALF_PI)[0]
+    assert s.R[below] == pytest.approx(switch["R_upper"], abs=5e-3)
+    assert s.R[above] == pytest.approx(switch["R_lower"], abs=5e-3)
+    # the Lower-C of the per-phase turn is angulated: its Φ peak is the η = 1.5 run's
+    # side of the stacked one
+    assert d["per_phase"]["phi_max_deg"] > d["stacked"]["phi_max_deg"]

@@ -51,6 +51,7 @@ from carving.figures.runs import (
     fig_tr_r3,
     fig_tr_r4,
 )
+from carving.figures.schedules import ext_angulation_phases
 from carving.figures.schematics_balance import angulation, canting, inclination
 from carving.figures.schematics_ski import figure5
 from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
@@ -68,6 +69,7 @@ __all__ = [
     "canting",
     "check_figure_names",
     "draw_figure",
+    "ext_angulation_phases",
     "fig_a",
     "fig_cgrad",
     "fig_comb",

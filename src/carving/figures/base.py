@@ -60,8 +60,9 @@ class FigureSpec:
     note : str
         How the reproduction is made, where the paper leaves a choice.
     kind : str
-        ``"result"`` (a figure of the model's results) or ``"schematic"`` (a
-        drawing of the model's geometry and forces).
+        ``"result"`` (a figure of the model's results), ``"schematic"`` (a
+        drawing of the model's geometry and forces) or ``"extension"`` (a figure of an
+        extension of the model beyond the paper).
     """
 
     label: str

@@ -33,6 +33,7 @@ from carving.figures.runs import (
     fig_tr_r3,
     fig_tr_r4,
 )
+from carving.figures.schedules import ext_angulation_phases
 from carving.figures.schematics_balance import angulation, canting, inclination
 from carving.figures.schematics_ski import figure5
 from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
@@ -315,9 +316,32 @@ PAPER_ORDER = (
     "figure5",
 )
 
-_BY_LABEL = {spec.label: spec for spec in (*_SCHEMATICS, *_RESULTS)}
-#: The paper's figures, schematics and results, in the paper's order, by label.
-FIGURES: dict[str, FigureSpec] = {label: _BY_LABEL[label] for label in PAPER_ORDER}
+#: Figures of the model's extensions beyond the paper (kind ``"extension"``), after the
+#: paper's own.
+_EXTENSIONS = (
+    FigureSpec(
+        "ext-angulation-phases",
+        "Angulation per phase of the turn: R, v, Φ and the g-force against β in the last of "
+        "six turns of the 5° run, for a stacked skier (η = 1), a constant angulation ratio "
+        "η = 1.5 and a law per phase, stacked in the Upper-C and η = 1.5 in the Lower-C. At "
+        "the fall line (β = 90°) the per-phase law switches: R and Φ jump at the same speed "
+        "from the stacked closure to the angulated one.",
+        "The effect of angulation (extension: angulation that varies through the turn)",
+        ("5deg",),
+        ext_angulation_phases,
+        "Not a figure of the paper: the paper names angulation that varies through the "
+        "phases of the turn as an extension. See the docs' Angulation schedules page.",
+        kind="extension",
+    ),
+)
+EXTENSION_ORDER = ("ext-angulation-phases",)
+
+_BY_LABEL = {spec.label: spec for spec in (*_SCHEMATICS, *_RESULTS, *_EXTENSIONS)}
+#: The paper's figures, schematics and results, in the paper's order, by label, then the
+#: figures of the model's extensions.
+FIGURES: dict[str, FigureSpec] = {
+    label: _BY_LABEL[label] for label in (*PAPER_ORDER, *EXTENSION_ORDER)
+}
 
 #: File formats written by default.
 DEFAULT_FORMATS = ("png", "pdf")
@@ -326,7 +350,7 @@ FORMATS = ("png", "pdf", "svg")
 #: Name of the manifest written beside the figures.
 MANIFEST = "figures.json"
 #: The kinds of figure, in the order the manifest and the gallery list them.
-KINDS = ("schematic", "result")
+KINDS = ("schematic", "result", "extension")
 #: The paper the figures come from, as the manifest names it.
 PAPER = "Komissarov 2018, Modelling of carving turns in alpine skiing, doi:10.31236/osf.io/u4ryc"
 
