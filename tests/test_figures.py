@@ -170,9 +170,7 @@ def test_every_figure_written_as_png_and_pdf(written):
             assert (out / f"{label}.{suffix}").is_file(), (label, suffix)
     # Nothing but the figures, the manifest and no temporary files left behind.
     names = {p.name for p in out.iterdir()}
-    assert names == {f"{lab}.{s}" for lab in ALL_LABELS for s in ("png", "pdf")} | {
-        "figures.json"
-    }
+    assert names == {f"{lab}.{s}" for lab in ALL_LABELS for s in ("png", "pdf")} | {"figures.json"}
 
 
 def _png_dpi(b: bytes) -> float:

@@ -233,8 +233,10 @@ def test_run_with_a_table_follows_the_closure_with_the_interpolated_eta() -> Non
     s = _run(law, turns=1).turns[0].samples
     eta = np.interp(np.degrees(s.beta), *knots)
     ta = math.tan(math.radians(15.0))
-    expected = np.array([balance_radius(v, b, ta, eta=e) for v, b, e in zip(s.v, s.beta, eta)])
-    np.testing.assert_allclose(s.R, expected.ravel(), rtol=1e-9)
+    expected = [
+        float(balance_radius(v, b, ta, eta=e)) for v, b, e in zip(s.v, s.beta, eta, strict=True)
+    ]
+    np.testing.assert_allclose(s.R, expected, rtol=1e-9)
 
 
 def test_table_pieces_merge_where_the_law_is_one_line() -> None:
@@ -325,9 +327,9 @@ def test_knots_both_sides() -> None:
         TableSchedule(tuple(float(i) for i in range(MAX_KNOTS + 1)), (1.0,) * (MAX_KNOTS + 1))
     with pytest.raises(ParameterError, match="1 to 64 knots, got 0"):
         TableSchedule((), ())
-    with pytest.raises(ParameterError, match="must increase.*got 90 then 45"):
+    with pytest.raises(ParameterError, match=r"must increase.*got 90 then 45"):
         TableSchedule((0.0, 90.0, 45.0), (1.0, 1.0, 1.0))
-    with pytest.raises(ParameterError, match="must increase.*got 90 then 90"):
+    with pytest.raises(ParameterError, match=r"must increase.*got 90 then 90"):
         TableSchedule((0.0, 90.0, 90.0), (1.0, 1.0, 1.0))
     with pytest.raises(ParameterError, match=r"beta must be in \[0, 360\].*got -1"):
         TableSchedule((-1.0, 90.0), (1.0, 1.0))

@@ -58,7 +58,7 @@ def test_the_specification_round_trips_schedules_through_urls_toml_and_assignmen
     assert RunSpec.from_assignments(spec.to_assignments()) == spec
     assert RunSpec.from_mapping(spec.to_mapping()) == spec
     assert spec.to_mapping()["eta"] == "upper=1.0,lower=1.25"  # plain data for files
-    toml = 'eta = {upper = 1.0, lower = 1.25}\nangulation_offset = [[0, 0], [90, 12.5], [180, 0]]'
+    toml = "eta = {upper = 1.0, lower = 1.25}\nangulation_offset = [[0, 0], [90, 12.5], [180, 0]]"
     assert parse_spec_toml(toml + "\nturns = 2") == spec
 
 

@@ -382,8 +382,8 @@ OPTIONS: tuple[Option, ...] = (
     ),
     Option(
         "angulation_offset", "float", "angulation offset: tan Ψ = tan Θ(0) + tan Φ (eq. ang-2); "
-        "a number or a schedule of numbers in range, as for `eta`", "Θ(0)", "deg", 0.0, 0.0, MAX_OFFSET_DEG,
-        metavar="DEG|SCHEDULE", schedulable=True,
+        "a number or a schedule of numbers in range, as for `eta`", "Θ(0)", "deg", 0.0, 0.0,
+        MAX_OFFSET_DEG, metavar="DEG|SCHEDULE", schedulable=True,
     ),
     Option(
         "inside_load", "float", "fraction of the load on the inside ski (appendix LIS)", "a",
