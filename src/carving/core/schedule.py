@@ -19,9 +19,9 @@ The table follows the fixed parameters in the parameter vector p, at the index
     p[s + 3 : s + 4 + m]  β_0 = 0 < β_1 < ... < β_m = 2π [rad]
     then per segment k    η at β_k, η at β_k+1, A at β_k, A at β_k+1
 
-Where a segment is constant its values are bit for bit the constant law's (the linear
-interpolation adds an exact 0.0), so a schedule that is constant everywhere reproduces
-the constant law exactly.
+Where a segment is constant its values are returned as they are, bit for bit the
+constant law's, so a schedule that is constant everywhere reproduces the constant law
+exactly.
 """
 
 from __future__ import annotations
@@ -68,15 +68,24 @@ def scheduled_balance(cb: float, sb: float, p: np.ndarray, s: int) -> tuple[floa
     integrator steps inside it) β is moved by whole turns to within π of the segment's
     middle, so that its ends evaluate on the segment's own line; otherwise the segment
     is the one that contains β, and on a breakpoint the one that ends there (so that a
-    turn that ends on a breakpoint is reported with the law it ended in).
+    turn that ends on a breakpoint is reported with the law it ended in).  A constant
+    segment (every piece of a law per phase) needs no β: its values are returned as
+    they are.
     """
-    beta = math.atan2(sb, cb)
-    if beta < 0.0:
-        beta += TWO_PI
     k = int(p[s + _PIN])
     m = int(p[s + _M])
+    beta = -1.0  # not yet computed
     if k < 0:
-        k = _segment_of(p, s, beta, False)
+        k = 0
+        if m > 1:
+            beta = _phase(cb, sb)
+            k = _segment_of(p, s, beta, False)
+    v = s + _BREAKS + m + 1 + 4 * k
+    eta0, eta1, off0, off1 = p[v], p[v + 1], p[v + 2], p[v + 3]
+    if eta0 == eta1 and off0 == off1:
+        return eta0, off0
+    if beta < 0.0:
+        beta = _phase(cb, sb)
     lo = p[s + _BREAKS + k]
     hi = p[s + _BREAKS + k + 1]
     mid = 0.5 * (lo + hi)
@@ -85,10 +94,14 @@ def scheduled_balance(cb: float, sb: float, p: np.ndarray, s: int) -> tuple[floa
     elif beta > mid + math.pi:
         beta -= TWO_PI
     t = (beta - lo) / (hi - lo)
-    v = s + _BREAKS + m + 1 + 4 * k
-    eta = p[v] + (p[v + 1] - p[v]) * t
-    offset = p[v + 2] + (p[v + 3] - p[v + 2]) * t
-    return eta, offset
+    return eta0 + (eta1 - eta0) * t, off0 + (off1 - off0) * t
+
+
+@formula
+def _phase(cb: float, sb: float) -> float:
+    """β in [0, 2π) from cos β and sin β."""
+    beta = math.atan2(sb, cb)
+    return beta + TWO_PI if beta < 0.0 else beta
 
 
 @formula
