@@ -38,6 +38,7 @@ nav:
       - Courses and course setting: courses.md
       - Web explorer: web.md
       - Parameter studies: studies.md
+      - Angulation schedules: angulation-schedules.md
   - Gallery of the paper's figures: gallery.md
   - Validation report: validation.md
   - API reference:

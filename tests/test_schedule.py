@@ -404,3 +404,8 @@ def test_gallery_figure_of_angulation_per_phase() -> None:
     # the Lower-C of the per-phase turn is angulated: its Φ peak is the η = 1.5 run's
     # side of the stacked one
     assert d["per_phase"]["phi_max_deg"] > d["stacked"]["phi_max_deg"]
+    # what docs/angulation-schedules.md says of the figure: the Lower-C is as tight as the
+    # angulated run's (tighter, being faster), and after six turns the per-phase run is
+    # slower than the stacked one and faster than the angulated one
+    assert d["per_phase"]["R_min"] < d["constant"]["R_min"] < d["stacked"]["R_min"]
+    assert d["constant"]["v_end"] < d["per_phase"]["v_end"] < d["stacked"]["v_end"]
