@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import sys
 import time
@@ -119,9 +120,23 @@ SECTIONS: tuple[tuple[str, Callable[[bool], dict[str, Any]]], ...] = (
 )
 
 
+def cpu_model() -> str:
+    """The processor's name (Linux), else what the platform module knows."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def machine() -> dict[str, Any]:
+    """What the numbers were measured on: Python, the platform, the CPU and its load."""
+    load = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     return {"python": platform.python_version(), "platform": platform.platform(),
-            "processor": platform.processor() or platform.machine()}  # fmt: skip
+            "cpu": cpu_model(), "cpus": os.cpu_count(), "load_average": load}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -130,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json-only", action="store_true", help="print only the JSON line")
     args = parser.parse_args(argv)
     report: dict[str, Any] = {"machine": machine(), "quick": args.quick}
+    if not args.json_only:
+        m = report["machine"]
+        print(f"machine: {m['cpu']}, {m['cpus']} CPUs, load average {m['load_average']}")
     for title, section in SECTIONS:
         r = section(args.quick)
         report.update(r)

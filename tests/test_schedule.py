@@ -409,3 +409,27 @@ def test_gallery_figure_of_angulation_per_phase() -> None:
     # slower than the stacked one and faster than the angulated one
     assert d["per_phase"]["R_min"] < d["constant"]["R_min"] < d["stacked"]["R_min"]
     assert d["constant"]["v_end"] < d["per_phase"]["v_end"] < d["stacked"]["v_end"]
+
+
+@pytest.mark.slow
+def test_benchmark_of_the_extensions_runs_and_reports_ratios() -> None:
+    """benchmarks/extensions.py --quick: its last line is the JSON promised; ratios only
+    checked for being positive numbers (times depend on the machine and its load)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.run(
+        [sys.executable, str(root / "benchmarks" / "extensions.py"), "--quick", "--json-only"],
+        cwd=root, capture_output=True, text=True, timeout=600, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout.strip().splitlines()[-1])
+    for key in ("schedule_constant", "schedule_phases", "schedule_table"):
+        assert report[f"{key}_cost_ratio"] > 0.0
+    steps = report["schedule_steps"]
+    # a constant schedule takes the constant law's steps; a switch adds the landing step
+    assert steps["schedule_constant"] == steps["constant"]
+    assert steps["schedule_phases"]["steps"] > steps["constant"]["steps"]
