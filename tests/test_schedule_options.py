@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 import carving
@@ -139,3 +140,26 @@ def test_courses_and_the_array_api_refuse_a_schedule() -> None:
         base_run(course, spec)
     with pytest.raises(ParameterError, match="eta must be a number or an array of numbers"):
         carving.simulate_turns(0.6, slope_deg=15.0, eta=PhaseSchedule(1.0, 1.2))  # type: ignore[arg-type]
+
+
+def test_sample_tables_hold_the_angulation_at_each_sample() -> None:
+    """CSV/Parquet columns ``eta`` and ``angulation_offset_deg`` of a scheduled run: the
+    law at each sample, which its Ψ and Φ obey (tan Ψ = η tan Φ + A, eqs. ang-1, ang-2)."""
+    spec = RunSpec.from_assignments(
+        ["preset=5deg", "eta=upper=1,lower=1.2", "angulation_offset=0:0,90:10,180:5", "turns=2"]
+    )
+    result = carving.simulate_run(build_run(spec).setup)
+    cols = result.columns()
+    upper = cols["beta_deg"] <= 90.0
+    assert set(cols["eta"][upper]) == {1.0} and set(cols["eta"][~upper]) == {1.2}
+    # the law is linear in A = tan Θ(0) between the knots (given as Θ(0) in degrees)
+    a = np.interp(cols["beta_deg"], [0.0, 90.0, 180.0], np.tan(np.radians([0.0, 10.0, 5.0])))
+    np.testing.assert_allclose(
+        cols["angulation_offset_deg"], np.degrees(np.arctan(a)), rtol=1e-12, atol=1e-12
+    )
+    tan_psi = np.tan(np.radians(cols["psi_deg"]))
+    law = cols["eta"] * np.tan(np.radians(cols["phi_deg"])) + a
+    np.testing.assert_allclose(tan_psi, law, rtol=1e-9)
+    # a run with a constant law writes the columns it always did
+    plain = carving.simulate_run(build_run(RunSpec.from_assignments(["turns=1"])).setup)
+    assert "eta" not in plain.columns()

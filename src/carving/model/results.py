@@ -21,6 +21,17 @@ from carving.model.reasons import Termination
 from carving.model.setup import RunSetup, SolverOptions
 
 #: Columns of the sample table, with their units.
+def _scheduled_columns(turns: Sequence[Turn], laws: Sequence[Any]) -> dict[str, np.ndarray]:
+    """The angulation held at each sample where a balance law varies through the turn:
+    η and Θ(0) = arctan A [deg] (columns ``eta`` and ``angulation_offset_deg``)."""
+    eta, theta = [], []
+    for t, law in zip(turns, laws, strict=True):
+        at = [law.at(float(b)) for b in t.samples.beta_deg]
+        eta.append(np.array([a.eta for a in at]))
+        theta.append(np.array([a.offset_deg for a in at]))
+    return {"eta": np.concatenate(eta), "angulation_offset_deg": np.concatenate(theta)}
+
+
 SAMPLE_COLUMNS: dict[str, str] = {
     "beta_deg": "traverse angle β [deg]",
     "t": "time [T_sc]",
@@ -325,6 +336,9 @@ class RunResult:
             cols["v_ms"] = cols["v"] * s.carving_speed
             cols["v_kmh"] = cols["v"] * s.carving_speed_kmh
             cols["R_m"] = cols["R"] * s.sidecut_radius
+        laws = [self.setup.balance_of(t.index - 1) for t in turns]
+        if any(law.is_scheduled for law in laws):
+            cols.update(_scheduled_columns(turns, laws))
         return cols
 
     def to_dict(self) -> dict[str, Any]:
