@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from carving.model.errors import ParameterError
+from carving.model.schedules import PhaseSchedule, TableSchedule
 from carving.model.spec_options import OPTION_BY_NAME, Option, UnknownOptionError
 
 #: Options a study may not vary: the preset is the base of every point, and the number
@@ -116,11 +117,20 @@ def axis_of(name: str, values: Sequence[Any]) -> Axis:
         raise StudyError(name, "has no values: give at least one")
     if len(values) > MAX_AXIS_VALUES:
         raise StudyError(name, f"has {len(values)} values, more than {MAX_AXIS_VALUES}")
-    parsed = tuple(option.parse(v) for v in values)
+    parsed = tuple(_not_a_schedule(name, option.parse(v)) for v in values)
     repeated = [v for i, v in enumerate(parsed) if v in parsed[:i]]
     if repeated:
         raise StudyError(name, f"has the value {repeated[0]!r} more than once")
     return Axis(name, parsed)
+
+
+def _not_a_schedule(name: str, value: Any) -> Any:
+    """``value``, unless it is a balance schedule: an axis varies numbers (a schedule may
+    be a fixed option of the study)."""
+    if isinstance(value, (PhaseSchedule, TableSchedule)):
+        raise StudyError(name, f"values must be numbers, got the schedule {value.text()!r} "
+                         "(a schedule can be a fixed option of the study)")  # fmt: skip
+    return value
 
 
 def _range_values(option: Option, spec: str) -> tuple[Any, ...]:
@@ -226,7 +236,8 @@ class Sample:
             option = option_of(name)
             if option.kind != "float":
                 raise StudyError(name, "a sample varies numbers only")
-            checked.append((name, tuple(float(option.parse(v)) for v in values)))
+            parsed = (_not_a_schedule(name, option.parse(v)) for v in values)
+            checked.append((name, tuple(float(v) for v in parsed)))
         return cls(tuple(checked))
 
     @property
