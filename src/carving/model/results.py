@@ -20,6 +20,7 @@ from carving.model.parameters import Scales
 from carving.model.reasons import Termination
 from carving.model.setup import RunSetup, SolverOptions
 
+
 #: Columns of the sample table, with their units.
 def _scheduled_columns(turns: Sequence[Turn], laws: Sequence[Any]) -> dict[str, np.ndarray]:
     """The angulation held at each sample where a balance law varies through the turn:
