@@ -8,7 +8,9 @@ and, where a margin curves towards zero inside the step, at mid-step and at its
 interior minimum; where one has become negative it finds the first crossing
 with Brent's method on the step's continuous extension and ends the turn there.
 The turn end β_fin itself is not searched for: the last step is cut to land on
-it exactly.
+it exactly.  So are the breakpoints of a balance schedule (:mod:`carving.core.schedule`),
+where the law jumps or has a kink: the step is cut to end on one, and the integration
+restarts there with the next segment's law (margins checked anew, the next step screened).
 
 With the squared root policy it also measures, by the same root-finding, the
 β-length of the turn during which the skier is counter-inclined (lower margin
