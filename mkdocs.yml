@@ -40,6 +40,7 @@ nav:
       - Parameter studies: studies.md
       - Finite transitions: transitions.md
       - Terrain (varying slope, take-off): terrain.md
+      - Angulation schedules: angulation-schedules.md
   - Gallery of the paper's figures: gallery.md
   - Validation report: validation.md
   - API reference:

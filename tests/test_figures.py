@@ -136,9 +136,13 @@ def test_registry_has_every_figure_of_the_paper_in_its_order():
     assert [label for label in FIGURES if label not in EXTENSION_LABELS] == PAPER_ORDER
     assert figure_names() == list(FIGURES)
     assert list(FIGURES)[: len(PAPER_ORDER)] == PAPER_ORDER  # the extensions come after
-    assert {"terrain-gradient", "terrain-airborne", "ext-crossover", "ext-skid"} <= set(
-        figure_names("extension")
-    )
+    assert set(figure_names("extension")) == {
+        "terrain-gradient",
+        "terrain-airborne",
+        "ext-angulation-phases",
+        "ext-crossover",
+        "ext-skid",
+    }
     assert set(figure_names("schematic")) == SCHEMATIC_LABELS
     assert set(figure_names("result")) == PAPER_LABELS - SCHEMATIC_LABELS
     if PAPER_TEX.exists():

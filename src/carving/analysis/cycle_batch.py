@@ -53,7 +53,8 @@ from carving.analysis.cycle import (
 from carving.analysis.roots import BISECT_MAXITER
 from carving.core import fixed_point as fp
 from carving.core.events import COMPLETED
-from carving.core.system import N_PARAMETERS, P_TAN_ALPHA, Q_DRAG, Q_FRICTION, Q_V
+from carving.core.schedule import stack_parameter_rows
+from carving.core.system import P_TAN_ALPHA, Q_DRAG, Q_FRICTION, Q_V
 from carving.model.errors import ParameterError
 from carving.model.reasons import Termination
 from carving.model.setup import MAX_TURNS, RunSetup
@@ -166,7 +167,7 @@ def _solve(
     if n == 0:
         return _Solved(maps, np.array(rows, dtype=np.int64), tol, empty, empty, empty, empty,
                        {}, [])  # fmt: skip
-    params = np.array([m.core_parameters for m in maps]).reshape(n, N_PARAMETERS)
+    params = stack_parameter_rows([m.core_parameters for m in maps])
     runs = np.empty((n, fp.N_RUN_COLUMNS))
     for k, (i, m) in enumerate(zip(rows, maps, strict=True)):
         s = setups[i]

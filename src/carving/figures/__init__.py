@@ -51,12 +51,13 @@ from carving.figures.runs import (
     fig_tr_r3,
     fig_tr_r4,
 )
+from carving.figures.schedules import ext_angulation_phases
 from carving.figures.schematics_balance import angulation, canting, inclination
 from carving.figures.schematics_ski import figure5
 from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
 from carving.figures.sidecut import fig_comb, fig_tr_comb
-from carving.figures.transitions import ext_crossover, ext_skid
 from carving.figures.terrain import terrain_airborne, terrain_gradient
+from carving.figures.transitions import ext_crossover, ext_skid
 from carving.figures.turn360 import fig_a
 
 __all__ = [
@@ -70,6 +71,7 @@ __all__ = [
     "canting",
     "check_figure_names",
     "draw_figure",
+    "ext_angulation_phases",
     "ext_crossover",
     "ext_skid",
     "fig_a",

@@ -33,6 +33,7 @@ from carving.figures.runs import (
     fig_tr_r3,
     fig_tr_r4,
 )
+from carving.figures.schedules import ext_angulation_phases
 from carving.figures.schematics_balance import angulation, canting, inclination
 from carving.figures.schematics_ski import figure5
 from carving.figures.schematics_slope import figure1, figure2, figure3, figure4
@@ -338,6 +339,20 @@ _EXTENSIONS = (
         "Terrain (docs/terrain.md)",
         (),
         terrain_airborne,
+        kind="extension",
+    ),
+    FigureSpec(
+        "ext-angulation-phases",
+        "Angulation per phase of the turn: R, v, Φ and the g-force against β in the last of "
+        "six turns of the 5° run, for a stacked skier (η = 1), a constant angulation ratio "
+        "η = 1.5 and a law per phase, stacked in the Upper-C and η = 1.5 in the Lower-C. At "
+        "the fall line (β = 90°) the per-phase law switches: R and Φ jump at the same speed "
+        "from the stacked closure to the angulated one.",
+        "The effect of angulation (extension: angulation that varies through the turn)",
+        ("5deg",),
+        ext_angulation_phases,
+        "Not a figure of the paper: the paper names angulation that varies through the "
+        "phases of the turn as an extension. See the docs' Angulation schedules page.",
         kind="extension",
     ),
 )

@@ -24,6 +24,25 @@ from carving.model.transition_record import TransitionRecord
 if TYPE_CHECKING:
     from carving.model.terrain_run import Landing, TakeOff, TurnSlopes
 
+
+def _scheduled_columns(
+    parts: Sequence[tuple[Turn, dict[str, np.ndarray], str]], laws: dict[int, Any]
+) -> dict[str, np.ndarray]:
+    """The angulation held at each sample where a balance law varies through the turn:
+    η and Θ(0) = arctan A [deg] (columns ``eta`` and ``angulation_offset_deg``); empty
+    (NaN) on the flat skis of a transition's samples."""
+    eta, theta = [], []
+    for t, c, phase in parts:
+        if phase != "carving":
+            eta.append(np.full(len(c["t"]), math.nan))
+            theta.append(np.full(len(c["t"]), math.nan))
+            continue
+        at = [laws[t.index].at(float(b)) for b in c["beta_deg"]]
+        eta.append(np.array([a.eta for a in at]))
+        theta.append(np.array([a.offset_deg for a in at]))
+    return {"eta": np.concatenate(eta), "angulation_offset_deg": np.concatenate(theta)}
+
+
 #: Columns of the sample table, with their units.
 SAMPLE_COLUMNS: dict[str, str] = {
     "beta_deg": "traverse angle β [deg]",
@@ -365,6 +384,9 @@ class RunResult:
                 cols["horizontal_m"] = here.horizontal
                 cols["elevation_m"] = here.elevation
                 cols["slope_deg"] = here.slope_deg
+        laws = {t.index: self.setup.balance_of(t.index - 1) for t in turns}
+        if any(law.is_scheduled for law in laws.values()):
+            cols.update(_scheduled_columns(parts, laws))
         return cols
 
     def _transition_columns(self, turn: Turn) -> dict[str, np.ndarray]:
