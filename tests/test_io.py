@@ -674,12 +674,46 @@ def test_help_imports_no_numerical_code():
     assert "run" in done.stdout and "presets" in done.stdout
 
 
+def _caught_signals(pid: int) -> int:
+    """The mask of signals process ``pid`` has handlers for (Linux ``/proc``), or -1."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return -1
+    for line in status.splitlines():
+        if line.startswith("SigCgt:"):
+            return int(line.split()[1], 16)
+    return -1
+
+
+def _wait_for_handlers(proc: subprocess.Popen[str], timeout: float = 60.0) -> bool:
+    """Wait until ``carving``'s own signal handling is installed in ``proc`` (its SIGTERM
+    handler, which Python does not install by itself, is the first thing ``main`` does,
+    before it imports the command's modules).  False where ``/proc`` cannot tell."""
+    bit = 1 << (signal.SIGTERM - 1)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        mask = _caught_signals(proc.pid)
+        if mask == -1:
+            return False
+        if mask & bit:
+            return True
+        time.sleep(0.002)
+    return False
+
+
 def test_ctrl_c_during_start_up(tmp_path):
-    """Ctrl-C in the first 0.3 s (while modules load): one line, exit 130."""
+    """Ctrl-C as soon as ``carving`` handles signals, while the command's modules load
+    (numpy, numba, the core): one line, exit 130, nothing written.  The signal is sent
+    when the process is seen to have installed its handlers, not after a fixed delay,
+    which on a loaded machine could fall before the interpreter reached ``main``."""
     proc = _start(tmp_path, "run", "--turns", "10000", "--csv", "r.csv")
-    time.sleep(0.3)
+    if not _wait_for_handlers(proc):
+        time.sleep(0.3)  # no /proc: the delay that works on a quiet machine
+    assert proc.poll() is None, "the command ended before the interrupt"
     proc.send_signal(signal.SIGINT)
     _out, err = proc.communicate(timeout=120)
+    assert not list(tmp_path.iterdir()), "an interrupted start-up left a file"
     # 130, or ended by SIGINT itself (Python does so when the interrupt comes as the
     # interpreter shuts down): a shell reports both as 130.
     assert proc.returncode in (130, -signal.SIGINT), err
