@@ -336,3 +336,18 @@ def test_a_slope_where_no_turn_can_start_has_no_asymptotic_turn():
     # A few degrees lower the window is open, and every start fails for want of balance.
     b = search.asymptotic(80.0)
     assert not b.exists and "no turn can start" not in b.message
+
+
+def test_found_message_is_in_words(cycles):
+    """The sentence shown beside an asymptotic turn (``carving cycle``, the web summary)
+    names quantities in words and the paper's symbols, not the code's names (v_end,
+    v_ini), and gives the count of turns the run needs."""
+    setup = carving.run_preset("15deg")
+    a = cycles["15deg"]
+    assert a.turns_to_converge is not None
+    for internal in ("v_end", "v_ini", "turn(s)"):
+        assert internal not in a.message, a.message
+    assert f"end speed v* = {a.v_end:.6g} V_sc" in a.message
+    assert f"from the initial speed {setup.initial_speed:.4g} V_sc" in a.message
+    n = a.turns_to_converge
+    assert a.message.endswith(f"after {n} {'turn' if n == 1 else 'turns'}"), a.message

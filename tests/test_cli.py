@@ -766,3 +766,25 @@ def test_presets(capsys):
     assert [r["name"] for r in d["runs"]] == list(carving.RUN_PRESETS)
     gs = d["skiers"][1]
     assert gs["K"] == pytest.approx(30.0 / 400.0)
+
+
+@pytest.mark.parametrize(
+    ("args", "limit"),
+    [
+        (("--slope", "35", "--v0", "0.3"), "must be at least the lower speed limit"),
+        (("--v0", "5", "--beta0", "60"), "must be below the upper speed limit"),
+    ],
+)
+def test_initial_state_errors_name_the_options(capsys, args, limit):
+    """A start outside the speed limits is refused with one line that names the options
+    the user typed (--v0, the speed; --beta0, the angle the limit is taken at) and the
+    value given, not the code's names (initial_speed, beta)."""
+    rc, _out, err = invoke(capsys, "run", *args)
+    assert rc == 2 and len(err.splitlines()) == 1, err
+    line = err.strip()
+    assert line.startswith(f"carving run: error: --v0 {limit} "), line
+    beta0 = args[args.index("--beta0") + 1] if "--beta0" in args else "54"
+    assert f"at the initial traverse angle {beta0} deg (--beta0)" in line, line
+    assert f"got {args[args.index('--v0') + 1]} V_sc" in line, line
+    for internal in ("initial_speed", "beta =", "v_ini"):
+        assert internal not in line, line

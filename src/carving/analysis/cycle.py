@@ -620,15 +620,16 @@ def _found_message(
     if not counted:
         conv = "turns to converge not counted"
     elif n is not None:
+        turns = "turn" if n == 1 else "turns"
         conv = (
-            f"the run from v_ini = {setup.initial_speed:.4g} reaches it within "
-            f"{tolerance:g} after {n} turn(s)"
+            f"the run from the initial speed {setup.initial_speed:.4g} V_sc reaches it within "
+            f"{tolerance:g} after {n} {turns}"
         )
     else:
         conv = "the run from the given initial state does not reach it"
     return (
-        f"asymptotic turn: v_end = {best.v_end:.6g} V_sc, multiplier "
-        f"{best.multiplier:.4g} (stable); {conv}"
+        f"asymptotic turn: end speed v* = {best.v_end:.6g} V_sc, multiplier "
+        f"F'(v*) = {best.multiplier:.4g} (stable); {conv}"
     )
 
 

@@ -359,16 +359,18 @@ def check_initial_state(setup: RunSetup) -> None:
             other = ""
         raise InitialStateError(
             "initial_speed",
-            f"= {v:.6g} V_sc is below the lower speed limit {low:.6g} V_sc at beta = {b0:g} deg "
-            f"(eq. cc2d): the followed root has the skier counter-inclined{other}; use root "
-            f"policy 'squared' (--root squared) to follow the squared equation as the paper does",
+            f"must be at least the lower speed limit {low:.6g} V_sc at the initial traverse "
+            f"angle {b0:g} deg (--beta0) (eq. cc2d), got {v:.6g} V_sc: below it the followed "
+            f"root has the skier counter-inclined{other}; use root policy 'squared' "
+            f"(--root squared) to follow the squared equation as the paper does",
         )
     if out[core_events.NO_BALANCE - 1] <= core_events.BALANCE_MARGIN_MIN:
         high = upper_speed_limit(setup.parameters, setup.balance_of(0), b0)
         raise InitialStateError(
             "initial_speed",
-            f"= {v:.6g} V_sc is not below the upper speed limit {high:.6g} V_sc at beta = "
-            f"{b0:g} deg (eqs. cc1d, cc2da): no balance exists",
+            f"must be below the upper speed limit {high:.6g} V_sc at the initial traverse "
+            f"angle {b0:g} deg (--beta0) (eqs. cc1d, cc2da), got {v:.6g} V_sc: no balance "
+            f"exists there",
         )
     checks = (
         (core_events.INCLINATION_LIMIT, "max_inclination_deg", "the inclination"),
