@@ -9,6 +9,7 @@ hand-made tracks of known geometry (circular arcs at constant speed).
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from pathlib import Path
@@ -80,6 +81,28 @@ def test_10hz_recovers_simulated_turns(gs_run, tmp_path, noise):
         assert measured.duration_s == pytest.approx(true["duration_s"], abs=0.35)
         assert 10.0 < measured.beta_start_deg < 30.0 and 150.0 < measured.beta_end_deg < 170.0
 
+
+
+def test_a_turn_ends_where_the_next_starts(gs_run, tmp_path):
+    """A turn's end quantities are taken at the sample where the next turn starts (its end
+    time): its end speed is the next turn's start speed, and the turns' path lengths and
+    drops add up to the whole track's (no sample between two turns is lost)."""
+    track = synthetic.synthetic_track(gs_run, 10.0, 0.0, seed=3)
+    path = tmp_path / "run.gpx"
+    synthetic.write_gpx(track, path)
+    a = analyse_track(path)
+    k = a.kinematics
+    for this, nxt in itertools.pairwise(a.turns):
+        assert this.end_s == nxt.start_s
+        assert this.v_end_kmh == nxt.v_start_kmh
+        j = int(np.searchsorted(k.t, this.end_s))  # the shared sample
+        assert this.v_end_kmh == pytest.approx(float(k.speed[j]) * 3.6, rel=1e-12)
+    total_length = float(k.path_length[-1] - k.path_length[0])
+    assert sum(t.path_length_m for t in a.turns) == pytest.approx(total_length, rel=1e-12)
+    frame = np.vstack([a.slope.e_x, a.slope.e_y, a.slope.normal])
+    first, last = ((np.array([k.x[i], k.y[i], k.z[i]]) @ frame)[2] for i in (0, -1))
+    assert sum(t.drop_m for t in a.turns) == pytest.approx(first - last, rel=1e-9)
+    assert a.turns[-1].end_s == float(k.t[-1])
 
 def test_1hz_recovers_speeds_not_radii(tmp_path):
     """A 1 Hz watch-like track (30 cm noise) of DH turns (5 s): the turns and mean speeds

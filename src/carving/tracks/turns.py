@@ -193,15 +193,22 @@ def local_slope(kin: Kinematics, sl: slice, slope: SlopePlane) -> float:
 
 
 def summarise(kin: Kinematics, seg: Segmentation, slope: SlopePlane) -> tuple[MeasuredTurn, ...]:
-    """The summary of every turn of a segmented track."""
+    """The summary of every turn of a segmented track.
+
+    A turn holds the samples ``a:b`` (its statistics: means, extremes) and ends at the
+    sample ``b`` where the next turn starts (the last turn at the last sample): its end
+    time, end speed, end β, path length and drop are all taken there, so that one turn's
+    end is the next one's start and the turns' lengths and drops add up to the track's.
+    """
     turns = []
     last = len(seg) - 1
     n = len(kin)
     for i, (a, b, sign) in enumerate(seg.spans()):
         sl = slice(a, b)
-        beta = traverse_angle(kin.heading[sl], sign)
+        end = min(b, n - 1)
+        beta = traverse_angle(kin.heading[a : end + 1], sign)  # to the end sample
         phi, _g = implied_inclination(
-            kin.speed[sl], kin.curvature[sl], beta, kin.slope_deg[sl], kin.gravity
+            kin.speed[sl], kin.curvature[sl], beta[: b - a], kin.slope_deg[sl], kin.gravity
         )
         v = kin.speed[sl] * KMH_PER_MS
         turns.append(
@@ -210,10 +217,10 @@ def summarise(kin: Kinematics, seg: Segmentation, slope: SlopePlane) -> tuple[Me
                 direction="left" if sign > 0 else "right",
                 complete=0 < i < last,
                 start_s=float(kin.t[a]),
-                end_s=float(kin.t[min(b, n - 1)]),
-                duration_s=float(kin.t[min(b, n - 1)] - kin.t[a]),
+                end_s=float(kin.t[end]),
+                duration_s=float(kin.t[end] - kin.t[a]),
                 v_start_kmh=float(v[0]),
-                v_end_kmh=float(v[-1]),
+                v_end_kmh=float(kin.speed[end] * KMH_PER_MS),
                 v_mean_kmh=float(np.mean(v)),
                 v_max_kmh=float(np.max(v)),
                 R_min_m=float(1.0 / np.max(np.abs(kin.curvature[sl]))),
@@ -223,16 +230,16 @@ def summarise(kin: Kinematics, seg: Segmentation, slope: SlopePlane) -> tuple[Me
                 g_mean=float(np.mean(kin.g_force[sl])),
                 phi_max_deg=math.degrees(float(np.max(phi))),
                 slope_deg=local_slope(kin, sl, slope),
-                path_length_m=float(kin.path_length[b - 1] - kin.path_length[a]),
-                drop_m=_drop(kin, sl, slope),
+                path_length_m=float(kin.path_length[end] - kin.path_length[a]),
+                drop_m=_drop(kin, a, end, slope),
             )
         )
     return tuple(turns)
 
 
-def _drop(kin: Kinematics, sl: slice, slope: SlopePlane) -> float:
-    """Height lost over the turn [m]."""
-    start = np.array([kin.x[sl][0], kin.y[sl][0], kin.z[sl][0]])
-    end = np.array([kin.x[sl][-1], kin.y[sl][-1], kin.z[sl][-1]])
+def _drop(kin: Kinematics, start: int, end: int, slope: SlopePlane) -> float:
+    """Height lost [m] from sample ``start`` to sample ``end``."""
+    first = np.array([kin.x[start], kin.y[start], kin.z[start]])
+    last = np.array([kin.x[end], kin.y[end], kin.z[end]])
     m = np.vstack([slope.e_x, slope.e_y, slope.normal])
-    return float((start @ m)[2] - (end @ m)[2])
+    return float((first @ m)[2] - (last @ m)[2])
