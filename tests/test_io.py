@@ -10,6 +10,7 @@ labelled axes, one curve per turn, and files in the format of their suffix.
 
 from __future__ import annotations
 
+import ast
 import csv
 import errno
 import json
@@ -673,6 +674,39 @@ def test_help_imports_no_numerical_code():
     assert done.stdout.strip().splitlines()[-1] == "[]"
     assert "run" in done.stdout and "presets" in done.stdout
 
+
+
+@pytest.mark.parametrize(
+    ("argv", "loaded"),
+    [
+        (["--help"], []),
+        (["presets"], []),
+        (["limits"], []),
+        (["limits", "--slope", "20", "--json", "-"], []),
+        (["run", "--turns", "1"], ["numba"]),  # the check can fail: a run needs numba
+    ],
+)
+def test_commands_that_integrate_nothing_import_no_numba(argv, loaded):
+    """Commands that evaluate only formulas (``presets``, ``limits``, ``--help``) import
+    neither numba (about 1 s) nor scipy; the core's compiled functions are created when
+    one is first called."""
+    code = (
+        "import sys, io, contextlib; from carving.cli.main import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    try:\n"
+        f"        main({argv!r})\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        "print(sorted(m for m in ('numba', 'scipy', 'matplotlib') if m in sys.modules))"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(carving.__file__).parents[1])}
+    env.pop("NUMBA_DISABLE_JIT", None)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    modules = ast.literal_eval(done.stdout.strip().splitlines()[-1])
+    assert [m for m in modules if m == "numba"] == loaded, modules
+    if not loaded:
+        assert modules == [], modules
 
 def _caught_signals(pid: int) -> int:
     """The mask of signals process ``pid`` has handlers for (Linux ``/proc``), or -1."""

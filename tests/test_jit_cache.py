@@ -89,6 +89,7 @@ def test_blas_probe_is_skipped_and_restored():
     code = (
         "import sys, importlib.util\n"
         "import carving.core.jit\n"
+        "carving.core.jit.load_numba()\n"
         "import numba.np.arraymath as a\n"
         "print('scipy.linalg' in sys.modules, 'scipy.linalg.cython_blas' in sys.modules,"
         " a._HAVE_BLAS == (importlib.util.find_spec('scipy') is not None))\n"
@@ -126,3 +127,37 @@ def test_sources_hash_changes_with_any_core_file(name, tmp_path, monkeypatch):
     before = jit._sources_hash()
     (copy / name).write_text((copy / name).read_text() + "\n# changed\n")
     assert jit._sources_hash() != before
+
+
+def test_numba_is_loaded_on_first_use_and_stand_ins_are_replaced():
+    """Importing the core imports no numba (nor coverage, which numba would probe); the
+    first call of a compiled function loads numba, and then every module of the core
+    holds numba's compiled functions, not the stand-ins (compiled callers find their
+    callees there), and a formula stays plain Python."""
+    code = (
+        "import sys\n"
+        "import carving.core.turn as turn, carving.core.system as system\n"
+        "from carving.core.jit import Deferred\n"
+        "print('numba' in sys.modules, isinstance(turn.integrate_turn_compiled, Deferred))\n"
+        "import carving.core.jit\n"
+        "carving.core.jit.load_numba()\n"
+        "print('numba' in sys.modules, 'coverage' in sys.modules)\n"
+        "import carving\n"
+        "r = carving.simulate_turns([0.6], slope_deg=15)\n"
+        "from numba.core.dispatcher import Dispatcher\n"
+        "mods = [m for n, m in sys.modules.items() if n.startswith('carving.core.')]\n"
+        "left = [k for m in mods for k, v in vars(m).items() if isinstance(v, Deferred)]\n"
+        "print(left, r.reason[0],\n"
+        "      isinstance(turn.integrate_turn_compiled, Dispatcher),\n"
+        "      type(system.coefficients).__name__)\n"
+    )
+    drop = ("NUMBA_DISABLE_JIT", "NUMBA_JIT_COVERAGE")
+    env = {k: v for k, v in os.environ.items() if k not in drop}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert out.returncode == 0, out.stderr
+    first, loaded, last = out.stdout.strip().splitlines()
+    assert first.split() == ["False", "True"]
+    assert loaded.split() == ["True", "False"]
+    assert last.split() == ["[]", "completed", "True", "function"], last

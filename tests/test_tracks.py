@@ -229,6 +229,36 @@ def test_arc_without_edge_change_has_no_turns(tmp_path):
         analyse_track(path)
 
 
+
+@pytest.mark.parametrize(
+    ("command", "setting", "words", "flags"),
+    [
+        ("track", ["--hysteresis", "1"], "has no turns", "(change --hysteresis or --min-turn)"),
+        ("track", ["--min-turn", "30"], "has no turns", "(change --hysteresis or --min-turn)"),
+        ("track", ["--window", "60"], "is too short for the smoothing window", "(change --window)"),
+        ("fit", ["--window", "60"], "is too short for the smoothing window", "(change --window)"),
+    ],
+)
+def test_analysis_errors_name_the_option_to_change(tmp_path, capsys, command, setting, words,
+                                                   flags):  # fmt: skip
+    """A track that the chosen analysis cannot split or smooth: the one line names the
+    file and the options whose values caused it; the API's error lists the settings."""
+    gpx = tmp_path / "ex.gpx"
+    assert main(["track", "--write-example", str(gpx)]) == 0
+    capsys.readouterr()
+    assert main([command, str(gpx), *setting]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"carving {command}: error: {gpx.name} {words}"), lines[0]
+    assert lines[0].endswith(flags), lines[0]
+    from carving.tracks.analysis import TrackOptions
+
+    field = {"--hysteresis": "hysteresis_per_m", "--min-turn": "min_turn_s", "--window": "window_s"}
+    with pytest.raises(TrackError) as err:
+        analyse_track(gpx, TrackOptions(**{field[setting[0]]: float(setting[1])}))
+    assert field[setting[0]] in err.value.options
+    assert "--" not in str(err.value)  # the API's message names no command-line option
+
 def test_cli_track_json_csv_plot(tmp_path, capsys):
     gpx = tmp_path / "ex.gpx"
     assert main(["track", "--write-example", str(gpx)]) == 0

@@ -15,8 +15,8 @@ from typing import Any, NoReturn
 
 from carving.cli.setup_args import add_options
 from carving.io.files import OutputError, check_output_path
-from carving.model.errors import ParameterError
-from carving.model.parameters import ModelParameters, SkierSki
+from carving.model.errors import ParameterError, check_range
+from carving.model.parameters import MAX_ETA, ModelParameters, SkierSki
 from carving.model.presets import SKIER_PRESETS, preset_names
 from carving.model.spec import RunSpec
 from carving.model.spec_options import OPTION_BY_NAME, OptionError
@@ -164,11 +164,30 @@ def option_message(err: ParameterError | OutputError | UsageError) -> str:
     if isinstance(err, OptionError):
         return err.render(_flag)
     name = err.parameter
-    return f"{OPTION_NAMES.get(name, name)} {err.requirement}"
+    message = f"{OPTION_NAMES.get(name, name)} {err.requirement}"
+    settings = getattr(err, "options", ())  # a track's analysis settings (TrackError)
+    if settings:
+        flags = " or ".join(TRACK_OPTION_NAMES.get(s, s) for s in settings)
+        message += f" (change {flags})"
+    return message
+
+
+#: The options of ``carving track`` and ``carving fit`` that set the analysis of a track,
+#: by the fields of :class:`carving.tracks.analysis.TrackOptions` they set.
+TRACK_OPTION_NAMES = {
+    "window_s": "--window",
+    "hysteresis_per_m": "--hysteresis",
+    "min_turn_s": "--min-turn",
+}
 
 
 def _flag(name: str) -> str:
     return OPTION_BY_NAME[name].flag if name in OPTION_BY_NAME else name
+
+
+def check_eta(value: object) -> float:
+    """The angulation ratio η of the command line: in [1, :data:`MAX_ETA`]."""
+    return check_range("eta", value, 1.0, MAX_ETA)
 
 
 def fail(prog: str, message: str) -> int:

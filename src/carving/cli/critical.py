@@ -12,7 +12,7 @@ from carving.analysis.critical import (
     critical_slopes,
     fit_tan_alpha,
 )
-from carving.cli.common import UsageError, check_outputs
+from carving.cli.common import UsageError, check_eta, check_outputs
 from carving.io.files import write_json
 from carving.model.balance import BalanceLaw, RootPolicy
 from carving.model.errors import check_range
@@ -62,11 +62,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--critical-steering", action="store_true",
                    help="the smallest steering angle that lets runs on --slope settle")  # fmt: skip
     p.set_defaults(handler=main, command_name="critical")
-
-
-def check_eta(value: object) -> float:
-    """The angulation ratio η of the command line: in [1, :data:`MAX_ETA`]."""
-    return check_range("eta", value, 1.0, MAX_ETA)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -25,12 +25,12 @@ from carving.cli.common import (
     add_slope_options,
     build_parameters,
     build_skier,
+    check_eta,
     check_outputs,
     check_preset_name,
     is_skier_preset,
     write_text,
 )
-from carving.cli.critical import check_eta
 from carving.io.files import write_json
 from carving.model.balance import BalanceLaw
 from carving.model.errors import ParameterError, check_range

@@ -30,17 +30,30 @@ machine); a process that loads everything from the cache says nothing.
 nothing is compiled and everything runs as plain Python (slowly), which is how the
 core's line coverage is measured.
 
-Start-up: numba's CPU target, set up on the first compiled call of a process (also
-when everything comes from the cache), imports ``numba.np.arraymath``, which probes
-for BLAS by importing ``scipy.linalg`` when scipy is installed (about 0.6 s; the core
-uses no BLAS).  :func:`_import_arraymath_without_blas_probe` imports that module
-here with the probe skipped, and then sets numba's flag to what the probe would
+Start-up: numba itself is imported only when compiled code is first called (or an
+attribute of a compiled function is read), not when the core's modules are imported:
+:func:`jit`, :func:`internal` and :func:`jit_parallel` return a stand-in
+(:class:`Deferred`) until then, and :func:`formula` registers its functions with
+numba then.  So a command that evaluates the core's formulas in Python (``carving
+presets``, ``carving limits``, the checks of a setup) never imports numba (about 1 s).
+At that first call :func:`load_numba` imports numba, creates every compiled function
+defined so far and puts it in place of its stand-in in the modules of the package
+(compiled callers look their callees up there when they are compiled).
+
+numba's import probes for the ``coverage`` package (about 0.15 s), which it uses only
+with ``NUMBA_JIT_COVERAGE=1``; the probe is skipped otherwise (unless coverage is
+already running).  numba's CPU target, set up on the first compiled call of a process
+(also when everything comes from the cache), imports ``numba.np.arraymath``, which
+probes for BLAS by importing ``scipy.linalg`` when scipy is installed (about 0.6 s;
+the core uses no BLAS).  :func:`_import_arraymath_without_blas_probe` imports that
+module with the probe skipped, and then sets numba's flag to what the probe would
 have found, so that numba code elsewhere in the process behaves as before.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import importlib.util
 import os
@@ -48,11 +61,8 @@ import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
 from typing import Any, TypeVar
-
-import numba
-from numba.core import event
-from numba.extending import register_jitable
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -154,14 +164,61 @@ _OPTIONS: dict[str, Any] = {
 }
 
 
-def jit(func: F) -> F:
-    """Compile ``func`` in nopython mode with the core's options (an entry point)."""
-    return numba.njit(**_OPTIONS)(func)
-
-
 #: Options of the functions only compiled code calls: no wrappers to call them from
 #: Python or C, which are a good part of a small function's compile.
 _INTERNAL: dict[str, Any] = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+
+
+class Deferred:
+    """Stands in for a compiled function until numba is loaded (:func:`load_numba`).
+
+    Calling it, or reading any attribute numba's dispatchers have (``py_func``,
+    ``signatures``, ...), loads numba and forwards to the compiled function; loading
+    also replaces the stand-in by the compiled function in the package's modules.
+    """
+
+    def __init__(self, func: Callable[..., Any], options: dict[str, Any]) -> None:
+        functools.update_wrapper(self, func)
+        self._func = func
+        self._options = options
+        self._compiled: Any = None
+
+    def compiled(self) -> Any:
+        """The compiled function (numba's dispatcher), loading numba if need be."""
+        if self._compiled is None:
+            load_numba()
+        return self._compiled
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return self.compiled()(*args, **kwargs)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("__") or name in ("_func", "_options", "_compiled"):
+            raise AttributeError(name)
+        return getattr(self.compiled(), name)
+
+    def __repr__(self) -> str:
+        return f"<compiled on first use: {self._func.__module__}.{self._func.__qualname__}>"
+
+
+_numba: ModuleType | None = None
+_DEFERRED: list[Deferred] = []
+_FORMULAS: list[Callable[..., Any]] = []
+
+
+def _compile_later(func: F, options: dict[str, Any]) -> F:
+    if _numba is not None:
+        return _numba.njit(**options)(func)  # type: ignore[no-any-return]
+    stand_in = Deferred(func, options)
+    _DEFERRED.append(stand_in)
+    return stand_in  # type: ignore[return-value]
+
+
+def jit(func: F) -> F:
+    """Compile ``func`` in nopython mode with the core's options (an entry point)."""
+    if not _JIT_ENABLED:
+        return func
+    return _compile_later(func, _OPTIONS)
 
 
 def internal(func: F) -> F:
@@ -169,7 +226,20 @@ def internal(func: F) -> F:
     Python): it is compiled without the wrappers that a call from Python needs."""
     if not _JIT_ENABLED:
         return func
-    return numba.njit(**_OPTIONS, **_INTERNAL)(func)
+    return _compile_later(func, {**_OPTIONS, **_INTERNAL})
+
+
+def jit_parallel(func: F) -> F:
+    """Like :func:`jit`, with ``parallel=True`` for ``prange`` loops over the cores."""
+    if not _JIT_ENABLED:
+        return func
+    return _compile_later(func, {"parallel": True, **_OPTIONS})
+
+
+def _register_formula(func: Callable[..., Any]) -> None:
+    from numba.extending import register_jitable
+
+    register_jitable(error_model=_OPTIONS["error_model"], **_INTERNAL)(func)
 
 
 def formula(func: F) -> F:
@@ -177,9 +247,66 @@ def formula(func: F) -> F:
 
     Compiled code that calls ``func`` compiles it into itself (and caches it there);
     a call from Python runs the Python source, so an analysis that evaluates a formula
-    of the core at one point compiles and loads nothing.
+    of the core at one point compiles and loads nothing (not even numba).
     """
-    return register_jitable(error_model=_OPTIONS["error_model"], **_INTERNAL)(func)
+    if _numba is not None:
+        _register_formula(func)
+    else:
+        _FORMULAS.append(func)
+    return func
+
+
+def _import_numba_without_coverage_probe() -> ModuleType:
+    """``import numba``, without its import of ``coverage`` where numba would not use it
+    (``NUMBA_JIT_COVERAGE`` unset and coverage not running): the ``None`` entry in
+    :data:`sys.modules` makes that import fail at once, and is removed afterwards."""
+    skip = "coverage" not in sys.modules and os.environ.get("NUMBA_JIT_COVERAGE", "0") in (
+        "",
+        "0",
+    )
+    if skip:
+        sys.modules["coverage"] = None  # type: ignore[assignment]
+    try:
+        import numba
+    finally:
+        if skip and sys.modules.get("coverage", "") is None:
+            del sys.modules["coverage"]
+    return numba
+
+
+def _put_in_place(replaced: dict[int, Any]) -> None:
+    """Replace every stand-in held in a module of the package by its compiled function."""
+    for name, module in list(sys.modules.items()):
+        if module is None or not name.startswith("carving"):
+            continue
+        space = vars(module)
+        for key, value in list(space.items()):
+            if isinstance(value, Deferred) and id(value) in replaced:
+                space[key] = replaced[id(value)]
+
+
+def load_numba() -> ModuleType:
+    """Import and set up numba (once): the compile notice, the BLAS probe skipped, every
+    formula registered and every compiled function created in place of its stand-in."""
+    global _numba
+    if _numba is not None:
+        return _numba
+    numba = _import_numba_without_coverage_probe()
+    from numba.core import event
+
+    event.register("numba:compile", _compile_notice_listener())
+    _import_arraymath_without_blas_probe()
+    _numba = numba
+    for func in _FORMULAS:
+        _register_formula(func)
+    _FORMULAS.clear()
+    replaced: dict[int, Any] = {}
+    for stand_in in _DEFERRED:
+        stand_in._compiled = numba.njit(**stand_in._options)(stand_in._func)
+        replaced[id(stand_in)] = stand_in._compiled
+    _DEFERRED.clear()
+    _put_in_place(replaced)
+    return numba
 
 
 #: Rough duration of a first compile of the README's main job (``carving run``) on a
@@ -201,32 +328,32 @@ def compile_notice() -> str:
     return f"carving: compiling the numeric core once (about {COMPILE_SECONDS} s); {later}"
 
 
-class _CompileNotice(event.Listener):
-    """Writes :func:`compile_notice` to standard error at the first compile (cache miss)
-    of a core function in this process.  numba raises the ``numba:compile`` event only
-    when it compiles, never when it loads from the cache."""
+def _compile_notice_listener() -> Any:
+    """A numba event listener that writes :func:`compile_notice` to standard error at the
+    first compile (cache miss) of a core function in this process.  numba raises the
+    ``numba:compile`` event only when it compiles, never when it loads from the cache."""
+    from numba.core import event
 
-    def __init__(self) -> None:
-        self.done = False
+    class CompileNotice(event.Listener):  # type: ignore[misc]
+        done = False
 
-    def on_start(self, ev: event.Event) -> None:
-        if self.done:
-            return
-        func = getattr(ev.data.get("dispatcher"), "py_func", None)
-        if not getattr(func, "__module__", "").startswith("carving."):
-            return
-        self.done = True
-        if not _notice_wanted():
-            return
-        with contextlib.suppress(AttributeError, ValueError, OSError):  # no usable stderr
-            sys.stderr.write(compile_notice() + "\n")
-            sys.stderr.flush()
+        def on_start(self, ev: Any) -> None:
+            if self.done:
+                return
+            func = getattr(ev.data.get("dispatcher"), "py_func", None)
+            if not getattr(func, "__module__", "").startswith("carving."):
+                return
+            self.done = True
+            if not _notice_wanted():
+                return
+            with contextlib.suppress(AttributeError, ValueError, OSError):  # no usable stderr
+                sys.stderr.write(compile_notice() + "\n")
+                sys.stderr.flush()
 
-    def on_end(self, ev: event.Event) -> None:
-        pass
+        def on_end(self, ev: Any) -> None:
+            pass
 
-
-event.register("numba:compile", _CompileNotice())
+    return CompileNotice()
 
 
 _BLAS_PROBE = "scipy.linalg.cython_blas"
@@ -253,11 +380,3 @@ def _import_arraymath_without_blas_probe() -> None:
             del sys.modules[_BLAS_PROBE]
     if hasattr(arraymath, "_HAVE_BLAS"):
         arraymath._HAVE_BLAS = importlib.util.find_spec("scipy") is not None
-
-
-_import_arraymath_without_blas_probe()
-
-
-def jit_parallel(func: F) -> F:
-    """Like :func:`jit`, with ``parallel=True`` for ``prange`` loops over the cores."""
-    return numba.njit(parallel=True, **_OPTIONS)(func)

@@ -13,7 +13,18 @@ class TrackError(ParameterError):
 
     The ``parameter`` is the file's name (or ``"track"``), so that the command line
     prints one line such as ``run.gpx has duplicated timestamps at point 12 (t = 1.2 s)``.
+
+    Attributes
+    ----------
+    options : tuple of str
+        The settings of the analysis (fields of :class:`~carving.tracks.analysis.TrackOptions`,
+        e.g. ``"window_s"``) whose values led to the error, where a different value could
+        analyse the track; the command line names them by their options (``--window``).
     """
+
+    def __init__(self, parameter: str, requirement: str, options: tuple[str, ...] = ()) -> None:
+        super().__init__(parameter, requirement)
+        self.options = options
 
 
 def require(module: str, package: str) -> ModuleType:

@@ -100,6 +100,7 @@ def smooth(
             name,
             f"is too short for the smoothing window: {n} samples, the window needs {w} "
             f"({window_s:g} s at {1.0 / step:.3g} Hz)",
+            options=("window_s",),
         )
     args = {"window_length": w, "polyorder": POLYORDER, "delta": step, "axis": 0, "mode": "interp"}
     return Smoothed(

@@ -115,6 +115,7 @@ def segment(
             name,
             "has no turns: the curvature of the path never changes sign (an edge change) "
             f"beyond the hysteresis of {h:g} 1/m for at least {shortest:g} s",
+            options=("hysteresis_per_m", "min_turn_s"),
         )
     return Segmentation(tuple(merged_cuts), tuple(merged_signs))
 
