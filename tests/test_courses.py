@@ -191,6 +191,61 @@ def test_course_setting_grid_is_bounded_and_reports_each_cell() -> None:
         course_setting([10.0] * 21, [3.0] * 20, options=small)
 
 
+
+def test_course_setting_refuses_repeated_values_and_an_unbounded_grid(capsys) -> None:
+    """A distance or offset given twice is refused (it would repeat courses), and so is a
+    grid whose cells' time limits add up to more than a day: both before any work, with
+    one line naming the option.  At the bound itself the grid is accepted (the slope,
+    checked next, is what fails)."""
+    from carving.courses.setting import MAX_GRID_SECONDS, course_setting
+
+    with pytest.raises(ParameterError, match="has 10 more than once") as err:
+        course_setting([10.0, 12.0, 10], [3.0])
+    assert err.value.parameter == "gate_distance"
+    with pytest.raises(ParameterError, match="has 3 more than once") as err:
+        course_setting([10.0], [3.0, 3])
+    assert err.value.parameter == "gate_offset"
+    cells = 24
+    at_bound = LineOptions(time_limit_s=MAX_GRID_SECONDS / cells)
+    distances, offsets = [8.0 + i for i in range(6)], [1.0, 2.0, 3.0, 4.0]
+    with pytest.raises(ParameterError) as err:  # the grid's budget passed: the slope is next
+        course_setting(distances, offsets, slope_deg=95.0, options=at_bound)
+    assert err.value.parameter == "slope_deg"
+    over = LineOptions(time_limit_s=MAX_GRID_SECONDS / cells * 1.001)
+    with pytest.raises(ParameterError, match="more than the 86400 s") as err:
+        course_setting(distances, offsets, slope_deg=95.0, options=over)
+    assert err.value.parameter == "time_limit_s"
+    for argv, start in (
+        (["--gate-distance", "8,10,8"], "--gate-distance has 8 more than once"),
+        (["--gate-offset", "2,2.0"], "--gate-offset has 2 more than once"),
+        (["--gate-distance", "8,9,10,11,12", "--gate-offset", "1,2,3,4,5", "--time-limit",
+          "4000"], "--time-limit = 4000 s a course x 25 courses = 100000 s"),
+    ):  # fmt: skip
+        assert main(["course-setting", *argv, "--quiet"]) == 2
+        err_line = capsys.readouterr().err.strip()
+        assert err_line.startswith(f"carving course-setting: error: {start}"), err_line
+        assert len(err_line.splitlines()) == 1
+
+
+def test_course_commands_share_their_course_options() -> None:
+    """``course`` and ``course-setting`` declare the generated course's options in one
+    place: the same options, with the same help apart from the grid's lists."""
+    from carving.cli.main import build_parser
+
+    def options(command: str) -> dict[str, str]:
+        sub = build_parser(command, all_commands=False)._subparsers._group_actions[0]  # type: ignore[union-attr]
+        parser = sub.choices[command]
+        return {a.option_strings[0]: a.help for a in parser._actions if a.option_strings}
+
+    one, grid = options("course"), options("course-setting")
+    shared = ["--discipline", "--gates", "--gate-distance", "--gate-offset", "--slope",
+              "--start-speed"]  # fmt: skip
+    assert set(shared) <= set(one) and set(shared) <= set(grid)
+    for flag in ("--discipline", "--slope", "--start-speed"):
+        assert one[flag] == grid[flag]
+    assert grid["--gate-distance"].startswith("vertical gate distances [m], each in (0, 100]")
+    assert one["--gate-distance"].startswith("vertical gate distance [m], in (0, 100]")
+
 def test_progress_line_without_a_terminal_prints_a_line_a_stage() -> None:
     import io
 

@@ -11,7 +11,11 @@ from carving.cli.course_common import (
     ProgressLine,
     add_budget_options,
     add_course_run_options,
+    add_generated_course_options,
+    flag_of,
+    float_option,
     given_run_options,
+    int_option,
     line_options,
     write_outputs,
 )
@@ -41,18 +45,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("file", nargs="?", metavar="FILE", help="the course (.toml or .csv)")
     g = p.add_argument_group("generated course (without FILE) and the start")
-    g.add_argument("--discipline", metavar="{SL,GS}", help="skier+ski set (default: SL)")
-    g.add_argument("--gates", metavar="N", help="number of gates, in [1, 200] (default: 10)")
-    g.add_argument(
-        "--gate-distance", metavar="M", help="vertical gate distance [m], in (0, 100] (default: 10)"
-    )
-    g.add_argument(
-        "--gate-offset", metavar="M", help="lateral gate offset [m], in [0, 100] (default: 3)"
-    )
-    g.add_argument("--slope", metavar="DEG", help="slope angle [deg], in (0, 90) (default: 15)")
-    g.add_argument(
-        "--start-speed", metavar="KMH", help="start speed [km/h], in (0, 200] (default: 30)"
-    )
+    add_generated_course_options(g, gates=10, distance="10", offset="3", grid=False)
     add_course_run_options(p)
     add_budget_options(p)
     out = p.add_argument_group("output")
@@ -74,21 +67,21 @@ def read_course(args: argparse.Namespace) -> Any:
     from carving.model.course import CourseStart, generated_course
     from carving.model.errors import ParameterError
 
-    slope = _float(args.slope, "--slope", 15.0)
-    speed = _float(args.start_speed, "--start-speed", 30.0)
+    slope = float_option(args.slope, "--slope", 15.0)
+    speed = float_option(args.start_speed, "--start-speed", 30.0)
     discipline = args.discipline or "SL"
     if args.file is None:
         try:
             return generated_course(
                 discipline,
-                _int(args.gates, "--gates", 10),
-                _float(args.gate_distance, "--gate-distance", 10.0),
-                _float(args.gate_offset, "--gate-offset", 3.0),
+                int_option(args.gates, "--gates", 10),
+                float_option(args.gate_distance, "--gate-distance", 10.0),
+                float_option(args.gate_offset, "--gate-offset", 3.0),
                 slope,
                 speed,
             )
         except ParameterError as err:
-            raise UsageError(_flag_of(err.parameter), err.requirement) from None
+            raise UsageError(flag_of(err.parameter), err.requirement) from None
     for name in GENERATED:
         if getattr(args, name) is not None:
             raise UsageError("--" + name.replace("_", "-"), "is for a generated course, not FILE")
@@ -108,40 +101,8 @@ def read_course(args: argparse.Namespace) -> Any:
     except CourseFileError as err:
         raise UsageError("FILE", f"{err.parameter}: {err.requirement}") from None
     except ParameterError as err:
-        raise UsageError(_flag_of(err.parameter), err.requirement) from None
+        raise UsageError(flag_of(err.parameter), err.requirement) from None
     raise UsageError("FILE", f"must end in .toml or .csv, got {args.file!r}")
-
-
-def _flag_of(parameter: str) -> str:
-    return {
-        "gate_distance_m": "--gate-distance",
-        "gate_offset_m": "--gate-offset",
-        "slope_deg": "--slope",
-        "speed_kmh": "--start-speed",
-        "v0_kmh": "--start-speed",  # the course start speed is the run's v0
-        "discipline": "--discipline",
-    }.get(parameter, "--" + parameter.replace("_", "-"))
-
-
-def _float(text: str | None, flag: str, default: float) -> float:
-    if text is None:
-        return default
-    try:
-        x = float(text)
-    except ValueError:
-        raise UsageError(flag, f"must be a number, got {text!r}") from None
-    if not math.isfinite(x):
-        raise UsageError(flag, f"must be finite, got {text!r}")
-    return x
-
-
-def _int(text: str | None, flag: str, default: int) -> int:
-    if text is None:
-        return default
-    try:
-        return int(text)
-    except ValueError:
-        raise UsageError(flag, f"must be a whole number, got {text!r}") from None
 
 
 def main(args: argparse.Namespace) -> int:
@@ -166,7 +127,7 @@ def main(args: argparse.Namespace) -> int:
         spec = RunSpec().updated(given_run_options(args))
         base_run(course, spec)  # bad options fail here, before any optimising
     except OptionError as err:
-        raise UsageError(_flag_of(err.option or "spec"), err.requirement) from None
+        raise UsageError(flag_of(err.option or "spec"), err.requirement) from None
     line = ProgressLine(quiet=args.quiet)
 
     def progress(p: Any) -> None:

@@ -4,6 +4,7 @@ leaves free, the optimiser's budget and the progress line."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -15,6 +16,72 @@ from carving.model.spec_options import OPTION_BY_NAME
 
 #: Run options a course leaves to the user (the course sets slope, start and turns).
 RUN_OPTIONS = ("mu", "eta", "angulation_offset", "root")
+
+
+def add_generated_course_options(
+    g: argparse._ArgumentGroup, *, gates: int, distance: str, offset: str, grid: bool
+) -> None:
+    """The options of a generated course (discipline, gates, distance, offset, slope and
+    start speed), one home for ``course`` and ``course-setting``: with ``grid`` the gate
+    distance and offset take comma-separated lists (the axes of the grid)."""
+    many, metavar = ("s", "M,M,...") if grid else ("", "M")
+    each = "each " if grid else ""
+    g.add_argument("--discipline", metavar="{SL,GS}", help="skier+ski set (default: SL)")
+    g.add_argument(
+        "--gates", metavar="N", help=f"number of gates, in [1, 200] (default: {gates})"
+    )
+    g.add_argument(
+        "--gate-distance", metavar=metavar, default=distance if grid else None,
+        help=f"vertical gate distance{many} [m], {each}in (0, 100] (default: {distance})",
+    )  # fmt: skip
+    g.add_argument(
+        "--gate-offset", metavar=metavar, default=offset if grid else None,
+        help=f"lateral gate offset{many} [m], {each}in [0, 100] (default: {offset})",
+    )  # fmt: skip
+    g.add_argument("--slope", metavar="DEG", help="slope angle [deg], in (0, 90) (default: 15)")
+    g.add_argument(
+        "--start-speed", metavar="KMH", help="start speed [km/h], in (0, 200] (default: 30)"
+    )
+
+
+#: Option names of the course API's parameters where they are not the parameter's name.
+COURSE_FLAGS = {
+    "gate_distance_m": "--gate-distance",
+    "gate_offset_m": "--gate-offset",
+    "slope_deg": "--slope",
+    "speed_kmh": "--start-speed",
+    "v0_kmh": "--start-speed",  # the course start speed is the run's v0
+    "discipline": "--discipline",
+    "time_limit_s": "--time-limit",
+}
+
+
+def flag_of(parameter: str) -> str:
+    """The option of the course commands that sets the API's ``parameter``."""
+    return COURSE_FLAGS.get(parameter, "--" + parameter.replace("_", "-"))
+
+
+def float_option(text: str | None, flag: str, default: float) -> float:
+    """A finite number given as ``flag`` (``default`` when not given)."""
+    if text is None:
+        return default
+    try:
+        x = float(text)
+    except ValueError:
+        raise UsageError(flag, f"must be a number, got {text!r}") from None
+    if not math.isfinite(x):
+        raise UsageError(flag, f"must be finite, got {text!r}")
+    return x
+
+
+def int_option(text: str | None, flag: str, default: int) -> int:
+    """A whole number given as ``flag`` (``default`` when not given)."""
+    if text is None:
+        return default
+    try:
+        return int(text)
+    except ValueError:
+        raise UsageError(flag, f"must be a whole number, got {text!r}") from None
 
 
 def add_course_run_options(p: argparse.ArgumentParser) -> None:
@@ -69,10 +136,7 @@ def line_options(args: argparse.Namespace) -> Any:
             angulation=bool(args.angulation),
         )
     except ParameterError as err:
-        flag = {"max_evaluations": "--max-evaluations", "time_limit_s": "--time-limit"}.get(
-            err.parameter, "--" + err.parameter.replace("_", "-")
-        )
-        raise UsageError(flag, err.requirement) from None
+        raise UsageError(flag_of(err.parameter), err.requirement) from None
 
 
 def _number(text: str, flag: str, kind: type) -> Any:

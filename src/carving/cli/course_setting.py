@@ -6,12 +6,15 @@ import argparse
 from typing import Any
 
 from carving.cli.common import UsageError, check_outputs
-from carving.cli.course import _flag_of, _float, _int
 from carving.cli.course_common import (
     ProgressLine,
     add_budget_options,
     add_course_run_options,
+    add_generated_course_options,
+    flag_of,
+    float_option,
     given_run_options,
+    int_option,
     line_options,
     write_outputs,
 )
@@ -33,20 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     g = p.add_argument_group("course setting")
-    g.add_argument(
-        "--gate-distance", metavar="M,M,...", default="8,10,12",
-        help="vertical gate distances [m], each in (0, 100] (default: 8,10,12)",
-    )  # fmt: skip
-    g.add_argument(
-        "--gate-offset", metavar="M,M,...", default="2,3,4",
-        help="lateral gate offsets [m], each in [0, 100] (default: 2,3,4)",
-    )  # fmt: skip
-    g.add_argument("--discipline", metavar="{SL,GS}", help="skier+ski set (default: SL)")
-    g.add_argument("--gates", metavar="N", help="gates a course, in [1, 200] (default: 6)")
-    g.add_argument("--slope", metavar="DEG", help="slope angle [deg], in (0, 90) (default: 15)")
-    g.add_argument(
-        "--start-speed", metavar="KMH", help="start speed [km/h], in (0, 200] (default: 30)"
-    )
+    add_generated_course_options(g, gates=6, distance="8,10,12", offset="2,3,4", grid=True)
     add_course_run_options(p)
     add_budget_options(p)
     out = p.add_argument_group("output")
@@ -58,7 +48,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _list(text: str, flag: str) -> list[float]:
-    values = [_float(part.strip(), flag, 0.0) for part in text.split(",") if part.strip()]
+    values = [float_option(part.strip(), flag, 0.0) for part in text.split(",") if part.strip()]
     if not values:
         raise UsageError(flag, "needs one or more numbers separated by commas")
     return values
@@ -86,18 +76,18 @@ def main(args: argparse.Namespace) -> int:
     from carving.model.spec_options import OptionError
 
     discipline = args.discipline or "SL"
-    gates = _int(args.gates, "--gates", 6)
-    slope = _float(args.slope, "--slope", 15.0)
-    speed = _float(args.start_speed, "--start-speed", 30.0)
+    gates = int_option(args.gates, "--gates", 6)
+    slope = float_option(args.slope, "--slope", 15.0)
+    speed = float_option(args.start_speed, "--start-speed", 30.0)
     try:
         spec = RunSpec().updated(given_run_options(args))
         for d in distances:
             for o in offsets:
                 base_run(generated_course(discipline, gates, d, o, slope, speed), spec)
     except OptionError as err:
-        raise UsageError(_flag_of(err.option or "spec"), err.requirement) from None
+        raise UsageError(flag_of(err.option or "spec"), err.requirement) from None
     except ParameterError as err:
-        raise UsageError(_flag_of(err.parameter), err.requirement) from None
+        raise UsageError(flag_of(err.parameter), err.requirement) from None
     line = ProgressLine(quiet=args.quiet)
 
     def progress(cell: int, cells: int, p: Any) -> None:
@@ -111,7 +101,7 @@ def main(args: argparse.Namespace) -> int:
             distances, offsets, discipline, gates, slope, speed, spec, options, progress
         )
     except ParameterError as err:
-        raise UsageError(_flag_of(err.parameter), err.requirement) from None
+        raise UsageError(flag_of(err.parameter), err.requirement) from None
     finally:
         line.close()
 

@@ -2,7 +2,8 @@
 
 Each cell of a (vertical gate distance × lateral offset) grid is a regular course
 (:func:`carving.model.course.generated_course`) whose fastest line is found by
-:func:`optimise_line`.  The loop is bounded by the grid's size and each cell's budget.
+:func:`optimise_line`.  The loop is bounded by the grid's size, each cell's budget and the whole grid's time
+(:data:`MAX_GRID_SECONDS`).
 It is a sweep of its own for now; it belongs on the sweep machinery (``carving.studies``)
 once that exists, which would add parallel cells and resumable results.
 """
@@ -22,6 +23,8 @@ from carving.model.spec import RunSpec
 
 #: Most cells of a course-setting grid.
 MAX_CELLS = 400
+#: Most seconds the whole grid may take (cells × each cell's time limit): a day.
+MAX_GRID_SECONDS = 86400.0
 
 
 @dataclass(frozen=True)
@@ -135,6 +138,9 @@ def course_setting(
         raise ParameterError(
             "gate_distance", f"x offsets must be at most {MAX_CELLS} cells, got {cells_total}"
         )
+    _check_distinct("gate_distance", distances_m)
+    _check_distinct("gate_offset", offsets_m)
+    _check_grid_budget(options or LineOptions(), cells_total)
     courses = [
         generated_course(discipline, gates, d, o, slope_deg, start_speed_kmh)
         for d in distances_m
@@ -175,6 +181,28 @@ def course_setting(
             )
         )
     return CourseSetting(str(discipline).upper(), gates, slope_deg, start_speed_kmh, tuple(cells))
+
+
+def _check_distinct(name: str, values: Sequence[float]) -> None:
+    """Refuse a value given twice (the grid would compute the same courses again)."""
+    seen: set[float] = set()
+    for v in values:
+        x = float(v)
+        if x in seen:
+            raise ParameterError(name, f"has {x:g} more than once: give each value once")
+        seen.add(x)
+
+
+def _check_grid_budget(options: LineOptions, cells: int) -> None:
+    """Refuse a grid whose cells' time limits add up to more than :data:`MAX_GRID_SECONDS`."""
+    total = cells * options.time_limit_s
+    if total > MAX_GRID_SECONDS:
+        raise ParameterError(
+            "time_limit_s",
+            f"= {options.time_limit_s:g} s a course x {cells} courses = {total:g} s, more "
+            f"than the {MAX_GRID_SECONDS:g} s (a day) a grid may take: lower it or give "
+            f"fewer distances or offsets",
+        )
 
 
 def _infeasible(d: float, o: float, message: str) -> SettingCell:
