@@ -45,6 +45,10 @@ nav:
       - Model: reference/model.md
       - Analyses: reference/analysis.md
       - Figures: reference/figures.md
+      - Courses: reference/courses.md
+      - Studies: reference/studies.md
+      - Tracks: reference/tracks.md
+      - Web explorer: reference/web.md
       - Plotting and files: reference/plotting-io.md
       - Numerical core: reference/core.md
 

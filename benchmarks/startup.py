@@ -8,7 +8,8 @@ What is measured, each in fresh processes of the running interpreter:
    (user + system of the child), and whether the one-line compile notice came first on
    standard error (it is written whenever a process compiles).
 2. **warm**: ``carving run`` (table only) with that now-filled cache, the median of
-   several runs; likewise ``carving presets`` (no compiled code is called).
+   several runs; likewise ``carving presets`` and ``carving limits``, which call no
+   compiled code and import no numba (checked: ``numba_imported_by_presets_or_limits``).
 3. **warm without scipy**: ``carving run`` with scipy hidden from the process, as after the
    README's ``pip install -e .`` (scipy is in the test extra).  Left out (null) when the
    run needs scipy.
@@ -53,6 +54,13 @@ WITHOUT_SCIPY = (
     "from carving.cli.main import main; sys.exit(main(['run']))"
 )
 NUMPY_LABEL = 'reference: python -c "import numpy"'
+#: ``carving presets`` and ``carving limits`` in one process; prints whether numba was imported.
+LIGHT_COMMANDS = (
+    "import contextlib, io, sys; from carving.cli.main import main\n"
+    "with contextlib.redirect_stdout(io.StringIO()):\n"
+    "    main(['presets']); main(['limits'])\n"
+    "print('numba' in sys.modules)"
+)
 
 
 def machine() -> dict[str, Any]:
@@ -137,6 +145,8 @@ def measure(repeats: int) -> dict[str, Any]:
             numpy_import.append(timed([py, "-c", "import numpy"], env)[0])
             bare.append(timed([py, "-c", "pass"], env)[0])
         presets = _median_times([py, "-m", "carving.cli.main", "presets"], env, repeats)
+        limits = _median_times([py, "-m", "carving.cli.main", "limits"], env, repeats)
+        light = subprocess.run([py, "-c", LIGHT_COMMANDS], env=env, capture_output=True, text=True)
         numba_import = _median_times([py, "-c", "import numba"], env, repeats)
         numba_call = _median_times(floor_call, env, repeats)
     ref = statistics.median(numpy_import)
@@ -150,6 +160,9 @@ def measure(repeats: int) -> dict[str, Any]:
         "warm_run_without_scipy_seconds": statistics.median(no_scipy) if no_scipy else None,
         "warm_presets_seconds": presets[0],
         "warm_presets_cpu_seconds": presets[1],
+        "warm_limits_seconds": limits[0],
+        "warm_limits_cpu_seconds": limits[1],
+        "numba_imported_by_presets_or_limits": light.stdout.strip() != "False",
         "import_numba_seconds": numba_import[0],
         "import_numba_cpu_seconds": numba_import[1],
         "numba_first_cached_call_seconds": numba_call[0],
@@ -180,6 +193,8 @@ def report(r: dict[str, Any]) -> str:
         f"{'warm, scipy hidden (median)':<44}{_fmt(r['warm_run_without_scipy_seconds'])}",
         f"{'warm: carving presets (median)':<44}{r['warm_presets_seconds']:>10.2f}"
         f"{r['warm_presets_cpu_seconds']:>10.2f}",
+        f"{'warm: carving limits (median)':<44}{r['warm_limits_seconds']:>10.2f}"
+        f"{r['warm_limits_cpu_seconds']:>10.2f}",
         f"{'numba floor: import numba':<44}{r['import_numba_seconds']:>10.2f}"
         f"{r['import_numba_cpu_seconds']:>10.2f}",
         f"{'numba floor: + first cached njit call':<44}"
@@ -187,7 +202,8 @@ def report(r: dict[str, Any]) -> str:
         f"{r['numba_first_cached_call_cpu_seconds']:>10.2f}",
         f"{NUMPY_LABEL:<44}{r['import_numpy_seconds']:>10.3f}",
         f"{'reference: python -c pass':<44}{r['python_pass_seconds']:>10.3f}",
-        f"compile notice first on stderr: {r['cold_notice_first_on_stderr']}",
+        f"compile notice first on stderr: {r['cold_notice_first_on_stderr']}; numba imported "
+        f"by presets or limits: {r['numba_imported_by_presets_or_limits']}",
     ]
     return "\n".join(rows)
 

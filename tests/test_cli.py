@@ -59,7 +59,7 @@ def _no_constant(name: str) -> None:
 
 
 #: How the compile notice begins (written once by a process that compiles the core).
-COMPILE = "carving: compiling the numeric core once"
+COMPILE = "carving: compiling the numeric core"
 
 
 def script(*args: str) -> subprocess.CompletedProcess[str]:

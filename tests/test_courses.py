@@ -191,7 +191,6 @@ def test_course_setting_grid_is_bounded_and_reports_each_cell() -> None:
         course_setting([10.0] * 21, [3.0] * 20, options=small)
 
 
-
 def test_course_setting_refuses_repeated_values_and_an_unbounded_grid(capsys) -> None:
     """A distance or offset given twice is refused (it would repeat courses), and so is a
     grid whose cells' time limits add up to more than a day: both before any work, with
@@ -245,6 +244,7 @@ def test_course_commands_share_their_course_options() -> None:
         assert one[flag] == grid[flag]
     assert grid["--gate-distance"].startswith("vertical gate distances [m], each in (0, 100]")
     assert one["--gate-distance"].startswith("vertical gate distance [m], in (0, 100]")
+
 
 def test_progress_line_without_a_terminal_prints_a_line_a_stage() -> None:
     import io

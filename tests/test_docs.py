@@ -486,6 +486,36 @@ def test_api_reference_is_generated_from_the_docstrings(site):
     assert ":func:" not in figures and ":mod:" not in figures  # Sphinx roles rendered
 
 
+def test_api_reference_covers_every_module():
+    """Every module of the package outside the command line (whose reference is
+    docs/cli.md) has its docstrings in the API reference, and every reference page is in
+    the site's navigation."""
+    ref = ROOT / "docs" / "reference"
+    shown = set(re.findall(r"^::: (\S+)", "".join(p.read_text() for p in ref.glob("*.md")), re.M))
+    modules = []
+    for path in sorted((ROOT / "src" / "carving").rglob("*.py")):
+        parts = path.relative_to(ROOT / "src").with_suffix("").parts
+        if parts[1:2] != ("cli",) and parts[-1] != "__init__":
+            modules.append(".".join(parts))
+    assert modules and [m for m in modules if m not in shown] == []
+    nav = (ROOT / "mkdocs.yml").read_text()
+    for page in ref.glob("*.md"):
+        assert f"reference/{page.name}" in nav, page.name
+
+
+def test_api_reference_pages_of_the_optional_packages(site):
+    ref = site / "reference"
+    for page, names in {
+        "courses.html": ("optimise_line", "LineOptions", "course_setting"),
+        "studies.html": ("carving.studies.runner", "carving.studies.sensitivity"),
+        "tracks.html": ("analyse_track", "TrackError", "MeasuredTurn"),
+        "web.html": ("carving.web.state", "plain_message"),
+    }.items():
+        text = (ref / page).read_text()
+        for name in names:
+            assert name in text, (page, name)
+
+
 def test_gallery_shows_every_figure(site):
     html_text = (site / "gallery.html").read_text()
     for label in FIGURES:

@@ -675,7 +675,6 @@ def test_help_imports_no_numerical_code():
     assert "run" in done.stdout and "presets" in done.stdout
 
 
-
 @pytest.mark.parametrize(
     ("argv", "loaded"),
     [
@@ -707,6 +706,7 @@ def test_commands_that_integrate_nothing_import_no_numba(argv, loaded):
     assert [m for m in modules if m == "numba"] == loaded, modules
     if not loaded:
         assert modules == [], modules
+
 
 def _caught_signals(pid: int) -> int:
     """The mask of signals process ``pid`` has handlers for (Linux ``/proc``), or -1."""

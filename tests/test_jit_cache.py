@@ -67,6 +67,13 @@ def test_environment_cache_directory_is_used(tmp_path):
     again = run()
     assert again.returncode == 0, again.stderr
     assert "compiling" not in again.stderr
+    # Parts no earlier process used are compiled on their own first use, and say so: the
+    # notice's "each once, on its first use" (a run's sampler, not used by the batch core).
+    code = "import carving\nprint(carving.simulate_run(carving.RunSetup(turns=1)).status)\n"
+    other = run()
+    assert other.returncode == 0, other.stderr
+    assert [ln for ln in other.stderr.splitlines() if "compiling" in ln] == [jit.compile_notice()]
+    assert "first use" in jit.compile_notice() and "once" in jit.compile_notice()
 
 
 def test_compile_notice_unless_silenced(monkeypatch):

@@ -82,7 +82,6 @@ def test_10hz_recovers_simulated_turns(gs_run, tmp_path, noise):
         assert 10.0 < measured.beta_start_deg < 30.0 and 150.0 < measured.beta_end_deg < 170.0
 
 
-
 def test_a_turn_ends_where_the_next_starts(gs_run, tmp_path):
     """A turn's end quantities are taken at the sample where the next turn starts (its end
     time): its end speed is the next turn's start speed, and the turns' path lengths and
@@ -103,6 +102,7 @@ def test_a_turn_ends_where_the_next_starts(gs_run, tmp_path):
     first, last = ((np.array([k.x[i], k.y[i], k.z[i]]) @ frame)[2] for i in (0, -1))
     assert sum(t.drop_m for t in a.turns) == pytest.approx(first - last, rel=1e-9)
     assert a.turns[-1].end_s == float(k.t[-1])
+
 
 def test_1hz_recovers_speeds_not_radii(tmp_path):
     """A 1 Hz watch-like track (30 cm noise) of DH turns (5 s): the turns and mean speeds
@@ -229,7 +229,6 @@ def test_arc_without_edge_change_has_no_turns(tmp_path):
         analyse_track(path)
 
 
-
 @pytest.mark.parametrize(
     ("command", "setting", "words", "flags"),
     [
@@ -258,6 +257,7 @@ def test_analysis_errors_name_the_option_to_change(tmp_path, capsys, command, se
         analyse_track(gpx, TrackOptions(**{field[setting[0]]: float(setting[1])}))
     assert field[setting[0]] in err.value.options
     assert "--" not in str(err.value)  # the API's message names no command-line option
+
 
 def test_cli_track_json_csv_plot(tmp_path, capsys):
     gpx = tmp_path / "ex.gpx"

@@ -72,7 +72,11 @@ def test_a_url_query_is_a_run_spec_query():
         ("preset=nope", "preset must be one of SL, GS, DH"),
         ("turns=2.5", "turns must be"),
         ("bogus=1", "unknown option 'bogus'"),
-        ("v0=0.3", "v0 must be at least the lower speed limit 0.396858 V_sc at the initial traverse angle 54 deg (eq. cc2d), got 0.3 V_sc"),
+        (
+            "v0=0.3",
+            "v0 must be at least the lower speed limit 0.396858 V_sc at the initial traverse "
+            "angle 54 deg (eq. cc2d), got 0.3 V_sc",
+        ),
         ("slope=" + "9" * 500, "slope has at most 100 characters, got 500"),
         ("x" * 500 + "=1", "an option name has at most 100 characters"),
         ("slope=1" * 1000, f"at most {MAX_URL_CHARS} are read"),

@@ -27,9 +27,7 @@ def add_generated_course_options(
     many, metavar = ("s", "M,M,...") if grid else ("", "M")
     each = "each " if grid else ""
     g.add_argument("--discipline", metavar="{SL,GS}", help="skier+ski set (default: SL)")
-    g.add_argument(
-        "--gates", metavar="N", help=f"number of gates, in [1, 200] (default: {gates})"
-    )
+    g.add_argument("--gates", metavar="N", help=f"number of gates, in [1, 200] (default: {gates})")
     g.add_argument(
         "--gate-distance", metavar=metavar, default=distance if grid else None,
         help=f"vertical gate distance{many} [m], {each}in (0, 100] (default: {distance})",

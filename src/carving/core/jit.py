@@ -22,10 +22,12 @@ changes.  :func:`_purge_stale_cache` therefore stamps the cache directory with
 a hash of all the core's sources and empties it when the hash changes.
 
 Compilation is lazy: a function is compiled on its first call, for the argument
-types of that call, so a command compiles only what it uses.  Whenever a process
-compiles (a cache miss), its first compile writes one line to standard error saying
-so and roughly how long it takes (:data:`COMPILE_SECONDS`, measured on a 2-core
-machine); a process that loads everything from the cache says nothing.
+types of that call, so a command compiles only what it uses, and a later command
+that uses other parts (the batch core of a sweep, say) compiles those on its own
+first use.  Whenever a process compiles (a cache miss), its first compile writes one
+line to standard error saying so and roughly how long a run's parts take
+(:data:`COMPILE_SECONDS`, measured on a 2-core machine); a process that loads
+everything from the cache says nothing.
 ``CARVING_COMPILE_NOTICE=0`` silences the line.  With ``NUMBA_DISABLE_JIT=1``
 nothing is compiled and everything runs as plain Python (slowly), which is how the
 core's line coverage is measured.
@@ -208,7 +210,7 @@ _FORMULAS: list[Callable[..., Any]] = []
 
 def _compile_later(func: F, options: dict[str, Any]) -> F:
     if _numba is not None:
-        return _numba.njit(**options)(func)  # type: ignore[no-any-return]
+        return _numba.njit(**options)(func)
     stand_in = Deferred(func, options)
     _DEFERRED.append(stand_in)
     return stand_in  # type: ignore[return-value]
@@ -324,8 +326,11 @@ def compile_notice() -> str:
     if CACHE_LOCATION == "none":
         later = "no cache directory is writable, so every run compiles (set NUMBA_CACHE_DIR)"
     else:
-        later = "later runs load it from the cache"
-    return f"carving: compiling the numeric core once (about {COMPILE_SECONDS} s); {later}"
+        later = "later runs load them from the cache"
+    return (
+        f"carving: compiling the numeric core's parts this command uses, each once, on its "
+        f"first use (about {COMPILE_SECONDS} s for a run); {later}"
+    )
 
 
 def _compile_notice_listener() -> Any:
@@ -334,7 +339,7 @@ def _compile_notice_listener() -> Any:
     ``numba:compile`` event only when it compiles, never when it loads from the cache."""
     from numba.core import event
 
-    class CompileNotice(event.Listener):  # type: ignore[misc]
+    class CompileNotice(event.Listener):
         done = False
 
         def on_start(self, ev: Any) -> None:

@@ -2,10 +2,10 @@
 
 Each cell of a (vertical gate distance × lateral offset) grid is a regular course
 (:func:`carving.model.course.generated_course`) whose fastest line is found by
-:func:`optimise_line`.  The loop is bounded by the grid's size, each cell's budget and the whole grid's time
-(:data:`MAX_GRID_SECONDS`).
-It is a sweep of its own for now; it belongs on the sweep machinery (``carving.studies``)
-once that exists, which would add parallel cells and resumable results.
+:func:`optimise_line`.  The loop is bounded by the grid's size, each cell's budget and
+the whole grid's time (:data:`MAX_GRID_SECONDS`).  It is a sweep of its own for now; it
+belongs on the sweep machinery (``carving.studies``) once that exists, which would add
+parallel cells and resumable results.
 """
 
 from __future__ import annotations
