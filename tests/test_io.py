@@ -685,10 +685,11 @@ def test_help_imports_no_numerical_code():
         (["run", "--turns", "1"], ["numba"]),  # the check can fail: a run needs numba
     ],
 )
-def test_commands_that_integrate_nothing_import_no_numba(argv, loaded):
+def test_commands_that_integrate_nothing_import_no_numba(tmp_path, argv, loaded):
     """Commands that evaluate only formulas (``presets``, ``limits``, ``--help``) import
     neither numba (about 1 s) nor scipy; the core's compiled functions are created when
-    one is first called."""
+    one is first called.  Also with the cache in ``$NUMBA_CACHE_DIR`` (whose stale-cache
+    check needs numba's cache locator)."""
     code = (
         "import sys, io, contextlib; from carving.cli.main import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
@@ -700,6 +701,8 @@ def test_commands_that_integrate_nothing_import_no_numba(argv, loaded):
     )
     env = {**os.environ, "PYTHONPATH": str(Path(carving.__file__).parents[1])}
     env.pop("NUMBA_DISABLE_JIT", None)
+    if not loaded:
+        env["NUMBA_CACHE_DIR"] = str(tmp_path)
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert done.returncode == 0, done.stderr
     modules = ast.literal_eval(done.stdout.strip().splitlines()[-1])

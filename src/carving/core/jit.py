@@ -38,9 +38,11 @@ attribute of a compiled function is read), not when the core's modules are impor
 (:class:`Deferred`) until then, and :func:`formula` registers its functions with
 numba then.  So a command that evaluates the core's formulas in Python (``carving
 presets``, ``carving limits``, the checks of a setup) never imports numba (about 1 s).
-At that first call :func:`load_numba` imports numba, creates every compiled function
-defined so far and puts it in place of its stand-in in the modules of the package
-(compiled callers look their callees up there when they are compiled).
+At that first call :func:`load_numba` imports numba, purges a stale cache, creates
+every compiled function defined so far and puts it in place of its stand-in in the
+modules of the package (compiled callers look their callees up there when they are
+compiled).  (Only where the package's directory is read-only does finding numba's
+user-wide cache directory import numba at once.)
 
 numba's import probes for the ``coverage`` package (about 0.15 s), which it uses only
 with ``NUMBA_JIT_COVERAGE=1``; the probe is skipped otherwise (unless coverage is
@@ -155,7 +157,6 @@ def _purge_stale_cache(location: str) -> None:
 #: package directory is read-only), ``"env"`` (``$NUMBA_CACHE_DIR``) or
 #: ``"none"`` (nothing writable: every process compiles afresh).
 CACHE_LOCATION = _cache_location()
-_purge_stale_cache(CACHE_LOCATION)
 
 _JIT_ENABLED = os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
 
@@ -295,6 +296,9 @@ def load_numba() -> ModuleType:
         return _numba
     numba = _import_numba_without_coverage_probe()
     from numba.core import event
+
+    # before any compiled function exists (numba's cache subdirectory needs numba itself)
+    _purge_stale_cache(CACHE_LOCATION)
 
     event.register("numba:compile", _compile_notice_listener())
     _import_arraymath_without_blas_probe()
