@@ -16,7 +16,8 @@ What is measured, each in fresh processes of the running interpreter:
 4. **numba's floor**, what any command that calls compiled code pays before its own work:
    ``import numba``, and ``import carving.core.jit`` (numba as the core sets it up) plus
    the first call of a one-line cached ``numba.njit`` function (numba's CPU target set up,
-   one function loaded from its cache).
+   one function loaded from its cache), and the same with numba set up as the core does it
+   (``carving.core.jit.load_numba``: numba's probes of coverage and BLAS skipped).
 5. **references**, measured in the same session and interleaved with the warm runs:
    ``python -c pass`` and ``python -c "import numpy"``.  Every time is also given as a
    ratio to the numpy import, which carries most of the machine's speed and load.
@@ -48,6 +49,11 @@ NOTICE = "carving: compiling the numeric core"
 #: numba's floor: a one-line cached function, called once (``{cache}`` is its directory).
 NUMBA_FLOOR = "import sys; sys.path.insert(0, {cache!r}); import numba_floor; numba_floor.f(1.0)"
 NUMBA_FLOOR_MODULE = "import numba\n\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
+#: The same with numba set up as the core does it (its coverage and BLAS probes skipped).
+CORE_FLOOR = (
+    "import sys; sys.path.insert(0, {cache!r}); from carving.core import jit; jit.load_numba(); "
+    "import numba_floor; numba_floor.f(1.0)"
+)
 #: ``carving run`` with scipy hidden (``import scipy`` then raises ImportError).
 WITHOUT_SCIPY = (
     "import sys; sys.modules['scipy'] = None; "
@@ -149,6 +155,7 @@ def measure(repeats: int) -> dict[str, Any]:
         light = subprocess.run([py, "-c", LIGHT_COMMANDS], env=env, capture_output=True, text=True)
         numba_import = _median_times([py, "-c", "import numba"], env, repeats)
         numba_call = _median_times(floor_call, env, repeats)
+        core_call = _median_times([py, "-c", CORE_FLOOR.format(cache=tmp)], env, repeats)
     ref = statistics.median(numpy_import)
     return {
         "machine": machine(),
@@ -167,6 +174,8 @@ def measure(repeats: int) -> dict[str, Any]:
         "import_numba_cpu_seconds": numba_import[1],
         "numba_first_cached_call_seconds": numba_call[0],
         "numba_first_cached_call_cpu_seconds": numba_call[1],
+        "core_numba_first_cached_call_seconds": core_call[0],
+        "core_numba_first_cached_call_cpu_seconds": core_call[1],
         "python_pass_seconds": statistics.median(bare),
         "import_numpy_seconds": ref,
         "cold_over_import_numpy": cold_wall / ref,
@@ -200,6 +209,9 @@ def report(r: dict[str, Any]) -> str:
         f"{'numba floor: + first cached njit call':<44}"
         f"{r['numba_first_cached_call_seconds']:>10.2f}"
         f"{r['numba_first_cached_call_cpu_seconds']:>10.2f}",
+        f"{'numba floor as the core sets numba up':<44}"
+        f"{r['core_numba_first_cached_call_seconds']:>10.2f}"
+        f"{r['core_numba_first_cached_call_cpu_seconds']:>10.2f}",
         f"{NUMPY_LABEL:<44}{r['import_numpy_seconds']:>10.3f}",
         f"{'reference: python -c pass':<44}{r['python_pass_seconds']:>10.3f}",
         f"compile notice first on stderr: {r['cold_notice_first_on_stderr']}; numba imported "
