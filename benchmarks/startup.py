@@ -8,14 +8,16 @@ What is measured, each in fresh processes of the running interpreter:
    (user + system of the child), and whether the one-line compile notice came first on
    standard error (it is written whenever a process compiles).
 2. **warm**: ``carving run`` (table only) with that now-filled cache, the median of
-   several runs; likewise ``carving presets`` (no compiled code is called).
+   several runs; likewise ``carving presets`` and ``carving limits``, which call no
+   compiled code and import no numba (checked: ``numba_imported_by_presets_or_limits``).
 3. **warm without scipy**: ``carving run`` with scipy hidden from the process, as after the
    README's ``pip install -e .`` (scipy is in the test extra).  Left out (null) when the
    run needs scipy.
 4. **numba's floor**, what any command that calls compiled code pays before its own work:
    ``import numba``, and ``import carving.core.jit`` (numba as the core sets it up) plus
    the first call of a one-line cached ``numba.njit`` function (numba's CPU target set up,
-   one function loaded from its cache).
+   one function loaded from its cache), and the same with numba set up as the core does it
+   (``carving.core.jit.load_numba``: numba's probes of coverage and BLAS skipped).
 5. **references**, measured in the same session and interleaved with the warm runs:
    ``python -c pass`` and ``python -c "import numpy"``.  Every time is also given as a
    ratio to the numpy import, which carries most of the machine's speed and load.
@@ -47,12 +49,24 @@ NOTICE = "carving: compiling the numeric core"
 #: numba's floor: a one-line cached function, called once (``{cache}`` is its directory).
 NUMBA_FLOOR = "import sys; sys.path.insert(0, {cache!r}); import numba_floor; numba_floor.f(1.0)"
 NUMBA_FLOOR_MODULE = "import numba\n\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
+#: The same with numba set up as the core does it (its coverage and BLAS probes skipped).
+CORE_FLOOR = (
+    "import sys; sys.path.insert(0, {cache!r}); from carving.core import jit; jit.load_numba(); "
+    "import numba_floor; numba_floor.f(1.0)"
+)
 #: ``carving run`` with scipy hidden (``import scipy`` then raises ImportError).
 WITHOUT_SCIPY = (
     "import sys; sys.modules['scipy'] = None; "
     "from carving.cli.main import main; sys.exit(main(['run']))"
 )
 NUMPY_LABEL = 'reference: python -c "import numpy"'
+#: ``carving presets`` and ``carving limits`` in one process; prints whether numba was imported.
+LIGHT_COMMANDS = (
+    "import contextlib, io, sys; from carving.cli.main import main\n"
+    "with contextlib.redirect_stdout(io.StringIO()):\n"
+    "    main(['presets']); main(['limits'])\n"
+    "print('numba' in sys.modules)"
+)
 
 
 def machine() -> dict[str, Any]:
@@ -137,8 +151,11 @@ def measure(repeats: int) -> dict[str, Any]:
             numpy_import.append(timed([py, "-c", "import numpy"], env)[0])
             bare.append(timed([py, "-c", "pass"], env)[0])
         presets = _median_times([py, "-m", "carving.cli.main", "presets"], env, repeats)
+        limits = _median_times([py, "-m", "carving.cli.main", "limits"], env, repeats)
+        light = subprocess.run([py, "-c", LIGHT_COMMANDS], env=env, capture_output=True, text=True)
         numba_import = _median_times([py, "-c", "import numba"], env, repeats)
         numba_call = _median_times(floor_call, env, repeats)
+        core_call = _median_times([py, "-c", CORE_FLOOR.format(cache=tmp)], env, repeats)
     ref = statistics.median(numpy_import)
     return {
         "machine": machine(),
@@ -150,10 +167,15 @@ def measure(repeats: int) -> dict[str, Any]:
         "warm_run_without_scipy_seconds": statistics.median(no_scipy) if no_scipy else None,
         "warm_presets_seconds": presets[0],
         "warm_presets_cpu_seconds": presets[1],
+        "warm_limits_seconds": limits[0],
+        "warm_limits_cpu_seconds": limits[1],
+        "numba_imported_by_presets_or_limits": light.stdout.strip() != "False",
         "import_numba_seconds": numba_import[0],
         "import_numba_cpu_seconds": numba_import[1],
         "numba_first_cached_call_seconds": numba_call[0],
         "numba_first_cached_call_cpu_seconds": numba_call[1],
+        "core_numba_first_cached_call_seconds": core_call[0],
+        "core_numba_first_cached_call_cpu_seconds": core_call[1],
         "python_pass_seconds": statistics.median(bare),
         "import_numpy_seconds": ref,
         "cold_over_import_numpy": cold_wall / ref,
@@ -180,14 +202,20 @@ def report(r: dict[str, Any]) -> str:
         f"{'warm, scipy hidden (median)':<44}{_fmt(r['warm_run_without_scipy_seconds'])}",
         f"{'warm: carving presets (median)':<44}{r['warm_presets_seconds']:>10.2f}"
         f"{r['warm_presets_cpu_seconds']:>10.2f}",
+        f"{'warm: carving limits (median)':<44}{r['warm_limits_seconds']:>10.2f}"
+        f"{r['warm_limits_cpu_seconds']:>10.2f}",
         f"{'numba floor: import numba':<44}{r['import_numba_seconds']:>10.2f}"
         f"{r['import_numba_cpu_seconds']:>10.2f}",
         f"{'numba floor: + first cached njit call':<44}"
         f"{r['numba_first_cached_call_seconds']:>10.2f}"
         f"{r['numba_first_cached_call_cpu_seconds']:>10.2f}",
+        f"{'numba floor as the core sets numba up':<44}"
+        f"{r['core_numba_first_cached_call_seconds']:>10.2f}"
+        f"{r['core_numba_first_cached_call_cpu_seconds']:>10.2f}",
         f"{NUMPY_LABEL:<44}{r['import_numpy_seconds']:>10.3f}",
         f"{'reference: python -c pass':<44}{r['python_pass_seconds']:>10.3f}",
-        f"compile notice first on stderr: {r['cold_notice_first_on_stderr']}",
+        f"compile notice first on stderr: {r['cold_notice_first_on_stderr']}; numba imported "
+        f"by presets or limits: {r['numba_imported_by_presets_or_limits']}",
     ]
     return "\n".join(rows)
 

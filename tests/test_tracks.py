@@ -9,6 +9,7 @@ hand-made tracks of known geometry (circular arcs at constant speed).
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from pathlib import Path
@@ -79,6 +80,28 @@ def test_10hz_recovers_simulated_turns(gs_run, tmp_path, noise):
         # a turn ends at a sample: within a step and the shift of the smoothed edge change
         assert measured.duration_s == pytest.approx(true["duration_s"], abs=0.35)
         assert 10.0 < measured.beta_start_deg < 30.0 and 150.0 < measured.beta_end_deg < 170.0
+
+
+def test_a_turn_ends_where_the_next_starts(gs_run, tmp_path):
+    """A turn's end quantities are taken at the sample where the next turn starts (its end
+    time): its end speed is the next turn's start speed, and the turns' path lengths and
+    drops add up to the whole track's (no sample between two turns is lost)."""
+    track = synthetic.synthetic_track(gs_run, 10.0, 0.0, seed=3)
+    path = tmp_path / "run.gpx"
+    synthetic.write_gpx(track, path)
+    a = analyse_track(path)
+    k = a.kinematics
+    for this, nxt in itertools.pairwise(a.turns):
+        assert this.end_s == nxt.start_s
+        assert this.v_end_kmh == nxt.v_start_kmh
+        j = int(np.searchsorted(k.t, this.end_s))  # the shared sample
+        assert this.v_end_kmh == pytest.approx(float(k.speed[j]) * 3.6, rel=1e-12)
+    total_length = float(k.path_length[-1] - k.path_length[0])
+    assert sum(t.path_length_m for t in a.turns) == pytest.approx(total_length, rel=1e-12)
+    frame = np.vstack([a.slope.e_x, a.slope.e_y, a.slope.normal])
+    first, last = ((np.array([k.x[i], k.y[i], k.z[i]]) @ frame)[2] for i in (0, -1))
+    assert sum(t.drop_m for t in a.turns) == pytest.approx(first - last, rel=1e-9)
+    assert a.turns[-1].end_s == float(k.t[-1])
 
 
 def test_1hz_recovers_speeds_not_radii(tmp_path):
@@ -204,6 +227,36 @@ def test_arc_without_edge_change_has_no_turns(tmp_path):
     path = _write(tmp_path / "one.csv", _csv(rows))
     with pytest.raises(TrackError, match="no turns"):
         analyse_track(path)
+
+
+@pytest.mark.parametrize(
+    ("command", "setting", "words", "flags"),
+    [
+        ("track", ["--hysteresis", "1"], "has no turns", "(change --hysteresis or --min-turn)"),
+        ("track", ["--min-turn", "30"], "has no turns", "(change --hysteresis or --min-turn)"),
+        ("track", ["--window", "60"], "is too short for the smoothing window", "(change --window)"),
+        ("fit", ["--window", "60"], "is too short for the smoothing window", "(change --window)"),
+    ],
+)
+def test_analysis_errors_name_the_option_to_change(tmp_path, capsys, command, setting, words,
+                                                   flags):  # fmt: skip
+    """A track that the chosen analysis cannot split or smooth: the one line names the
+    file and the options whose values caused it; the API's error lists the settings."""
+    gpx = tmp_path / "ex.gpx"
+    assert main(["track", "--write-example", str(gpx)]) == 0
+    capsys.readouterr()
+    assert main([command, str(gpx), *setting]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"carving {command}: error: {gpx.name} {words}"), lines[0]
+    assert lines[0].endswith(flags), lines[0]
+    from carving.tracks.analysis import TrackOptions
+
+    field = {"--hysteresis": "hysteresis_per_m", "--min-turn": "min_turn_s", "--window": "window_s"}
+    with pytest.raises(TrackError) as err:
+        analyse_track(gpx, TrackOptions(**{field[setting[0]]: float(setting[1])}))
+    assert field[setting[0]] in err.value.options
+    assert "--" not in str(err.value)  # the API's message names no command-line option
 
 
 def test_cli_track_json_csv_plot(tmp_path, capsys):

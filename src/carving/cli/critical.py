@@ -12,13 +12,12 @@ from carving.analysis.critical import (
     critical_slopes,
     fit_tan_alpha,
 )
-from carving.cli.common import UsageError, check_outputs
+from carving.cli.common import UsageError, check_eta, check_outputs
 from carving.io.files import write_json
 from carving.model.balance import BalanceLaw, RootPolicy
-from carving.model.errors import ParameterError, check_range
+from carving.model.errors import check_range
 from carving.model.parameters import MAX_ETA, check_friction, check_sidecut_parameter
 from carving.model.presets import SKIER_PRESETS, slalom
-from carving.model.schedules import is_schedule_text
 from carving.model.transitions import Transition
 
 DESCRIPTION = """Critical slopes of pure carving for given K and friction mu:
@@ -63,18 +62,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--critical-steering", action="store_true",
                    help="the smallest steering angle that lets runs on --slope settle")  # fmt: skip
     p.set_defaults(handler=main, command_name="critical")
-
-
-def check_eta(value: object) -> float:
-    """The angulation ratio η of the command line: in [1, :data:`MAX_ETA`].  These
-    analyses are in closed form for a constant law: a schedule is refused by name."""
-    if isinstance(value, str) and is_schedule_text(value):
-        raise ParameterError(
-            "eta",
-            f"must be a number here: the critical slopes and speed limits are in closed form "
-            f"for a constant balance law (a schedule, {value!r}, is for carving run)",
-        )
-    return check_range("eta", value, 1.0, MAX_ETA)
 
 
 def main(args: argparse.Namespace) -> int:
