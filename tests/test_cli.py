@@ -784,7 +784,7 @@ def test_initial_state_errors_name_the_options(capsys, args, limit):
     line = err.strip()
     assert line.startswith(f"carving run: error: --v0 {limit} "), line
     beta0 = args[args.index("--beta0") + 1] if "--beta0" in args else "54"
-    assert f"at the initial traverse angle {beta0} deg (--beta0)" in line, line
+    assert f"at the initial traverse angle {beta0} deg" in line, line
     assert f"got {args[args.index('--v0') + 1]} V_sc" in line, line
     for internal in ("initial_speed", "beta =", "v_ini"):
         assert internal not in line, line

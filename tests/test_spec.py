@@ -322,7 +322,7 @@ COMBINATIONS = [
      ["--ski-bending"]),
     ({"beta_end": 200}, "beta_end must be in (54, 180)", ["--beta-end"]),
     ({"beta_end": 120, "steering": 60}, "steering must be in [0, 60)", ["--steering"]),
-    ({"slope": 35, "v0": 0.3}, "v0 must be at least the lower speed limit", ["--v0", "--beta0"]),
+    ({"slope": 35, "v0": 0.3}, "v0 must be at least the lower speed limit", ["--v0"]),
     ({"max_inclination": 5}, "max_inclination is already exceeded", ["--max-inclination"]),
 ]  # fmt: skip
 

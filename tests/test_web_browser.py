@@ -275,7 +275,7 @@ MALFORMED = [
     ("?slope=95", "slope must be in (0, 90) [deg], got 95"),
     ("?preset=nosuch", "preset must be one of SL, GS, DH"),
     ("?turns=1e9&slope=" + "7" * 3000, "slope has at most 100 characters"),
-    ("?slope=35&v0=0.3", "is below the lower speed limit"),
+    ("?slope=35&v0=0.3", "must be at least the lower speed limit"),
 ]
 
 

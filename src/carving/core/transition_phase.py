@@ -95,9 +95,14 @@ def straight_after_time(
     duration : float
         Duration [T_sc], ≥ 0.
 
-    Returns u = v² at the end, the length s [R_sc] and the time t [T_sc] travelled
-    (t < duration when the skier stops, ``stopped`` True).
+    Returns
+    -------
+    tuple of (float, float, float, bool)
+        u = v² at the end, the length s [R_sc] and the time t [T_sc] travelled, and
+        whether the skier stopped (then t < duration).
 
+    Notes
+    -----
     With ``x = τ t`` (τ = sqrt(|A| K)) the closed forms are written with ``w tanh x =
     A t (tanh x / x)`` and ``(v0/w) tanh x = v0 K t (tanh x / x)`` (w = sqrt(|A|/K)), so
     that they stay exact as A → 0 or K → 0, where w or τ vanish.

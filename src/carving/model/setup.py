@@ -457,16 +457,16 @@ def check_initial_state(setup: RunSetup) -> None:
         raise InitialStateError(
             "initial_speed",
             f"must be at least the lower speed limit {low:.6g} V_sc at the initial traverse "
-            f"angle {b0:g} deg (--beta0) (eq. cc2d), got {v:.6g} V_sc: below it the followed "
+            f"angle {b0:g} deg (eq. cc2d), got {v:.6g} V_sc: below it the followed "
             f"root has the skier counter-inclined{other}; use root policy 'squared' "
-            f"(--root squared) to follow the squared equation as the paper does",
+            f"to follow the squared equation as the paper does",
         )
     if out[core_events.NO_BALANCE - 1] <= core_events.BALANCE_MARGIN_MIN:
         high = upper_speed_limit(setup.parameters, setup.balance_of(0), b0)
         raise InitialStateError(
             "initial_speed",
             f"must be below the upper speed limit {high:.6g} V_sc at the initial traverse "
-            f"angle {b0:g} deg (--beta0) (eqs. cc1d, cc2da), got {v:.6g} V_sc: no balance "
+            f"angle {b0:g} deg (eqs. cc1d, cc2da), got {v:.6g} V_sc: no balance "
             f"exists there",
         )
     checks = (

@@ -12,6 +12,7 @@ command line renders the same :class:`OptionError` with its flag (``--sidecut-ra
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -80,7 +81,16 @@ class UnknownOptionError(OptionError):
     """A name that is not an option: ``unknown option 'x'; valid: ...``."""
 
     def __init__(self, name: str) -> None:
-        super().__init__("", f"unknown option {name!r}; valid: {', '.join(OPTION_BY_NAME)}")
+        names = list(OPTION_BY_NAME)
+        # The table has grown past what one line can list: the first names, the closest
+        # ones to what was typed, and where all of them are.
+        close = difflib.get_close_matches(name, names, n=3)
+        hint = f"; closest: {', '.join(close)}" if close else ""
+        super().__init__(
+            "",
+            f"unknown option {name!r}; valid: {', '.join(names[:10])}, ... ({len(names)} in "
+            f"all, listed in the docs' command-line page){hint}",
+        )
         self.args = (self.requirement,)
         self.name = name
 

@@ -9,6 +9,7 @@ shaded and named in the legend.  Axis labels carry the option's symbol and unit.
 
 from __future__ import annotations
 
+import math
 import textwrap
 from collections.abc import Mapping
 from typing import Any
@@ -94,7 +95,12 @@ def select(ds: Any, var: str, dims: tuple[str, ...], sel: Mapping[str, Any]) -> 
     for name, value in sel.items():
         coord = ds[name]
         if coord.dtype.kind in "fi":
-            x = float(value)
+            try:
+                x = float(value)
+            except (TypeError, ValueError):
+                raise ParameterError(name, f"takes a number, got {value!r}") from None
+            if not math.isfinite(x):
+                raise ParameterError(name, f"takes a finite number, got {value!r}")
             i = int(np.argmin(np.abs(coord.values - x)))
             if not np.isclose(coord.values[i], x, rtol=1e-9, atol=1e-12):
                 raise ParameterError(

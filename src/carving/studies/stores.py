@@ -98,7 +98,27 @@ def check_target(path: str, fmt: str | None) -> Target:
             raise OutputError("--out", f"is a file, not a Zarr store, got {text!r}")
     else:
         check_output_path("--out", path, FORMATS[target.format])
+    _check_derived_names(target, text)
     return target
+
+
+def _check_derived_names(target: Target, text: str) -> None:
+    """Refuse a name whose work files would not fit the file system: the chunk record
+    ``.NAME.chunks`` and the staging directory ``.WORK.XXXXXXXX.tmp`` are longer than NAME."""
+    parent = target.path.parent if str(target.path.parent) else Path(".")
+    try:
+        limit = int(os.pathconf(parent, "PC_NAME_MAX"))
+    except (OSError, ValueError, AttributeError):
+        limit = 255
+    staging = f".{target.work.name}.XXXXXXXX.tmp"
+    longest = max(len(os.fsencode(n)) for n in (target.record.name, staging))
+    if longest > limit:
+        room = limit - (longest - len(os.fsencode(target.path.name)))
+        raise OutputError(
+            "--out",
+            f"name must be at most {room} bytes (its work files add to it; this file system "
+            f"allows {limit}), got {len(os.fsencode(target.path.name))}: {text[:40]!r}...",
+        )
 
 
 # --- sizes ------------------------------------------------------------------------------------
