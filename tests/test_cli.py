@@ -238,6 +238,16 @@ def test_terminal_spelling():
     assert terminal_text("ж") == "\\u0436"  # any other character is escaped, not dropped
 
 
+def test_terminal_spelling_of_option_symbols():
+    """The symbols of the run options' help and of the balance law's description (Θ(0),
+    κ, ρ, λ) are spelt out, not escaped: ``--help`` and the run's header read as text."""
+    from carving.cli.common import terminal_text
+    from carving.model.balance import angulation_offset_from_angle
+
+    assert terminal_text("Θ(0), m/κ, ρ, λ") == "Theta(0), m/kappa, rho, lambda"
+    assert "\\u" not in terminal_text(angulation_offset_from_angle(10.0).describe())
+
+
 # --- every option of the contract ------------------------------------------------------------
 
 

@@ -44,8 +44,9 @@ Feature = Callable[[np.ndarray, int], np.ndarray]
 #: Profile after a named shape's feature when ``total`` is not given [m]: room for the
 #: default run's 20 turns (about 12 m each down the fall line).
 DEFAULT_RUNOUT_M = 400.0
-#: Least number of points of a profile.
-MIN_POINTS = 4
+#: Least number of points of a profile: the cubic smoothing spline of measured points
+#: (scipy's ``make_smoothing_spline``) needs five.
+MIN_POINTS = 5
 #: Most points of a profile read from a file.
 MAX_POINTS = 1_000_000
 
