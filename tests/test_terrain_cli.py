@@ -128,3 +128,27 @@ def test_the_batch_core_refuses_a_terrain(capsys):
     rc, _out, err = invoke(capsys, "cycle", "--terrain", "knoll")
     assert rc == 2
     assert "plane slope only" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_terrain_plot_keys_its_marks_and_shades_the_snow_to_the_axes():
+    """The airborne run's plot: the counter-inclined band of its Upper-C (squared root
+    policy) is in the trajectory panel's legend, and the shaded snow under the profile
+    reaches the bottom of its axes (no white strip)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import carving
+    from carving.analysis.spec_build import build_run
+    from carving.plotting.run import COUNTER_INCLINED_LABEL
+    from carving.plotting.terrain import plot_terrain_run
+
+    spec = {"slope": 30, "v0": 0.3, "beta0": 35, "root": "squared", "turns": 2,
+            "terrain": "knoll:height=1,length=5,at=3"}  # fmt: skip
+    result = carving.simulate_run(build_run(spec).setup)
+    assert result.takeoff is not None
+    top, bottom = plot_terrain_run(result).axes[:2]
+    legend = top.get_legend()
+    assert legend is not None
+    assert COUNTER_INCLINED_LABEL in [t.get_text() for t in legend.get_texts()]
+    snow = bottom.collections[0].get_paths()[0].vertices[:, 1]
+    assert bottom.get_ylim()[0] == pytest.approx(float(snow.min()))

@@ -39,8 +39,8 @@ def plot_profile(result: RunResult, ax: Axes) -> None:
         hi = min(max(hi, result.landing.s_m + PROFILE_MARGIN_M), profile.length)
     s = np.linspace(lo, hi, 600)
     here = profile.at(s)
-    ax.fill_between(s, here.elevation, float(here.elevation.min()) - 1.0, color=TERRAIN_COLOUR,
-                    alpha=0.35, linewidth=0)  # fmt: skip
+    floor = float(here.elevation.min()) - 1.0
+    ax.fill_between(s, here.elevation, floor, color=TERRAIN_COLOUR, alpha=0.35, linewidth=0)
     ax.plot(s, here.elevation, color=TERRAIN_COLOUR, linewidth=1.0, label="profile")
     run = np.linspace(float(s_run.min()), float(s_run.max()), 300)
     ax.plot(run, profile.at(run).elevation, color=ski_class_colour(ski_class(result)),
@@ -56,6 +56,8 @@ def plot_profile(result: RunResult, ax: Axes) -> None:
             ax.plot([down.s_m], [down.elevation_m], marker="v", color=FLIGHT_COLOUR,
                     linestyle="none", markersize=5, label="landing")  # fmt: skip
     ax.set_xlim(lo, hi)
+    # The snow reaches the axes' bottom (no white strip under the shaded ground).
+    ax.set_ylim(bottom=floor)
     ax.set_xlabel(r"$s$, down the profile [m]")
     ax.set_ylabel(r"elevation $z$ [m]")
     twin = ax.twinx()
@@ -90,6 +92,9 @@ def plot_terrain_run(result: RunResult) -> Figure:
     _mark_end(result, top)
     top.set_xlabel("")
     top.set_ylabel(r"$x$, across [m]")
+    # The trajectory's marks (the counter-inclined band, the transitions) need a key.
+    if top.get_legend_handles_labels()[0]:
+        top.legend(loc="best", fontsize="small")
     plot_profile(result, bottom)
     assert result.setup.terrain is not None  # plot_profile checked
     fig.suptitle(f"{run_title(result)}; terrain {result.setup.terrain.name}")
