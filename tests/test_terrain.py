@@ -270,11 +270,11 @@ def test_flight_after_the_knoll():
 
 def test_profile_validation():
     with pytest.raises(carving.ParameterError, match="increase strictly"):
-        TerrainProfile((0.0, 1.0, 1.0, 2.0), (0.0, -1.0, -2.0, -3.0))
+        TerrainProfile((0.0, 1.0, 1.0, 2.0, 3.0), (0.0, -1.0, -2.0, -3.0, -4.0))
     with pytest.raises(carving.ParameterError, match="points"):
         TerrainProfile((0.0, 1.0), (0.0, -1.0))
     with pytest.raises(carving.ParameterError, match="less steep than 75"):
-        TerrainProfile((0.0, 1.0, 2.0, 3.0), (0.0, -5.0, -10.0, -15.0))
+        TerrainProfile((0.0, 1.0, 2.0, 3.0, 4.0), (0.0, -5.0, -10.0, -15.0, -20.0))
     with pytest.raises(carving.ParameterError, match="knoll: height must be in"):
         shape_profile("knoll:height=-1", 15.0)
     with pytest.raises(carving.ParameterError, match="takes"):

@@ -107,6 +107,10 @@ def test_bad_csv_names_the_file_line_and_column(capsys, tmp_path, content, messa
         (("--flight",), "--terrain is needed with --flight"),
         (("--write-terrain", "x.csv"), "--write-terrain needs --terrain"),
         (("--terrain", "constant:80"), "constant: slope must be in [-75, 75]"),
+        # The feature must fit on the profile: a bump ends at at + length/2, a gradient's
+        # ramp at at + length (both sides of the bound: see the test below).
+        (("--terrain", "knoll:length=5,at=3,total=5"), "total must be at least the feature's end, at + length/2 = 5.5 m, got 5"),
+        (("--terrain", "gradient:to=8,length=40,at=20,total=50"), "at + length = 60 m, got 50"),
     ],
 )
 def test_bad_terrain_options_get_one_line(capsys, tmp_path, monkeypatch, args, message):
@@ -152,3 +156,11 @@ def test_the_terrain_plot_keys_its_marks_and_shades_the_snow_to_the_axes():
     assert COUNTER_INCLINED_LABEL in [t.get_text() for t in legend.get_texts()]
     snow = bottom.collections[0].get_paths()[0].vertices[:, 1]
     assert bottom.get_ylim()[0] == pytest.approx(float(snow.min()))
+
+
+def test_a_feature_that_just_fits_its_profile_is_accepted():
+    from carving.model.terrain import shape_profile
+
+    assert shape_profile("knoll:length=5,at=3,total=5.5", 30.0).distance[-1] == pytest.approx(5.5)
+    ramp = shape_profile("gradient:to=8,length=40,at=20,total=60", 15.0)
+    assert float(ramp.slope_deg_at(ramp.length)) == pytest.approx(8.0, abs=1e-6)

@@ -376,10 +376,16 @@ def _parse_shape(text: str, slope_deg: float) -> tuple[str, dict[str, float]]:
     out = {k: values.get(k, defaults[k]) for k in shape.keys}
     if out["total"] == 0.0:
         out["total"] = out.get("at", 0.0) + out.get("length", 0.0) + DEFAULT_RUNOUT_M
-    if "at" in out and out["at"] + 0.5 * out.get("length", 0.0) > out["total"]:
-        raise ParameterError(
-            "terrain", f"{name}: the feature must end before total = {out['total']:g} m"
-        )
+    if "at" in out:
+        # A gradient's ramp runs over [at, at + length], a bump over at ± length/2.
+        reach, words = (1.0, "at + length") if name == "gradient" else (0.5, "at + length/2")
+        end = out["at"] + reach * out["length"]
+        if end > out["total"]:
+            raise ParameterError(
+                "terrain",
+                f"{name}: total must be at least the feature's end, {words} = {end:g} m, "
+                f"got {out['total']:g}",
+            )
     return name, out
 
 
