@@ -289,3 +289,14 @@ def test_command_line_errors_are_one_line(capsys: pytest.CaptureFixture[str]) ->
         assert main(argv) == 2
         err = capsys.readouterr().err.strip()
         assert err.count("\n") == 0 and "--transition-" in err
+
+
+def test_the_json_states_the_unit_of_the_transitions_energies() -> None:
+    """A run's JSON names the unit of every number it holds: the crossover's dissipation is
+    an energy per unit mass [V_sc²] (docs/transitions.md), with its twin in joules."""
+    result = simulate_run(build_run({"transition_time": 0.3, "turns": 2}).setup)
+    d = result.to_dict()
+    assert d["units"]["energy"] == "V_sc^2 (per unit mass)"
+    turn = d["turns"][0]
+    assert turn["transition_crossover_dissipation"] > 0.0
+    assert turn["transition_crossover_dissipation_J"] > turn["transition_crossover_dissipation"]

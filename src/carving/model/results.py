@@ -469,6 +469,8 @@ class RunResult:
                 "time": "T_sc",
                 "angle": "deg",
                 "g_force": "g",
+                # The transitions' works and dissipations (their _J twins are in joules).
+                "energy": "V_sc^2 (per unit mass)",
             },
             "turns": [
                 t.as_dict(self.scales, st.skier.mass if st.skier else None) for t in self.turns
