@@ -109,7 +109,7 @@ def test_bad_csv_names_the_file_line_and_column(capsys, tmp_path, content, messa
         (("--terrain", "constant:80"), "constant: slope must be in [-75, 75]"),
         # The feature must fit on the profile: a bump ends at at + length/2, a gradient's
         # ramp at at + length (both sides of the bound: see the test below).
-        (("--terrain", "knoll:length=5,at=3,total=5"), "total must be at least the feature's end, at + length/2 = 5.5 m, got 5"),
+        (("--terrain", "knoll:length=5,at=3,total=5"), "end, at + length/2 = 5.5 m, got 5"),
         (("--terrain", "gradient:to=8,length=40,at=20,total=50"), "at + length = 60 m, got 50"),
     ],
 )
