@@ -376,7 +376,9 @@ OPTIONS: tuple[Option, ...] = (
         "terrain", "text", "slope profile down the fall line: a CSV file (distance_m,"
         "elevation_m), a GPX track or a shape NAME[:key=value,...]", group="terrain",
         metavar="FILE|SHAPE",
-        range_note="a .csv or .gpx file, or constant:DEG, gradient:..., knoll:..., compression:...",
+        range_note="a .csv or .gpx file, or constant:DEG, gradient:from,to,length,at, "
+        "knoll:height,length,at,slope, compression:depth,length,at,slope (key=value in deg "
+        "and m; each also total=; docs/terrain.md)",
     ),
     Option(
         "flight", "bool", "follow the flight after a take-off over the `terrain` to the landing",
