@@ -33,10 +33,11 @@ DESCRIPTION = f"""Draw the figures of the paper (Komissarov 2018) from the model
 schematics (figure1 to figure5, canting, inclination, angulation) and the result
 figures (figure6, figure7, fig-tr-r1, fig-r1, ..., fig-r4), then the figures of the
 model's extensions (terrain-gradient, terrain-airborne, ext-crossover, ext-skid,
-ext-angulation-phases); --list shows them all with their captions.  Each is written to DIR as LABEL.png ({DEFAULT_DPI} dpi) and
-LABEL.pdf (TrueType fonts embedded), with figures.json beside them: the captions,
-the files and the data behind each figure (e.g. how each run ended).  With --only,
-the entries of the figures made are updated in an existing figures.json."""
+ext-angulation-phases); --list shows them all with their captions.  Each is
+written to DIR as LABEL.png ({DEFAULT_DPI} dpi) and LABEL.pdf (TrueType fonts
+embedded), with figures.json beside them: the captions, the files and the data
+behind each figure (e.g. how each run ended).  With --only, the entries of the
+figures made are updated in an existing figures.json."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
