@@ -493,6 +493,10 @@ def test_list_prints_every_label(capsys):
     assert main(["figures", "--list"]) == 0
     out = capsys.readouterr().out
     assert [line.split()[0] for line in out.splitlines()] == list(FIGURES)
+    # Each caption's first sentence, whole ("of eq. str2" does not end it), spelt in ASCII.
+    assert out.isascii()
+    skid = next(line for line in out.splitlines() if line.startswith("ext-skid"))
+    assert "eq. str2 and" in skid and "alpha = 20 deg" in skid
 
 
 def test_write_figures_api(tmp_path):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import signal
 import sys
 import threading
@@ -18,7 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType
 
-from carving.cli.common import UsageError
+from carving.cli.common import UsageError, write_text
 from carving.io.files import OutputError
 from carving.plotting.style import DEFAULT_DPI, DPI_RANGE
 
@@ -98,7 +99,10 @@ def _main(args: argparse.Namespace) -> int:
     if args.list:
         for label, spec in FIGURES.items():
             runs = f"  [{', '.join(spec.presets)}]" if spec.presets else ""
-            sys.stdout.write(f"{label:12s} {spec.caption.split('. ')[0].rstrip('.')}{runs}\n")
+            # The caption's first sentence: a full stop before a capital ("eq. str2" and
+            # "e.g. that" go on), in the terminal's spelling.
+            first = re.split(r"\. (?=[A-Z])", spec.caption)[0].rstrip(".")
+            write_text(f"{label:12s} {first}{runs}\n")
         return 0
     only = list(dict.fromkeys(args.only)) if args.only is not None else None
     if only is not None:
