@@ -80,7 +80,9 @@ def test_gpx_elevations_make_a_profile(tmp_path):
         ("distance_m,elevation_m\n0,0\n2,-1\n1,-2\n3,-3\n", "line 4, column distance_m: distan"),
         ("x,y\n0,0\n", "line 1: the header must name the columns distance_m, elevation_m"),
         ("distance_m,elevation_m\n0,0\n1\n", "line 3: needs 2 columns"),
-        ("distance_m,elevation_m\n0,0\n1,-1\n", "needs 4 to"),
+        ("distance_m,elevation_m\n0,0\n1,-1\n", "needs 5 to"),
+        # Four points: one fewer than the smoothing spline needs (no traceback).
+        ("distance_m,elevation_m\n0,0\n10,-2\n20,-4\n30,-6\n", "needs 5 to 1000000 points, got 4"),
         ("", "is empty"),
     ],
 )  # fmt: skip
@@ -105,6 +107,10 @@ def test_bad_csv_names_the_file_line_and_column(capsys, tmp_path, content, messa
         (("--flight",), "--terrain is needed with --flight"),
         (("--write-terrain", "x.csv"), "--write-terrain needs --terrain"),
         (("--terrain", "constant:80"), "constant: slope must be in [-75, 75]"),
+        # The feature must fit on the profile: a bump ends at at + length/2, a gradient's
+        # ramp at at + length (both sides of the bound: see the test below).
+        (("--terrain", "knoll:length=5,at=3,total=5"), "end, at + length/2 = 5.5 m, got 5"),
+        (("--terrain", "gradient:to=8,length=40,at=20,total=50"), "at + length = 60 m, got 50"),
     ],
 )
 def test_bad_terrain_options_get_one_line(capsys, tmp_path, monkeypatch, args, message):
@@ -126,3 +132,35 @@ def test_the_batch_core_refuses_a_terrain(capsys):
     rc, _out, err = invoke(capsys, "cycle", "--terrain", "knoll")
     assert rc == 2
     assert "plane slope only" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_terrain_plot_keys_its_marks_and_shades_the_snow_to_the_axes():
+    """The airborne run's plot: the counter-inclined band of its Upper-C (squared root
+    policy) is in the trajectory panel's legend, and the shaded snow under the profile
+    reaches the bottom of its axes (no white strip)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import carving
+    from carving.analysis.spec_build import build_run
+    from carving.plotting.run import COUNTER_INCLINED_LABEL
+    from carving.plotting.terrain import plot_terrain_run
+
+    spec = {"slope": 30, "v0": 0.3, "beta0": 35, "root": "squared", "turns": 2,
+            "terrain": "knoll:height=1,length=5,at=3"}  # fmt: skip
+    result = carving.simulate_run(build_run(spec).setup)
+    assert result.takeoff is not None
+    top, bottom = plot_terrain_run(result).axes[:2]
+    legend = top.get_legend()
+    assert legend is not None
+    assert COUNTER_INCLINED_LABEL in [t.get_text() for t in legend.get_texts()]
+    snow = bottom.collections[0].get_paths()[0].vertices[:, 1]
+    assert bottom.get_ylim()[0] == pytest.approx(float(snow.min()))
+
+
+def test_a_feature_that_just_fits_its_profile_is_accepted():
+    from carving.model.terrain import shape_profile
+
+    assert shape_profile("knoll:length=5,at=3,total=5.5", 30.0).distance[-1] == pytest.approx(5.5)
+    ramp = shape_profile("gradient:to=8,length=40,at=20,total=60", 15.0)
+    assert float(ramp.slope_deg_at(ramp.length)) == pytest.approx(8.0, abs=1e-6)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import signal
 import sys
 import threading
@@ -18,7 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType
 
-from carving.cli.common import UsageError
+from carving.cli.common import UsageError, write_text
 from carving.io.files import OutputError
 from carving.plotting.style import DEFAULT_DPI, DPI_RANGE
 
@@ -31,11 +32,13 @@ DEFAULT_FORMATS = ("png", "pdf")
 
 DESCRIPTION = f"""Draw the figures of the paper (Komissarov 2018) from the model: the eight
 schematics (figure1 to figure5, canting, inclination, angulation) and the result
-figures (figure6, figure7, fig-tr-r1, fig-r1, ..., fig-r4); --list shows them all
-with their captions.  Each is written to DIR as LABEL.png ({DEFAULT_DPI} dpi) and
-LABEL.pdf (TrueType fonts embedded), with figures.json beside them: the captions,
-the files and the data behind each figure (e.g. how each run ended).  With --only,
-the entries of the figures made are updated in an existing figures.json."""
+figures (figure6, figure7, fig-tr-r1, fig-r1, ..., fig-r4), then the figures of the
+model's extensions (terrain-gradient, terrain-airborne, ext-crossover, ext-skid,
+ext-angulation-phases); --list shows them all with their captions.  Each is
+written to DIR as LABEL.png ({DEFAULT_DPI} dpi) and LABEL.pdf (TrueType fonts
+embedded), with figures.json beside them: the captions, the files and the data
+behind each figure (e.g. how each run ended).  With --only, the entries of the
+figures made are updated in an existing figures.json."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -96,7 +99,10 @@ def _main(args: argparse.Namespace) -> int:
     if args.list:
         for label, spec in FIGURES.items():
             runs = f"  [{', '.join(spec.presets)}]" if spec.presets else ""
-            sys.stdout.write(f"{label:12s} {spec.caption.split('. ')[0].rstrip('.')}{runs}\n")
+            # The caption's first sentence: a full stop before a capital ("eq. str2" and
+            # "e.g. that" go on), in the terminal's spelling.
+            first = re.split(r"\. (?=[A-Z])", spec.caption)[0].rstrip(".")
+            write_text(f"{label:12s} {first}{runs}\n")
         return 0
     only = list(dict.fromkeys(args.only)) if args.only is not None else None
     if only is not None:
