@@ -22,12 +22,12 @@ import numpy as np
 from carving.io.files import write_csv
 from carving.model.errors import ParameterError
 from carving.model.spec import RunSpec
-from carving.model.terrain import MAX_POINTS, TerrainProfile, is_shape
+from carving.model.terrain import MAX_SMOOTHED_POINTS, TerrainProfile, is_shape
 
 #: Columns a terrain CSV must have.
 CSV_COLUMNS = ("distance_m", "elevation_m")
 #: Largest terrain file read [bytes].
-MAX_FILE_BYTES = 200 * 1024 * 1024
+MAX_FILE_BYTES = 20 * 1024 * 1024
 #: Mean radius of the Earth [m] (IUGG), for the distance between GPX points.
 EARTH_RADIUS_M = 6_371_008.8
 #: Consecutive GPX points closer than this [m] are merged (a GPS standing still).
@@ -71,9 +71,11 @@ WRITE_SPACING_M = 0.25
 
 
 def write_terrain_csv(profile: TerrainProfile, path: str | Path) -> None:
-    """Write the smoothed profile every :data:`WRITE_SPACING_M` of arc length (atomically):
+    """Write the smoothed profile every :data:`WRITE_SPACING_M` of arc length (more
+    coarsely past :data:`~carving.model.terrain.MAX_SMOOTHED_POINTS` points; atomically):
     the columns :func:`read_terrain` reads, then s [m], α [deg] and κ [1/m]."""
-    n = max(int(profile.length / WRITE_SPACING_M), 3) + 1
+    # a long profile is written more coarsely, so that --terrain can read it back
+    n = min(max(int(profile.length / WRITE_SPACING_M), 3) + 1, MAX_SMOOTHED_POINTS)
     s = np.linspace(0.0, profile.length, n)
     here = profile.at(s)
     write_csv(
@@ -136,6 +138,7 @@ def _read_csv(path: Path) -> tuple[list[float], list[float]]:
             f"missing {', '.join(missing)}",
         )
     i_d, i_z = (header.index(c) for c in CSV_COLUMNS)
+    _check_count(path, len(cells) - 1)
     for n, row in cells[1:]:
         if len(row) <= max(i_d, i_z):
             raise TerrainFileError(path, f"line {n}: needs {len(header)} columns, got {len(row)}")
@@ -147,9 +150,15 @@ def _read_csv(path: Path) -> tuple[list[float], list[float]]:
                 f"line {n}, column {CSV_COLUMNS[0]}: distances must increase strictly, got "
                 f"{distance[-2]:g} then {distance[-1]:g}",
             )
-    if len(distance) > MAX_POINTS:
-        raise TerrainFileError(path, f"has more than {MAX_POINTS} points")
     return distance, elevation
+
+
+def _check_count(path: Path, points: int) -> None:
+    """Refuse more points than can be smoothed before reading them all."""
+    if points > MAX_SMOOTHED_POINTS:
+        raise TerrainFileError(
+            path, f"has {points} points; at most {MAX_SMOOTHED_POINTS} can be smoothed"
+        )
 
 
 def _read_gpx(path: Path) -> tuple[list[float], list[float]]:
@@ -165,6 +174,7 @@ def _read_gpx(path: Path) -> tuple[list[float], list[float]]:
     except (UnicodeDecodeError, gpxpy.gpx.GPXException) as err:
         raise TerrainFileError(path, f"is not a valid GPX file ({err})") from None
     points = [p for t in gpx.tracks for seg in t.segments for p in seg.points]
+    _check_count(path, len(points))
     if any(p.elevation is None for p in points):
         raise TerrainFileError(path, "every track point needs an elevation (<ele>)")
     distance: list[float] = []

@@ -46,6 +46,12 @@ Feature = Callable[[np.ndarray, int], np.ndarray]
 DEFAULT_RUNOUT_M = 400.0
 #: Least number of points of a profile.
 MIN_POINTS = 4
+#: Least number of measured points to smooth (scipy's ``make_smoothing_spline`` needs 5).
+MIN_SMOOTHED_POINTS = 5
+#: Most measured points to smooth: choosing the smoothing by generalised cross-validation
+#: costs 1-2 ms a point, so this bounds it at about half a minute (a million points took
+#: half an hour).  A profile written by ``--write-terrain`` stays within it.
+MAX_SMOOTHED_POINTS = 20_000
 #: Most points of a profile read from a file.
 MAX_POINTS = 1_000_000
 
@@ -115,6 +121,12 @@ class TerrainProfile:
         if not MIN_POINTS <= d.size <= MAX_POINTS:
             raise ParameterError(
                 "terrain", f"needs {MIN_POINTS} to {MAX_POINTS} points, got {d.size}"
+            )
+        if self.smoothing != 0.0 and not MIN_SMOOTHED_POINTS <= d.size <= MAX_SMOOTHED_POINTS:
+            raise ParameterError(
+                "terrain",
+                f"needs {MIN_SMOOTHED_POINTS} to {MAX_SMOOTHED_POINTS} measured points to smooth, "
+                f"got {d.size}",
             )
         if not (np.all(np.isfinite(d)) and np.all(np.isfinite(z))):
             raise ParameterError("terrain", "distances and elevations must be finite")
