@@ -25,7 +25,7 @@ import re
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from test_fuzz import UNDEFINED_WORD, _no_constant, assert_plain_json, options_of, run_cli
@@ -506,6 +506,10 @@ def test_fuzzed_sweep_plot(
             id="duplicate --vary named no option",
         ),
         pytest.param(
+            ["sweep", "--vary=v0=1e-320,1", "--out=s.zarr", "--workers=1", "--quiet"],
+            id="speed below the limit named run's flags --beta0 and --root",
+        ),
+        pytest.param(
             ["course", "--gates=2", "--max-evaluations=10", "--starts=1", "--quiet"],
             id="course: spent budget said 'course no line could be simulated'",
         ),
@@ -546,3 +550,218 @@ def test_check_outcome_can_fail() -> None:
     with pytest.raises(AssertionError, match="null"):
         check_outcome("fit", ["fit", "--json=-"], 0, '{"mu": null}', "")
     check_outcome("track", ["track"], 2, "", "carving track: error: x.gpx is empty", ("/a/x.gpx",))
+
+
+# --- terrain, transitions and angulation schedules of `carving run` -------------------------
+
+#: Numbers for the new options: edge floats, their words, and not numbers at all.
+NUMBERS = ["0", "-0", "1", "-1", "0.5", "10", "40", "1e-320", "1e308", "-1e308", "nan", "inf",
+           "-inf", "Infinity", "", "abc", "9" * 40, "é", "a" * 300]  # fmt: skip
+#: Terrain files: good ones, and NaN, unsorted, duplicate, too few and garbage points.
+TERRAIN_CSVS = {
+    "good.csv": "distance_m,elevation_m\n" + "".join(f"{10 * i},{-3 * i}\n" for i in range(9)),
+    "nan.csv": "distance_m,elevation_m\n0,0\n10,nan\n20,-6\n30,-9\n40,-12\n",
+    "unsorted.csv": "distance_m,elevation_m\n0,0\n20,-6\n10,-3\n30,-9\n40,-12\n",
+    "duplicate.csv": "distance_m,elevation_m\n0,0\n10,-3\n10,-4\n20,-6\n30,-9\n",
+    "four.csv": "distance_m,elevation_m\n0,0\n10,-3\n20,-6\n30,-9\n",
+    "one.csv": "distance_m,elevation_m\n0,0\n",
+    "header.csv": "distance_m,elevation_m\n",
+    "words.csv": "distance_m,elevation_m\na,b\nc,d\n",
+    "uphill.csv": "distance_m,elevation_m\n" + "".join(f"{10 * i},{3 * i}\n" for i in range(6)),
+    "cliff.csv": "distance_m,elevation_m\n0,1000\n0.001,0\n10,-3\n20,-6\n30,-9\n",
+    "huge.csv": "distance_m,elevation_m\n0,1e308\n10,-1e308\n20,1e308\n30,0\n40,1\n",
+    "unicode.csv": "distancé,élévation\n0,0\n10,-3\n",
+}
+
+
+@pytest.fixture(scope="module")
+def terrain_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
+    d = tmp_path_factory.mktemp("terrain")
+    for name, text in TERRAIN_CSVS.items():
+        (d / name).write_text(text, encoding="utf-8")
+    (d / "bin.gpx").write_bytes(bytes(range(256)) * 4)
+    return {name: str(d / name) for name in [*TERRAIN_CSVS, "bin.gpx", "missing.csv"]}
+
+
+@st.composite
+def shapes(draw: st.DrawFn) -> str:
+    """Named shapes: real and unknown names, good, bad, repeated and malformed keys."""
+    name = draw(st.sampled_from(["constant", "gradient", "knoll", "compression", "bogus", ""]))
+    if name == "constant":
+        return f"constant:{draw(st.sampled_from(NUMBERS))}"
+    keys = ["from", "to", "height", "depth", "length", "at", "slope", "total", "bogus", ""]
+    parts = draw(st.lists(st.one_of(
+        st.tuples(st.sampled_from(keys), st.sampled_from(NUMBERS)).map("=".join),
+        st.sampled_from(keys), st.just("at==1")), max_size=3))  # fmt: skip
+    return name + (":" + ",".join(parts) if parts else "")
+
+
+#: Schedules that are not one: one side only, repeated, empty parts, wrong separators.
+MALFORMED_SCHEDULES = ["upper=1", "upper=1,upper=2", "upper=1,,lower=1", "upper:1", "=,=",
+                       "upper=1,lower=1,x=2", ":", "0:1,0:2"]  # fmt: skip
+
+
+@st.composite
+def schedules(draw: st.DrawFn) -> str:
+    """``upper=X,lower=Y``, tables ``B:V,...`` (unsorted, duplicate, huge knot counts) and
+    malformed ones."""
+    kind = draw(st.integers(0, 3))
+    if kind == 0:
+        return f"upper={draw(st.sampled_from(NUMBERS))},lower={draw(st.sampled_from(NUMBERS))}"
+    if kind == 1:
+        return draw(st.sampled_from(MALFORMED_SCHEDULES))
+    if kind == 2:
+        n = draw(st.sampled_from([1, 2, 3, 1000, 100_001]))
+        knots = [f"{180 * i / max(n - 1, 1):.6g}:1" for i in range(n)]
+        if draw(st.booleans()):
+            knots[draw(st.integers(0, n - 1))] = draw(st.sampled_from(NUMBERS)) + ":1"
+        return ",".join(reversed(knots) if draw(st.booleans()) else knots)
+    return draw(st.sampled_from(NUMBERS))
+
+
+@fuzz(25)
+@given(
+    terrain=st.one_of(
+        st.none(), shapes(), st.sampled_from([*TERRAIN_CSVS, "bin.gpx", "missing.csv"])
+    ),
+    opts=some(
+        st.just("--flight"),
+        word("--transition-time", NUMBERS),
+        word("--transition-length", NUMBERS),
+        word("--lateral-resistance", NUMBERS),
+        word("--eta", schedules()),
+        word("--angulation-offset", schedules()),
+        word("--steering", ["0", "10", "45"]),
+        most=3,
+    ),
+)
+def test_fuzzed_run_new_options(
+    terrain_files: dict[str, str], terrain: str | None, opts: list[str]
+) -> None:
+    """`carving run` with a terrain (shapes, files), transitions and schedules."""
+    argv = ["run", "--turns=2", "--samples=11", *opts, "--json=-"]
+    inputs: tuple[str, ...] = ()
+    if terrain is not None:
+        given_as = terrain_files.get(terrain, terrain)
+        argv.insert(1, f"--terrain={given_as}")
+        inputs = (given_as,) if terrain in terrain_files else ()
+    code, out, err = run_cli(argv)
+    event(f"exit {code}")
+    check_outcome("run", argv, code, out, err, inputs=inputs)
+    if code == 0:
+        turns = json.loads(out)["turns"]
+        assert turns and all(isinstance(t["reason"], str) and t["reason"] for t in turns)
+
+
+@fuzz(60)
+@given(
+    pairs=st.lists(
+        st.one_of(
+            st.tuples(st.sampled_from(["eta", "angulation_offset"]), schedules()),
+            st.tuples(st.just("terrain"), shapes()),
+            st.tuples(
+                st.sampled_from(
+                    ["transition_time", "transition_length", "lateral_resistance", "steering"]
+                ),
+                st.sampled_from(NUMBERS),
+            ),
+            st.tuples(st.just("flight"), st.sampled_from(["true", "false", "1", "nan", ""])),
+        ),
+        min_size=1,
+        max_size=3,
+    ),
+    form=st.sampled_from(["query", "assignments", "toml"]),
+)
+def test_fuzzed_specs_of_new_options(pairs: list[tuple[str, str]], form: str) -> None:
+    """The same options through a URL query (the web page's state), ``--set`` and a spec
+    file: a specification and its run, or the package's own error in one line."""
+    import urllib.parse
+
+    from carving.analysis.spec_build import build_run
+    from carving.io.spec_files import parse_spec_toml
+    from carving.model.errors import ParameterError
+    from carving.model.spec import RunSpec
+    from carving.web.state import resolve_search
+    from test_fuzz import call_api
+
+    def spec_and_run() -> object:
+        if form == "query":
+            query = urllib.parse.urlencode([*pairs, ("turns", "2")])
+            state = resolve_search("?" + query)
+            assert state.error is None or "\n" not in state.error
+            spec = RunSpec.from_query(query)
+        elif form == "assignments":
+            spec = RunSpec.from_assignments([*(f"{k}={v}" for k, v in pairs), "turns=2"])
+        else:
+            lines = [f"{k} = {json.dumps(v)}" for k, v in dict(pairs).items()]
+            spec = parse_spec_toml("\n".join([*lines, "turns = 2", ""]))
+        assert RunSpec.from_query(spec.to_query()) == spec
+        built = build_run(spec)
+        return carving.simulate_run(built.setup, carving.SolverOptions(samples_per_turn=11))
+
+    import carving
+    from test_fuzz import assert_finite
+
+    assert issubclass(ParameterError, Exception)
+    result = call_api(spec_and_run)
+    event("run" if result is not None else "ParameterError")
+    if result is not None:
+        assert_finite(result.to_dict())
+
+
+@fuzz(10)
+@given(
+    fixed=st.lists(
+        st.one_of(
+            st.tuples(st.sampled_from(["eta", "angulation_offset"]), schedules()),
+            st.tuples(st.just("terrain"), shapes()),
+            st.tuples(
+                st.sampled_from(["transition_time", "lateral_resistance"]),
+                st.sampled_from(NUMBERS[:8]),
+            ),
+        ).map("=".join),
+        max_size=2,
+    ),
+    vary=st.sampled_from(["slope=10,20", "mu=0,0.1", "eta=1,2", "v0=1e-320,1", "K=0,1e3"]),
+)
+def test_fuzzed_asymptotic_sweep_new_options(
+    tmp_path_factory: pytest.TempPathFactory, fixed: list[str], vary: str
+) -> None:
+    """The compiled asymptotic sweep with schedules, terrains and transitions fixed."""
+    d = tmp_path_factory.mktemp("asymptotic")
+    argv = ["sweep", f"--vary={vary}", *(f"--set={f}" for f in fixed), "--compute=asymptotic"]
+    argv += [f"--out={d / 's.nc'}", "--workers=1", "--quiet"]
+    code, out, err = run_cli(argv)
+    event(f"exit {code}")
+    check_outcome("sweep", argv, code, out, err)
+    if code != 0:
+        assert left_behind(d) == []
+
+
+def test_known_terrain_points(terrain_files: dict[str, str], tmp_path: Path) -> None:
+    """Four measured points ended in scipy's "x and y length must be at least 5"
+    (ValueError traceback); a 200001-point file smoothed for more than two minutes (the
+    cross-validation costs 1-2 ms a point): both are refused, naming --terrain."""
+    big = tmp_path / "big.csv"
+    big.write_text(
+        "distance_m,elevation_m\n" + "".join(f"{0.025 * i},{-0.007 * i}\n" for i in range(20_001))
+    )
+    for path in (terrain_files["four.csv"], str(big)):
+        argv = ["run", f"--terrain={path}", "--turns=1", "--json=-"]
+        code, out, err = run_cli(argv)
+        assert code == 2, err
+        check_outcome("run", argv, code, out, err, inputs=(path,))
+        assert "points" in err and "--terrain" in err, err
+
+
+def test_known_asymptotic_sweep_of_a_terrain(tmp_path: Path) -> None:
+    """`sweep --compute asymptotic --set transition_time=0.3` (or a terrain) stored
+    invalid_point at every point with exit 0: it is refused, naming --compute."""
+    for fixed in ("transition_time=0.3", "terrain=knoll:height=1"):
+        argv = ["sweep", "--vary=slope=10,20", f"--set={fixed}", f"--out={tmp_path / 's.nc'}",
+                "--workers=1", "--quiet"]  # fmt: skip
+        code, out, err = run_cli(argv)
+        assert code == 2, err
+        check_outcome("sweep", argv, code, out, err)
+        assert "--compute asymptotic" in err
+        assert left_behind(tmp_path) == []

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import re
 import shlex
 import sys
 from collections.abc import Iterator
@@ -101,6 +102,14 @@ def named_options(args: argparse.Namespace) -> Iterator[None]:
     def given_as(name: str) -> str:
         return f"--vary {name}" if name in varied else f"--set {name}"
 
+    flags = {o.flag: o.name for o in OPTION_BY_NAME.values()}
+
+    def as_given(text: str) -> str:
+        # the model names other options as `carving run` flags ("(--beta0)"); here they
+        # are given with --set or --vary
+        return re.sub(r"(?<![\w-])--[A-Za-z][\w-]*",
+                      lambda m: given_as(flags[m[0]]) if m[0] in flags else m[0], text)  # fmt: skip
+
     try:
         yield
     except ResourceError:
@@ -109,7 +118,7 @@ def named_options(args: argparse.Namespace) -> Iterator[None]:
         if study_file is not None or not err.option:
             raise
         flag = given_as(err.option)
-        raise UsageError(flag, err.render(given_as)[len(flag) + 1 :]) from None
+        raise UsageError(flag, as_given(err.render(given_as)[len(flag) + 1 :])) from None
     except ParameterError as err:
         name = err.parameter
         if name in STUDY_FLAGS:
@@ -118,7 +127,7 @@ def named_options(args: argparse.Namespace) -> Iterator[None]:
             flag = f"{study_file} [vary] {name}" if study_file else f"--vary {name}"
         else:
             raise
-        raise UsageError(flag, err.requirement) from None
+        raise UsageError(flag, as_given(err.requirement)) from None
 
 
 def whole(option: str, value: str | None, low: int, high: int) -> int | None:

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from carving.model.errors import ParameterError
+from carving.model.setup import RunSetup
 from carving.model.spec import RunSpec
 from carving.studies.axes import Design, Grid, Sample, StudyError, axis_of, check_unique, parse_vary
 from carving.studies.points import COMPUTE_KINDS, point_spec
@@ -118,7 +119,9 @@ class Study:
             from carving.analysis.spec_build import build_run
 
             try:
-                build_run(self.spec(index))
+                built = build_run(self.spec(index))
+                if self.compute == "asymptotic":
+                    _check_asymptotic(built.setup)
             except ParameterError as err:
                 where = ", ".join(f"{k}={v}" for k, v in self.design.point(index).items())
                 raise type(err)(
@@ -291,3 +294,18 @@ def read_study(path: str) -> Study:
         reason = getattr(err, "strerror", None) or type(err).__name__
         raise StudyError("study", f"file {path!r} cannot be read ({reason})") from None
     return study_from_toml(text, path)
+
+
+def _check_asymptotic(setup: RunSetup) -> None:
+    """Refuse the options the asymptotic turn does not model (a terrain, a transition that
+    takes time): every point would be ``invalid_point`` (as ``carving cycle`` refuses them)."""
+    given = [name for name, on in (("terrain", setup.terrain is not None),
+                                   ("a transition of finite duration (transition_time, "
+                                    "transition_length, lateral_resistance)",
+                                    not setup.transition.is_instantaneous)) if on]  # fmt: skip
+    if given:
+        raise ParameterError(
+            "compute",
+            f"asymptotic works on a plane with instantaneous transitions, not with "
+            f"{' or '.join(given)}: use --compute run",
+        )
