@@ -21,13 +21,17 @@ the hand fuzzing of these commands found are kept as regression cases
 from __future__ import annotations
 
 import json
+import math
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
+from carving.model.errors import ParameterError
+from carving.model.terrain import TerrainProfile, shape_profile
 from test_fuzz import UNDEFINED_WORD, _no_constant, assert_plain_json, options_of, run_cli
 
 #: Placeholders of positional arguments an error may name instead of an option.
@@ -677,12 +681,12 @@ def test_fuzzed_specs_of_new_options(pairs: list[tuple[str, str]], form: str) ->
     file: a specification and its run, or the package's own error in one line."""
     import urllib.parse
 
+    from carving import SolverOptions, simulate_run
     from carving.analysis.spec_build import build_run
     from carving.io.spec_files import parse_spec_toml
-    from carving.model.errors import ParameterError
     from carving.model.spec import RunSpec
     from carving.web.state import resolve_search
-    from test_fuzz import call_api
+    from test_fuzz import assert_finite, call_api
 
     def spec_and_run() -> object:
         if form == "query":
@@ -697,12 +701,8 @@ def test_fuzzed_specs_of_new_options(pairs: list[tuple[str, str]], form: str) ->
             spec = parse_spec_toml("\n".join([*lines, "turns = 2", ""]))
         assert RunSpec.from_query(spec.to_query()) == spec
         built = build_run(spec)
-        return carving.simulate_run(built.setup, carving.SolverOptions(samples_per_turn=11))
+        return simulate_run(built.setup, SolverOptions(samples_per_turn=11))
 
-    import carving
-    from test_fuzz import assert_finite
-
-    assert issubclass(ParameterError, Exception)
     result = call_api(spec_and_run)
     event("run" if result is not None else "ParameterError")
     if result is not None:
@@ -765,3 +765,43 @@ def test_known_asymptotic_sweep_of_a_terrain(tmp_path: Path) -> None:
         check_outcome("sweep", argv, code, out, err)
         assert "--compute asymptotic" in err
         assert left_behind(tmp_path) == []
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        pytest.param(
+            lambda: shape_profile("gradient:to=8", math.inf),
+            id="shape_profile(slope inf): ValueError math domain error",
+        ),
+        pytest.param(
+            lambda: TerrainProfile(
+                (0.0, 1.0, 2.0, 3.0, 4.0), (0.0, 1e308, -1e308, 0.0, 1.0), smoothing=None
+            ),
+            id="elevations 1e308: scipy ValueError dydx must contain only finite values",
+        ),
+    ],
+)
+def test_known_terrain_api_failures(make: Callable[[], object]) -> None:
+    """The Python API raised another exception than the package's own."""
+    with pytest.raises(ParameterError):
+        make()
+
+
+def test_known_terrain_plane_steeper_than_a_profile() -> None:
+    """`--slope 80 --terrain knoll` said "terrain plane_deg must be ...", naming no option."""
+    argv = ["run", "--slope=80", "--terrain=knoll", "--turns=1", "--json=-"]
+    code, out, err = run_cli(argv)
+    assert code == 2, err
+    check_outcome("run", argv, code, out, err)
+    assert "--terrain knoll: slope" in err, err
+
+
+@pytest.mark.parametrize("command", ["course", "course-setting"])
+def test_known_course_start_below_the_lower_limit(command: str) -> None:
+    """`--start-speed=1` named `carving run`'s --beta0 and --root, which a course lacks."""
+    argv = [command, "--start-speed=1", "--gates=1", "--max-evaluations=10", "--starts=1"]
+    code, out, err = run_cli([*argv, "--quiet", "--json=-"])
+    assert code == 2, err
+    check_outcome(command, argv, code, out, err)
+    assert "--start-speed" in err

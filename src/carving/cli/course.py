@@ -12,7 +12,7 @@ from carving.cli.course_common import (
     add_budget_options,
     add_course_run_options,
     add_generated_course_options,
-    flag_of,
+    course_error,
     float_option,
     given_run_options,
     int_option,
@@ -81,7 +81,7 @@ def read_course(args: argparse.Namespace) -> Any:
                 speed,
             )
         except ParameterError as err:
-            raise UsageError(flag_of(err.parameter), err.requirement) from None
+            raise course_error(err) from None
     for name in GENERATED:
         if getattr(args, name) is not None:
             raise UsageError("--" + name.replace("_", "-"), "is for a generated course, not FILE")
@@ -101,7 +101,7 @@ def read_course(args: argparse.Namespace) -> Any:
     except CourseFileError as err:
         raise UsageError("FILE", f"{err.parameter}: {err.requirement}") from None
     except ParameterError as err:
-        raise UsageError(flag_of(err.parameter), err.requirement) from None
+        raise course_error(err) from None
     raise UsageError("FILE", f"must end in .toml or .csv, got {args.file!r}")
 
 
@@ -127,7 +127,7 @@ def main(args: argparse.Namespace) -> int:
         spec = RunSpec().updated(given_run_options(args))
         base_run(course, spec)  # bad options fail here, before any optimising
     except OptionError as err:
-        raise UsageError(flag_of(err.option or "spec"), err.requirement) from None
+        raise course_error(err, err.option or "spec") from None
     line = ProgressLine(quiet=args.quiet)
 
     def progress(p: Any) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 import time
 from collections.abc import Callable
@@ -12,6 +13,7 @@ from typing import Any, TextIO
 
 from carving.cli.common import UsageError
 from carving.cli.setup_args import add_option, add_options
+from carving.model.errors import ParameterError
 from carving.model.spec_options import OPTION_BY_NAME
 
 #: Run options a course leaves to the user (the course sets slope, start and turns).
@@ -57,6 +59,19 @@ COURSE_FLAGS = {
 def flag_of(parameter: str) -> str:
     """The option of the course commands that sets the API's ``parameter``."""
     return COURSE_FLAGS.get(parameter, "--" + parameter.replace("_", "-"))
+
+
+#: A hint of the model naming a flag of `carving run` in parentheses ("(--beta0)",
+#: "(--root squared)"): the course commands may not have that option.
+_RUN_FLAG_HINT = re.compile(r" \(--[A-Za-z][\w-]*(?: [\w.]+)?\)")
+
+
+def course_error(err: ParameterError, parameter: str | None = None) -> UsageError:
+    """The one-line error of the course commands for the API's ``err``: the option of
+    ``parameter`` (default: the error's), and the requirement without the hints that name
+    `carving run`'s flags."""
+    flag = flag_of(parameter or err.parameter)
+    return UsageError(flag, _RUN_FLAG_HINT.sub("", err.requirement))
 
 
 def float_option(text: str | None, flag: str, default: float) -> float:
@@ -134,7 +149,7 @@ def line_options(args: argparse.Namespace) -> Any:
             angulation=bool(args.angulation),
         )
     except ParameterError as err:
-        raise UsageError(flag_of(err.parameter), err.requirement) from None
+        raise course_error(err) from None
 
 
 def _number(text: str, flag: str, kind: type) -> Any:

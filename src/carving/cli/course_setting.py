@@ -11,7 +11,7 @@ from carving.cli.course_common import (
     add_budget_options,
     add_course_run_options,
     add_generated_course_options,
-    flag_of,
+    course_error,
     float_option,
     given_run_options,
     int_option,
@@ -85,9 +85,9 @@ def main(args: argparse.Namespace) -> int:
             for o in offsets:
                 base_run(generated_course(discipline, gates, d, o, slope, speed), spec)
     except OptionError as err:
-        raise UsageError(flag_of(err.option or "spec"), err.requirement) from None
+        raise course_error(err, err.option or "spec") from None
     except ParameterError as err:
-        raise UsageError(flag_of(err.parameter), err.requirement) from None
+        raise course_error(err) from None
     line = ProgressLine(quiet=args.quiet)
 
     def progress(cell: int, cells: int, p: Any) -> None:
@@ -101,7 +101,7 @@ def main(args: argparse.Namespace) -> int:
             distances, offsets, discipline, gates, slope, speed, spec, options, progress
         )
     except ParameterError as err:
-        raise UsageError(flag_of(err.parameter), err.requirement) from None
+        raise course_error(err) from None
     finally:
         line.close()
 

@@ -48,6 +48,9 @@ DEFAULT_RUNOUT_M = 400.0
 MIN_POINTS = 4
 #: Least number of measured points to smooth (scipy's ``make_smoothing_spline`` needs 5).
 MIN_SMOOTHED_POINTS = 5
+#: Largest distance or elevation of a profile's point [m] (the Earth's size; larger ones
+#: overflow the spline's slopes).
+MAX_COORDINATE_M = 1e7
 #: Most measured points to smooth: choosing the smoothing by generalised cross-validation
 #: costs 1-2 ms a point, so this bounds it at about half a minute (a million points took
 #: half an hour).  A profile written by ``--write-terrain`` stays within it.
@@ -128,8 +131,11 @@ class TerrainProfile:
                 f"needs {MIN_SMOOTHED_POINTS} to {MAX_SMOOTHED_POINTS} measured points to smooth, "
                 f"got {d.size}",
             )
-        if not (np.all(np.isfinite(d)) and np.all(np.isfinite(z))):
-            raise ParameterError("terrain", "distances and elevations must be finite")
+        if not (np.all(np.abs(d) <= MAX_COORDINATE_M) and np.all(np.abs(z) <= MAX_COORDINATE_M)):
+            raise ParameterError(
+                "terrain",
+                f"distances and elevations must be finite, at most {MAX_COORDINATE_M:g} m in size",
+            )
         if not np.all(np.diff(d) > 0.0):
             i = int(np.argmin(np.diff(d) > 0.0)) + 1
             raise ParameterError(
@@ -414,16 +420,22 @@ def shape_profile(text: str, slope_deg: float) -> TerrainProfile:
         raise ParameterError(
             "terrain", f"must be a file or one of {', '.join(SHAPES)}, got {text!r}"
         )
+    if not (isinstance(slope_deg, (int, float)) and abs(slope_deg) < 90.0):
+        raise ParameterError(  # named as the model's slope, so that front ends name --slope
+            "slope_deg", f"must be in (-90, 90) [deg], got {slope_deg}"
+        )
     name, values = _parse_shape(text, slope_deg)
     total = values["total"]
     x = np.linspace(0.0, total, int(total / SHAPE_SAMPLING_M) + 1)
     shape = SHAPES[name]
     feature = shape.feature(values)
+    plane = values[shape.plane]
+    if not abs(plane) < MAX_PROFILE_SLOPE_DEG:  # its default is the run's slope
+        raise ParameterError(
+            "terrain",
+            f"{name}: {shape.plane} (default: the run's slope) must be in "
+            f"(-{MAX_PROFILE_SLOPE_DEG:g}, {MAX_PROFILE_SLOPE_DEG:g}) [deg], got {plane:g}",
+        )
     return TerrainProfile(
-        tuple(x),
-        tuple(feature(x, 0)),
-        name=text,
-        smoothing=0.0,
-        plane_deg=values[shape.plane],
-        feature=feature,
+        tuple(x), tuple(feature(x, 0)), name=text, smoothing=0.0, plane_deg=plane, feature=feature
     )
