@@ -116,6 +116,10 @@ KNOWN_COMMAND_LINES = [
         ["run", "--hardness", "45", "--critical-shear", "1", "--turns", "2", "--json", "-"],
         id="run snow limit named --snow-shear",
     ),
+    pytest.param(
+        ["cycle", "--transition-length", "1", "--json", "-"],
+        id="cycle with a crossover named no option",
+    ),
 ]
 
 

@@ -468,7 +468,7 @@ def _check_setup(setup: object) -> RunSetup:
         raise ParameterError(
             "transition",
             "must be instantaneous for the asymptotic turn: no crossover and no skidded "
-            "phase (transition_time, transition_length, lateral_resistance); simulate such "
+            "phase (--transition-time, --transition-length, --lateral-resistance); simulate such "
             "runs with carving run",
         )
     return setup
