@@ -80,9 +80,9 @@ def test_gpx_elevations_make_a_profile(tmp_path):
         ("distance_m,elevation_m\n0,0\n2,-1\n1,-2\n3,-3\n", "line 4, column distance_m: distan"),
         ("x,y\n0,0\n", "line 1: the header must name the columns distance_m, elevation_m"),
         ("distance_m,elevation_m\n0,0\n1\n", "line 3: needs 2 columns"),
-        ("distance_m,elevation_m\n0,0\n1,-1\n", "needs 5 to"),
+        ("distance_m,elevation_m\n0,0\n1,-1\n", "to 20000 measured points to smooth, got 2"),
         # Four points: one fewer than the smoothing spline needs (no traceback).
-        ("distance_m,elevation_m\n0,0\n10,-2\n20,-4\n30,-6\n", "needs 5 to 1000000 points, got 4"),
+        ("distance_m,elevation_m\n0,0\n10,-2\n20,-4\n30,-6\n", "needs 5 to 20000 measured points"),
         ("", "is empty"),
     ],
 )  # fmt: skip

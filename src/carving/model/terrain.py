@@ -121,11 +121,13 @@ class TerrainProfile:
         z = np.asarray(self.elevation, dtype=float)
         if d.ndim != 1 or d.shape != z.shape:
             raise ParameterError("terrain", "needs as many distances as elevations")
-        if not MIN_POINTS <= d.size <= MAX_POINTS:
+        # Measured points are smoothed (every file is): their bounds are the ones to state.
+        smoothed = self.smoothing != 0.0
+        if not smoothed and not MIN_POINTS <= d.size <= MAX_POINTS:
             raise ParameterError(
                 "terrain", f"needs {MIN_POINTS} to {MAX_POINTS} points, got {d.size}"
             )
-        if self.smoothing != 0.0 and not MIN_SMOOTHED_POINTS <= d.size <= MAX_SMOOTHED_POINTS:
+        if smoothed and not MIN_SMOOTHED_POINTS <= d.size <= MAX_SMOOTHED_POINTS:
             raise ParameterError(
                 "terrain",
                 f"needs {MIN_SMOOTHED_POINTS} to {MAX_SMOOTHED_POINTS} measured points to smooth, "
