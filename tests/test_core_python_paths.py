@@ -21,6 +21,7 @@ from carving.core.events import (
     NO_BALANCE,
     STEP_LIMIT,
     margins,
+    margins_cos,
 )
 from carving.core.flight import MAX_FLIGHT_TIME, FlightStart, fly
 from carving.model.reasons import Termination
@@ -67,6 +68,9 @@ def test_lower_margin_changes_sign_at_the_lower_speed_limit(beta_deg: float) -> 
         assert sign * turn.raw_lower_margin(beta, u, p) > 0.0
         margins(beta, u, p, out)
         assert sign * out[LOWER_SPEED_LIMIT - 1] > 0.0
+        given_cos = np.empty(N_MARGINS)  # the same margins from cos β alone (β in [0, π])
+        margins_cos(math.cos(beta), u, p, given_cos)
+        np.testing.assert_allclose(given_cos, out, rtol=1e-14, atol=1e-15)
     ap, bp, b = system.coefficients(beta, v * v, p)
     assert b == pytest.approx(-math.cos(beta) * math.tan(math.radians(SLOPE)), rel=1e-15)
     assert ap + bp == pytest.approx(0.0, abs=1e-14)
@@ -204,6 +208,20 @@ def test_a_pinned_segment_evaluates_its_ends_on_its_own_line() -> None:
     assert schedule.scheduled_balance(cb, sb, p, s)[0] == pytest.approx(
         1.0 - 0.5 * tiny / math.pi, rel=1e-12
     )
+
+
+def test_a_turn_starting_just_below_zero_steps_in_the_first_segment() -> None:
+    """β = −2e-323 is 0 to the last bits: its revolution starts at 0 and its segment is the
+    first, although β − 2π⌊β/2π⌋ rounds to 2π there."""
+    table = schedule.schedule_table([(0.0, 90.0, 1.0, 1.0), (90.0, 360.0, 1.3, 1.3)],
+                                    [(0.0, 360.0, 0.0, 0.0)])  # fmt: skip
+    tiny = -2e-323
+    assert tiny - 2 * math.pi * math.floor(tiny / (2 * math.pi)) == 2 * math.pi
+    assert schedule.first_segment(table, 0, tiny) == (0, 0.0)
+    assert schedule.first_segment(table, 0, 0.0) == (0, 0.0)
+    assert schedule.first_segment(table, 0, math.radians(90.0)) == (1, 0.0)  # the one starting
+    k, base = schedule.first_segment(table, 0, math.radians(400.0))
+    assert (k, base) == (0, 2 * math.pi)
 
 
 def test_a_schedule_with_a_gap_is_refused() -> None:
