@@ -171,6 +171,20 @@ def test_log_cosh_plus_against_mpmath(x: float, r: float) -> None:
     assert transition_phase._log_cosh_plus(x, r) == pytest.approx(ref, rel=1e-14, abs=1e-300)
 
 
+@pytest.mark.parametrize("K", [0.0, 1.0])
+def test_a_crossover_from_rest_below_the_smallest_speed_takes_its_time(K: float) -> None:
+    """From rest under A = 2e-251: after t = 1, v = A t and u = v² underflow to zero, yet
+    the length form gives the time back from s = A t²/2 (it divided by v0 + v = 0; found
+    by hypothesis in tests/test_transitions_finite.py)."""
+    along = 2.0965566066557917e-251
+    u, s, t, stopped = transition_phase.straight_after_time(0.0, along, K, 1.0)
+    assert (u, t, stopped) == (0.0, 1.0, False)
+    assert s == pytest.approx(0.5 * along, rel=1e-12)
+    u2, s2, t2, stopped2 = transition_phase.straight_after_length(0.0, along, K, s)
+    assert (u2, s2, stopped2) == (0.0, s, False)
+    assert t2 == pytest.approx(1.0, rel=1e-12)
+
+
 def test_a_skid_from_rest_stops_at_once_and_a_bounded_skid_says_so() -> None:
     out = np.empty(transition_phase.N_SKID)
     args = (math.radians(45.0), math.radians(63.0), math.tan(math.radians(20.0)), 0.04, 0.03, 2.0)

@@ -178,6 +178,10 @@ def _time_over(v0: float, v: float, u0: float, u: float, along: float, K: float,
     """Time [T_sc] to cover the length s from speed v0 to v (closed forms of ∫ ds / v)."""
     if s == 0.0:
         return 0.0
+    if v0 + v == 0.0:
+        # From rest (v0 = 0, so A > 0) with both speeds below what a float holds: drag is
+        # nil at such speeds and s = A t²/2.
+        return math.sqrt(2.0 * s / along)
     if K == 0.0:
         return 2.0 * s / (v0 + v)  # uniform acceleration: the mean of the end speeds
     if along == 0.0:
