@@ -8,9 +8,10 @@ import dash
 import flask
 
 from carving.web import callbacks
-from carving.web.draw import register_drawing
 from carving.web.downloads import KINDS, run_file
+from carving.web.draw import register_drawing
 from carving.web.layout import CSS, page
+from carving.web.messages import plain_message
 from carving.web.runs import TooLargeError
 from carving.web.state import resolve_search
 
@@ -84,7 +85,7 @@ def _add_downloads(server: flask.Flask) -> None:
         try:
             f = run_file(state.built, kind)
         except TooLargeError as err:
-            return _plain(400, f"not a valid run: {err}")
+            return _plain(400, f"not a valid run: {plain_message(err)}")
         response = flask.Response(f.content, mimetype=f.media_type)
         response.headers["Content-Disposition"] = f'attachment; filename="{f.name}"'
         return response

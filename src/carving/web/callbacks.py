@@ -36,6 +36,7 @@ from carving.web.figures import (
     views,
 )
 from carving.web.layout import section_table
+from carving.web.messages import plain_message
 from carving.web.runs import (
     asymptotic_of,
     critical_of,
@@ -242,7 +243,7 @@ def register(app: dash.Dash) -> None:
         try:
             overlay = overlay_of(contents, filename)
         except ParameterError as err:
-            return None, _track_message(str(err)), None
+            return None, _track_message(plain_message(err)), None
         return overlay, _track_message(None, overlay["summary"]), None
 
     @app.callback(
@@ -359,7 +360,7 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
     try:
         result = run_of(state.built)
     except ParameterError as err:
-        text = f"Nothing to draw: {err}"
+        text = f"Nothing to draw: {plain_message(err)}"
         return (message_figure(text), message_figure(text), [], "", "", "")
     entries = [(key_of(state.built), f"this run: {label_of(state)}", result)]
     for i, pin in enumerate(pins):
@@ -418,7 +419,7 @@ def map_view(data: dict[str, Any] | None, start: bool) -> MapView:
     try:
         key = cmap.map_key(slope_search(setup), setup.skier.drag_length)
     except ParameterError as err:
-        return _map_message(f"No map here: {err}")
+        return _map_message(f"No map here: {plain_message(err)}")
     job = cmap.start(key) if start else cmap.job_status(key)
     if job is None:
         return _map_message("Press “Compute the map” to draw α_c over μ and R_sc.")

@@ -20,6 +20,7 @@ import numpy as np
 from carving.analysis.critical import SlopeSearch, critical_gradient
 from carving.analysis.roots import ConvergenceError
 from carving.model.errors import ParameterError
+from carving.web.messages import error_text
 
 #: The frictions of the map [-]: snow's μ ≈ 0.02-0.12 (sec. "estimates").
 FRICTIONS = (0.02, 0.04, 0.06, 0.08, 0.10, 0.12)
@@ -121,4 +122,4 @@ def _compute(job: MapJob) -> None:
                 job.alpha_c[i, j] = math.nan if found is None else found
                 job.done += 1
     except (ParameterError, ConvergenceError, ArithmeticError) as err:
-        job.error = f"the map could not be computed: {err}"
+        job.error = f"the map could not be computed: {error_text(err)}"

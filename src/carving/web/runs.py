@@ -22,6 +22,7 @@ from carving.model.results import RunResult
 from carving.model.setup import RunSetup, lower_speed_limit, upper_speed_limit
 from carving.model.simulate import simulate_run
 from carving.model.spec import RunSpec
+from carving.web.messages import error_text
 
 #: Most samples (turns × samples per turn) the page simulates for one run: a 500-turn run
 #: at the default 201 samples; larger runs are for ``carving run``.
@@ -92,7 +93,7 @@ def _asymptotic(query: str) -> Asymptotic:
     try:
         return Asymptotic(asymptotic_turn(setup), "")
     except (ParameterError, ConvergenceError, ArithmeticError) as err:
-        return Asymptotic(None, f"could not be found: {err}")
+        return Asymptotic(None, f"could not be found: {error_text(err)}")
 
 
 class Critical(NamedTuple):
@@ -123,7 +124,7 @@ def critical_of(built: BuiltRun) -> Critical:
     try:
         search = slope_search(setup)
     except ParameterError as err:
-        return Critical(None, f"not defined here: {err}")
+        return Critical(None, f"not defined here: {error_text(err)}")
     return _critical(search)
 
 
@@ -132,7 +133,7 @@ def _critical(search: SlopeSearch) -> Critical:
     try:
         return Critical(critical_slopes(search), "")
     except (ParameterError, ConvergenceError, ArithmeticError) as err:
-        return Critical(None, f"could not be found: {err}")
+        return Critical(None, f"could not be found: {error_text(err)}")
 
 
 class SpeedWindow(NamedTuple):

@@ -14,7 +14,6 @@ names the option and its valid range in plain words.
 
 from __future__ import annotations
 
-import re
 import urllib.parse
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, NamedTuple
@@ -27,8 +26,8 @@ from carving.model.spec_options import (
     DEFAULT_PRESET,
     OPTION_BY_NAME,
     OPTIONS,
-    OptionError,
 )
+from carving.web.messages import plain_message
 from carving.web.runs import check_size
 
 #: Longest query or hash the page reads [characters]: far above any real state (all
@@ -83,16 +82,6 @@ def query_pairs(search: str | None) -> Pairs:
             "the address", f"is {len(text)} characters long; at most {MAX_URL_CHARS} are read"
         )
     return tuple(urllib.parse.parse_qsl(text, keep_blank_values=True))
-
-
-def plain_message(err: ParameterError) -> str:
-    """The one-line message of an error, with the option named as in the URL (and without
-    the command line's flags, which the model's messages mention in brackets)."""
-    if isinstance(err, OptionError):
-        text = err.render(str) if err.option else str(err)
-    else:
-        text = str(err)
-    return re.sub(r" \(--[a-z0-9-]+(?: [^()]*)?\)", "", text)
 
 
 def _check_lengths(pairs: Pairs) -> None:
