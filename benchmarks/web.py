@@ -79,7 +79,8 @@ def _sync_request(search: str) -> bytes:
 
     names = page_order()
     sliders = [n for n in names if n in SLIDERS]
-    outputs_after = ["state.data", "message.children", "pins.children", "views.data", "summary.children", "download-json.href",
+    outputs_after = ["state.data", "message.children", "pins.children", "trajectory.figure",
+                     "panels.figure", "summary.children", "download-json.href",
                      "download-csv.href", "download-toml.href"]  # fmt: skip
     output = (
         '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'

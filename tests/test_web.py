@@ -251,7 +251,8 @@ SYNC_OUTPUTS = [
     ("state", "data"),
     ("message", "children"),
     ("pins", "children"),
-    ("views", "data"),
+    ("trajectory", "figure"),
+    ("panels", "figure"),
     ("summary", "children"),
     ("download-json", "href"),
     ("download-csv", "href"),
@@ -291,7 +292,7 @@ def test_fifty_concurrent_updates_are_all_answered_correctly(server):
     for query, answer in zip(queries, answers, strict=True):
         response = answer["response"]
         built = build_run(RunSpec.from_query(query))
-        assert response["views"]["data"]["trajectory"]["layout"]["datarevision"] == built.spec.to_query()
+        assert response["trajectory"]["figure"]["layout"]["datarevision"] == built.spec.to_query()
         v_end = simulate_run(built.setup, built.solver).final_speed
         assert f"{v_end:.4g} V_sc" in json.dumps(
             response["summary"]["children"], ensure_ascii=False

@@ -107,14 +107,14 @@ def test_an_uploaded_track_is_overlaid_as_analyse_track_measures_it(server, exam
     sync = _post(server.url, _sync_request(query, overlay))["response"]
     setup = build_run(RunSpec.from_query(query)).setup
     scales = setup.skier.scales(setup.parameters.slope_deg)
-    mine = [t for t in sync["views"]["data"]["trajectory"]["data"] if t.get("legendgroup") == "track"]
+    mine = [t for t in sync["trajectory"]["figure"]["data"] if t.get("legendgroup") == "track"]
     assert len(mine) == 1 and mine[0]["name"] == f"measured track: {example.name}"
     np.testing.assert_allclose(mine[0]["x"], kin.y)
     np.testing.assert_allclose(mine[0]["y"], kin.x)
-    colours = {t["line"]["color"] for t in sync["views"]["data"]["trajectory"]["data"] if "line" in t}
+    colours = {t["line"]["color"] for t in sync["trajectory"]["figure"]["data"] if "line" in t}
     assert mine[0]["line"]["color"] == track_overlay.TRACK_OVERLAY_COLOUR
     assert sum(c == track_overlay.TRACK_OVERLAY_COLOUR for c in colours) == 1
-    panels = [t for t in sync["views"]["data"]["panels"]["data"] if t.get("legendgroup") == "track"]
+    panels = [t for t in sync["panels"]["figure"]["data"] if t.get("legendgroup") == "track"]
     assert [t["yaxis"] for t in panels] == ["y1", "y2", "y3", "y4"]
     assert sum(t["showlegend"] for t in panels) == 1
     a, b, _sign = spans[1]
@@ -132,7 +132,7 @@ def test_an_uploaded_track_is_overlaid_as_analyse_track_measures_it(server, exam
 def test_without_the_track_the_views_have_no_overlay(server):
     sync = _post(server.url, _sync_request("?preset=SL&turns=3"))["response"]
     for view in ("trajectory", "panels"):
-        assert not [t for t in sync["views"]["data"][view]["data"] if t.get("legendgroup") == "track"]
+        assert not [t for t in sync[view]["figure"]["data"] if t.get("legendgroup") == "track"]
 
 
 @pytest.mark.parametrize(

@@ -9,7 +9,6 @@ import flask
 
 from carving.web import callbacks
 from carving.web.downloads import KINDS, run_file
-from carving.web.draw import register_drawing
 from carving.web.layout import CSS, page
 from carving.web.messages import plain_message
 from carving.web.runs import TooLargeError
@@ -68,7 +67,6 @@ def create_app() -> dash.Dash:
     app.index_string = INDEX
     app.layout = page(package_version())
     callbacks.register(app)
-    register_drawing(app)
     _add_downloads(app.server)
     return app
 

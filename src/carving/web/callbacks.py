@@ -137,7 +137,8 @@ def register(app: dash.Dash) -> None:
         Output("state", "data"),
         Output("message", "children"),
         Output("pins", "children"),
-        Output("views", "data"),
+        Output("trajectory", "figure"),
+        Output("panels", "figure"),
         Output("summary", "children"),
         Output("download-json", "href"),
         Output("download-csv", "href"),
@@ -153,7 +154,7 @@ def register(app: dash.Dash) -> None:
         Input("track", "data"),
         State("state", "data"),
     )
-    @guarded(12, message_at=5)
+    @guarded(13, message_at=5)
     def sync(search, hash_, values, slider_values, *rest):  # type: ignore[no-untyped-def]
         previous = rest[-1] or {}
         ctx = dash.callback_context
@@ -222,7 +223,7 @@ def register(app: dash.Dash) -> None:
             data,
             message if _message_key(data) != _message_key(previous) or note else no_update,
             _pin_list(pins) if pins != previous.get("pins") else no_update,
-            *_drawn(_views(data, previous, rest[-2])),
+            *_views(data, previous, rest[-2]),
         )
 
     @app.callback(
@@ -301,15 +302,6 @@ def _views(
     if (query, data.get("pins"), data.get("track")) == drawn:
         return (no_update,) * 6
     return draw_state(query, data.get("pins", []), track)
-
-
-def _drawn(views: tuple[Any, ...]) -> tuple[Any, ...]:
-    """The views of :func:`_views` for the page: the two figures as one ``views.data``
-    value (drawn by :mod:`carving.web.draw`), then the summary and download links."""
-    trajectory, panels, *rest = views
-    if trajectory is no_update:
-        return (no_update, *rest)
-    return ({"trajectory": trajectory, "panels": panels}, *rest)
 
 
 def _track_key(overlay: dict[str, Any] | None) -> str | None:

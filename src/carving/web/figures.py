@@ -21,7 +21,14 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from carving.model.results import RunResult, Turn
-from carving.plotting.palette import OTHER_SKI_COLOUR, RUN_END_COLOUR, SKI_CLASS_COLOURS
+from carving.model.transition_record import PHASE_SKID
+from carving.plotting.palette import (
+    FLIGHT_COLOUR,
+    OTHER_SKI_COLOUR,
+    RUN_END_COLOUR,
+    SKI_CLASS_COLOURS,
+    SKID_PHASE_COLOUR,
+)
 
 #: Most points drawn per run in a view: a run with more is thinned evenly for drawing
 #: (the files keep every sample).  A view is about 1000 px wide, so a 20-turn run still
@@ -127,6 +134,83 @@ def _positions(result: RunResult, turns: Sequence[Turn], stride: int) -> tuple[A
     return y * sc.sidecut_radius, x * sc.sidecut_radius, "m"
 
 
+#: Legend entries of a run's finite transitions (flat skis between the turns, drawn
+#: dotted in the run's colour) and of their skidded phases.
+TRANSITION_NAME = "transitions between turns (flat skis)"
+SKID_NAME = "skidded phase of the transitions"
+
+
+def _transition_joined(turns: Sequence[Turn], column: str, stride: int, skid: bool = False
+                       ) -> np.ndarray:  # fmt: skip
+    """A column (``x``, ``y``, ``v`` or ``beta_deg``) of the finite transitions after the
+    turns, thinned by ``stride`` (each keeps its ends), transitions separated by NaN; only
+    the skidded phases' samples when ``skid``."""
+    parts = []
+    for t in turns:
+        tr = t.transition_after
+        if tr is None or not len(tr.path):
+            continue
+        path = tr.path
+        values = np.degrees(path.beta) if column == "beta_deg" else getattr(path, column)
+        keep = np.zeros(len(path), bool)
+        keep[::stride] = True
+        keep[-1] = True
+        if skid:
+            keep &= path.phase == PHASE_SKID
+        if keep.any():
+            parts.append(np.append(np.asarray(values, float)[keep], np.nan))
+    return np.concatenate(parts) if parts else np.array([])
+
+
+def _transition_traces(run: RunView, stride: int, first: bool) -> list[dict[str, Any]]:
+    """The run's finite transitions on the trajectory (dotted in its colour) and their
+    skidded phases (bold, in the skidded phases' colour); none for instantaneous ones."""
+    res = run.result
+    scale = 1.0 if res.scales is None else res.scales.sidecut_radius
+    traces: list[dict[str, Any]] = []
+    for skid, name, line in (
+        (False, TRANSITION_NAME, {"color": run.colour, "dash": "dot", "width": 1.5}),
+        (True, SKID_NAME, {"color": SKID_PHASE_COLOUR, "width": 3.0}),
+    ):
+        x = _transition_joined(res.turns, "x", stride, skid)
+        if not np.isfinite(x).any():
+            continue
+        y = _transition_joined(res.turns, "y", stride, skid)
+        v = _transition_joined(res.turns, "v", stride, skid)
+        traces.append({
+            "type": "scatter", "x": typed(y * scale), "y": typed(x * scale), "mode": "lines",
+            "name": name, "line": line, "legendgroup": f"{run.key}:{name}",
+            "showlegend": first, "customdata": typed(v),
+            "hovertemplate": f"{name}<br>v = %{{customdata:.3f}} V_sc<extra>{run.label}</extra>",
+        })  # fmt: skip
+    return traces
+
+
+def _flight_traces(res: RunResult, first: bool) -> list[dict[str, Any]]:
+    """A terrain run's take-off (where the skier left the snow) and, with the flight
+    followed, the landing, joined by a dashed line (drawn straight: seen from above, a
+    flight under gravity alone keeps its direction)."""
+    off, land = res.takeoff, res.landing
+    if off is None:
+        return []
+    kmh = off.v_ms * 3.6
+    points = [(off.s_m, off.across_m, f"take-off in turn {off.turn}: s = {off.s_m:.2f} m, "
+               f"{kmh:.1f} km/h, {off.pitch_deg:.1f}° below the horizontal")]  # fmt: skip
+    if land is not None:
+        where = "landing" if land.landed else "the profile's end (no landing on it)"
+        points.append((land.s_m, land.across_m, f"{where}: s = {land.s_m:.2f} m after "
+                       f"{land.time_s:.2f} s, fall height {land.fall_height_m:.2f} m"))  # fmt: skip
+    return [{
+        "type": "scatter", "x": [p[0] for p in points], "y": [p[1] for p in points],
+        "mode": "lines+markers", "name": "airborne: take-off" + (" to landing" if land else ""),
+        "line": {"color": FLIGHT_COLOUR, "dash": "dash", "width": 2.0},
+        "marker": {"symbol": ["triangle-up", "triangle-down"][: len(points)], "size": 11,
+                   "color": FLIGHT_COLOUR, "line": {"color": "black", "width": 1}},
+        "hovertext": [p[2] for p in points], "hoverinfo": "text", "showlegend": first,
+        "legendgroup": "flight",
+    }]  # fmt: skip
+
+
 #: Characters of legend text that fit one legend row (a view is about 1000 px wide).
 LEGEND_ROW_CHARS = 120
 #: Height of a legend row [px].
@@ -188,6 +272,7 @@ def trajectory_figure(runs: Sequence[RunView]) -> dict[str, Any]:
     at each point."""
     traces: list[dict[str, Any]] = []
     unit = "m"
+    shown: set[str] = set()  # the legend entries of transitions and flights already given
     for i, run in enumerate(runs):
         res = run.result
         stride = _stride(sum(len(t.samples) for t in res.turns))
@@ -218,6 +303,10 @@ def trajectory_figure(runs: Sequence[RunView]) -> dict[str, Any]:
                 "legendgroup": run.key, "showlegend": False,
                 "hovertext": [f"{run.label}: {res.message}"], "hoverinfo": "text",
             })  # fmt: skip
+        for extra in (*_transition_traces(run, stride, True), *_flight_traces(res, True)):
+            extra["showlegend"] = extra["name"] not in shown
+            shown.add(extra["name"])
+            traces.append(extra)
     layout = _layout(
         [r.key for r in runs], 460,
         xaxis=_axis(f"y, down the fall line [{unit}]"),
@@ -276,6 +365,17 @@ def panels_figure(runs: Sequence[RunView]) -> dict[str, Any]:
                 "mode": "lines", "name": f"{run.label}: turn {last[0].index}",
                 "line": {"color": run.colour, "width": 3.5}, "opacity": 0.6,
                 "hovertemplate": hover, "legendgroup": run.key, "showlegend": False, **on,
+            })  # fmt: skip
+        tv = _transition_joined(res.turns, "v", stride)
+        if np.isfinite(tv).any():  # the speed on the flat skis between the turns
+            traces.append({
+                "type": "scatter", "x": typed(_transition_joined(res.turns, "beta_deg", stride)),
+                "y": typed(tv), "mode": "lines", "name": TRANSITION_NAME,
+                "line": {"color": run.colour, "dash": "dot", "width": 1.2},
+                "hovertemplate": f"{TRANSITION_NAME}<br>β = %{{x:.1f}}°<br>v = %{{y:.4g}} V_sc"
+                                 f"<extra>{run.label}</extra>",
+                "legendgroup": f"{run.key}:{TRANSITION_NAME}", "showlegend": False,
+                "xaxis": "x2", "yaxis": "y2",
             })  # fmt: skip
     axes: dict[str, Any] = {}
     for k, ((xd, yd), (_column, title)) in enumerate(zip(_DOMAINS, PANELS, strict=True)):

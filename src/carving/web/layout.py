@@ -134,8 +134,6 @@ def page(version: str) -> html.Div:
             dcc.Store(id="critical-shown"),
             dcc.Store(id="map-shown"),
             dcc.Store(id="track"),
-            dcc.Store(id="views"),  # the figures, drawn by carving.web.draw
-            dcc.Store(id="views-drawn"),
             html.Header(
                 [
                     html.H1("carving: carving turns in alpine skiing"),
