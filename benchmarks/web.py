@@ -81,7 +81,7 @@ def _sync_request(search: str) -> bytes:
     sliders = [n for n in names if n in SLIDERS]
     outputs_after = ["state.data", "message.children", "pins.children", "trajectory.figure",
                      "panels.figure", "summary.children", "download-json.href",
-                     "download-csv.href", "download-toml.href"]  # fmt: skip
+                     "download-csv.href", "download-toml.href", "analysis.data"]  # fmt: skip
     output = (
         '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'
         '{"name":["ALL"],"type":"slider"}.value...' + "...".join(outputs_after) + ".."

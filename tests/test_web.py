@@ -257,6 +257,7 @@ SYNC_OUTPUTS = [
     ("download-json", "href"),
     ("download-csv", "href"),
     ("download-toml", "href"),
+    ("analysis", "data"),
 ]
 SYNC_OUTPUT_TEXT = (
     '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'

@@ -115,6 +115,11 @@ def _api_final_speed(query: str) -> float:
 
 
 def _summary(page) -> str:
+    # The summary's sections are Markdown, whose script loads on first use.
+    page.wait_for_function(
+        "document.querySelector('#summary').innerText.includes('How the run ended')",
+        timeout=TIMEOUT_MS,
+    )
     return page.inner_text("#summary")
 
 

@@ -23,6 +23,7 @@ from typing import Any, NamedTuple, TypeVar
 import dash
 from dash import ALL, Input, Output, State, html, no_update
 
+from carving.analysis.critical import SlopeSearch
 from carving.model.errors import ParameterError
 from carving.web import critical_map as cmap
 from carving.web.controls import slider_text, slider_value
@@ -39,6 +40,7 @@ from carving.web.layout import section_table
 from carving.web.messages import plain_message
 from carving.web.runs import (
     asymptotic_of,
+    built_of,
     critical_of,
     key_of,
     run_of,
@@ -143,6 +145,7 @@ def register(app: dash.Dash) -> None:
         Output("download-json", "href"),
         Output("download-csv", "href"),
         Output("download-toml", "href"),
+        Output("analysis", "data"),
         Input("url", "search"),
         Input("url", "hash"),
         Input(opt, "value"),
@@ -154,7 +157,7 @@ def register(app: dash.Dash) -> None:
         Input("track", "data"),
         State("state", "data"),
     )
-    @guarded(13, message_at=5)
+    @guarded(14, message_at=5)
     def sync(search, hash_, values, slider_values, *rest):  # type: ignore[no-untyped-def]
         previous = rest[-1] or {}
         ctx = dash.callback_context
@@ -208,6 +211,8 @@ def register(app: dash.Dash) -> None:
             "last_valid": last_valid,
             "track": _track_key(rest[-2]),
         }
+        shown_query = _shown_query(data)
+        data["analysis"] = analysis_key(shown_query)
         if state.error:
             shown_note = state.error
             if last_valid is not None:
@@ -224,6 +229,10 @@ def register(app: dash.Dash) -> None:
             message if _message_key(data) != _message_key(previous) or note else no_update,
             _pin_list(pins) if pins != previous.get("pins") else no_update,
             *_views(data, previous, rest[-2]),
+            # The critical slopes and the map only when what they depend on changes.
+            {"query": shown_query, "key": data["analysis"]}
+            if data["analysis"] != previous.get("analysis", "?")
+            else no_update,
         )
 
     @app.callback(
@@ -250,12 +259,12 @@ def register(app: dash.Dash) -> None:
     @app.callback(
         Output("critical", "children"),
         Output("critical-shown", "data"),
-        Input("state", "data"),
+        Input("analysis", "data"),
         State("critical-shown", "data"),
     )
     @guarded(2)
-    def critical(data, shown):  # type: ignore[no-untyped-def]
-        query = _shown_query(data)
+    def critical(analysis, shown):  # type: ignore[no-untyped-def]
+        query = (analysis or {}).get("query")
         if query is None:
             raise dash.exceptions.PreventUpdate
         state = resolve_search(query)
@@ -276,11 +285,13 @@ def register(app: dash.Dash) -> None:
         Output("map-shown", "data"),
         Input("map-start", "n_clicks"),
         Input("map-poll", "n_intervals"),
-        Input("state", "data"),
+        Input("analysis", "data"),
         State("map-shown", "data"),
     )
     @guarded(6)
-    def critical_map(_clicks, _ticks, data, shown):  # type: ignore[no-untyped-def]
+    def critical_map(_clicks, _ticks, analysis, shown):  # type: ignore[no-untyped-def]
+        query = (analysis or {}).get("query")
+        data = {"query": query, "valid": query is not None}
         view = map_view(data, dash.callback_context.triggered_id == "map-start")
         if view.key == shown:  # the same map at the same stage: nothing to redraw
             raise dash.exceptions.PreventUpdate
@@ -315,6 +326,21 @@ def _shown_query(data: dict[str, Any] | None) -> str | None:
         return None
     query = data["query"] if data["valid"] else data.get("last_valid")
     return None if query is None else str(query)
+
+
+def analysis_key(query: str | None) -> str | None:
+    """What the critical slopes and the map of the run ``query`` depend on (everything of
+    the run but its slope, and the skier's drag length and sidecut radius), as text; None
+    without a run.  A change of the slope alone leaves it unchanged."""
+    if query is None:
+        return None
+    setup = built_of(query).setup
+    try:
+        search: SlopeSearch | None = slope_search(setup)
+    except ParameterError:
+        search = None
+    skier = setup.skier
+    return repr((search, None if skier is None else (skier.drag_length, skier.sidecut_radius)))
 
 
 def _changes(new: list[Any], old: list[Any]) -> list[Any]:

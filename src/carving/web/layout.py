@@ -7,7 +7,7 @@ updates them together.
 
 from __future__ import annotations
 
-from typing import Any
+import re
 
 from dash import dcc, html
 
@@ -35,35 +35,42 @@ header .version { font-size: 13px; opacity: 0.85; }
 .message.error { background: #fde8e8; border: 1px solid #c0392b; color: #7b1d12; }
 .message.ok { background: #eef6ee; border: 1px solid #5a9a5a; color: #1d4d1d; }
 .summary { display: flex; flex-wrap: wrap; gap: 12px; font-size: 13px; }
-.summary section { border: 1px solid #ddd; border-radius: 4px; padding: 6px 10px;
+.summary .summary-section { border: 1px solid #ddd; border-radius: 4px; padding: 6px 10px;
                    min-width: 280px; flex: 1; }
 .summary h3 { margin: 2px 0 4px 0; font-size: 14px; }
-.summary td { padding: 1px 6px; }
-.summary td.value, .summary td.dim { text-align: right; font-variant-numeric: tabular-nums; }
+.summary td, .summary th { padding: 1px 6px; }
+.summary th { font-weight: normal; color: #666; font-size: 12px; }
+.summary td { font-variant-numeric: tabular-nums; }
 .downloads a { margin-right: 12px; }
 .pins li { margin: 2px 0; }
 footer.page-footer { font-size: 12px; color: #666; padding: 4px 16px 12px 16px; }
 """
 
 
-def section_table(section: Section) -> html.Section:
-    """A summary section as a titled table (quantity, value, dimensional value)."""
-    rows = [
-        html.Tr(
-            [
-                html.Td(r.quantity),
-                html.Td(r.value, className="value"),
-                html.Td(r.dimensional, className="dim"),
-            ]
-        )
-        for r in section.rows
-    ]
-    parts: list[Any] = [html.H3(section.title)]
+#: Characters that Markdown would read as markup in a summary's text (an underscore
+#: inside a word, as in V_sc, is not).
+_MARKDOWN_SPECIAL = re.compile(r"([\\`*\[\]<>|])")
+
+
+def _md(text: str) -> str:
+    return _MARKDOWN_SPECIAL.sub(r"\\\1", text)
+
+
+def section_table(section: Section) -> dcc.Markdown:
+    """A summary section as one Markdown component: its title, its sentence and a table
+    (quantity, value, dimensional value).
+
+    One component per section, not one per cell: the page's script re-checks every
+    component on each update, so a hundred table cells cost more than the table's text.
+    """
+    lines = [f"### {_md(section.title)}", ""]
     if section.note:
-        parts.append(html.P(section.note, className="note"))
-    if rows:
-        parts.append(html.Table(html.Tbody(rows)))
-    return html.Section(parts, className="summary-section")
+        lines += [_md(section.note), ""]
+    if section.rows:
+        lines += ["| quantity | value | in everyday units |", "|:--|--:|--:|"]
+        lines += [f"| {_md(r.quantity)} | {_md(r.value)} | {_md(r.dimensional)} |"
+                  for r in section.rows]  # fmt: skip
+    return dcc.Markdown("\n".join(lines), className="summary-section")
 
 
 def _buttons() -> html.Div:
@@ -134,6 +141,7 @@ def page(version: str) -> html.Div:
             dcc.Store(id="critical-shown"),
             dcc.Store(id="map-shown"),
             dcc.Store(id="track"),
+            dcc.Store(id="analysis"),  # what the critical slopes and the map depend on
             html.Header(
                 [
                     html.H1("carving: carving turns in alpine skiing"),
