@@ -81,7 +81,8 @@ def _sync_request(search: str) -> bytes:
     sliders = [n for n in names if n in SLIDERS]
     outputs_after = ["state.data", "message.children", "pins.children", "trajectory.figure",
                      "panels.figure", "summary.children", "download-json.href",
-                     "download-csv.href", "download-toml.href", "analysis.data"]  # fmt: skip
+                     "download-csv.href", "download-toml.href", "analysis.data",
+                     "terrain-example.value"]  # fmt: skip
     output = (
         '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'
         '{"name":["ALL"],"type":"slider"}.value...' + "...".join(outputs_after) + ".."
@@ -107,6 +108,7 @@ def _sync_request(search: str) -> bytes:
               for i in ("reset", "pin", "clear-pins")),
             [],
             {"id": "track", "property": "data", "value": None},  # no uploaded track
+            {"id": "terrain-example", "property": "value", "value": None},
         ],
         "changedPropIds": ["url.search"],
         "state": [{"id": "state", "property": "data", "value": None}],

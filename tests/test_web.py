@@ -237,6 +237,7 @@ def _sync_request(search: str, track: dict | None = None) -> dict:
         *({"id": i, "property": "n_clicks", "value": None} for i in ("reset", "pin", "clear-pins")),
         [],
         {"id": "track", "property": "data", "value": track},
+        {"id": "terrain-example", "property": "value", "value": None},
     ]  # fmt: skip
     return {
         "output": SYNC_OUTPUT_TEXT,
@@ -258,6 +259,7 @@ SYNC_OUTPUTS = [
     ("download-csv", "href"),
     ("download-toml", "href"),
     ("analysis", "data"),
+    ("terrain-example", "value"),
 ]
 SYNC_OUTPUT_TEXT = (
     '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'

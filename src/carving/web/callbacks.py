@@ -26,7 +26,7 @@ from dash import ALL, Input, Output, State, html, no_update
 from carving.analysis.critical import SlopeSearch
 from carving.model.errors import ParameterError
 from carving.web import critical_map as cmap
-from carving.web.controls import slider_text, slider_value
+from carving.web.controls import TERRAIN_MENU, slider_text, slider_value
 from carving.web.figures import (
     KEY_SEPARATOR,
     fit_legend,
@@ -146,6 +146,7 @@ def register(app: dash.Dash) -> None:
         Output("download-csv", "href"),
         Output("download-toml", "href"),
         Output("analysis", "data"),
+        Output(TERRAIN_MENU, "value"),
         Input("url", "search"),
         Input("url", "hash"),
         Input(opt, "value"),
@@ -155,11 +156,13 @@ def register(app: dash.Dash) -> None:
         Input("clear-pins", "n_clicks"),
         Input({"type": "unpin", "index": ALL}, "n_clicks"),
         Input("track", "data"),
+        Input(TERRAIN_MENU, "value"),
         State("state", "data"),
     )
-    @guarded(14, message_at=5)
+    @guarded(15, message_at=5)
     def sync(search, hash_, values, slider_values, *rest):  # type: ignore[no-untyped-def]
         previous = rest[-1] or {}
+        track_data, terrain_choice = rest[-3], rest[-2]
         ctx = dash.callback_context
         trigger = ctx.triggered_id
         opt_names = _ids(ctx.inputs_list[2])
@@ -178,6 +181,10 @@ def register(app: dash.Dash) -> None:
                 name = trigger["name"]
                 value = slider_values[slider_names.index(name)]
                 pairs = changed(pairs, name, None if value is None else slider_text(name, value))
+            elif trigger == TERRAIN_MENU:
+                if not terrain_choice:
+                    raise dash.exceptions.PreventUpdate  # the menu was only cleared
+                pairs = changed(pairs, "terrain", terrain_choice)
             elif trigger == "reset":
                 pairs = reset(pairs)
             elif trigger == "pin":
@@ -209,7 +216,7 @@ def register(app: dash.Dash) -> None:
             "error": state.error,
             "pins": pins,
             "last_valid": last_valid,
-            "track": _track_key(rest[-2]),
+            "track": _track_key(track_data),
         }
         shown_query = _shown_query(data)
         data["analysis"] = analysis_key(shown_query)
@@ -228,11 +235,12 @@ def register(app: dash.Dash) -> None:
             data,
             message if _message_key(data) != _message_key(previous) or note else no_update,
             _pin_list(pins) if pins != previous.get("pins") else no_update,
-            *_views(data, previous, rest[-2]),
+            *_views(data, previous, track_data),
             # The critical slopes and the map only when what they depend on changes.
             {"query": shown_query, "key": data["analysis"]}
             if data["analysis"] != previous.get("analysis", "?")
             else no_update,
+            None if trigger == TERRAIN_MENU else no_update,  # the menu is a one-off choice
         )
 
     @app.callback(

@@ -44,10 +44,44 @@ GROUPS = {
     "slope": "Slope and snow",
     "run": "The run",
     "skier": "Skier and skis",
+    "terrain": "Terrain (a profile down the fall line)",
     "limits": "Limits (a turn ends when one is reached)",
     "solver": "Solver",
 }
 OPEN_GROUPS = ("preset", "slope", "run", "skier")
+
+
+#: Examples of the terrain shapes (docs/terrain.md) that the terrain menu writes into the
+#: ``terrain`` box, to be edited there: (what it is, the shape's text).
+TERRAIN_EXAMPLES = (
+    ("a flattening to 8°", "gradient:to=8,length=40,at=20"),
+    ("a steepening to 25°", "gradient:to=25,length=40,at=20"),
+    ("a knoll 1.5 m high", "knoll:height=1.5,length=10,at=40"),
+    ("a compression 1 m deep", "compression:depth=1,length=12,at=30"),
+)
+#: The id of the terrain examples' menu.
+TERRAIN_MENU = "terrain-example"
+
+
+def terrain_menu() -> html.Div:
+    """A menu of terrain shapes: choosing one writes its text into the ``terrain`` box
+    (and so the URL), where its parameters can be changed."""
+    return html.Div(
+        [
+            html.Label("a terrain shape to start from", className="opt-label"),
+            dcc.Dropdown(
+                id=TERRAIN_MENU,
+                options=[
+                    {"label": f"{what}: {text}", "value": text} for what, text in TERRAIN_EXAMPLES
+                ],
+                placeholder="choose a shape",
+                className="opt-menu",
+            ),
+        ],
+        className="opt",
+        title="shapes: constant:slope; gradient:from,to,length,at; knoll:height,length,at,"
+        "slope; compression:depth,length,at,slope (each also total=; degrees and metres)",
+    )
 
 
 def option_id(name: str) -> dict[str, str]:
@@ -130,6 +164,8 @@ def controls_panel() -> html.Div:
     groups = []
     for group, title in GROUPS.items():
         members = [control(o) for o in OPTIONS if o.group == group]
+        if group == "terrain":
+            members.insert(0, terrain_menu())
         if members:
             groups.append(
                 html.Details(

@@ -27,6 +27,7 @@ from carving.model.spec_options import (
     OPTION_BY_NAME,
     OPTIONS,
 )
+from carving.model.terrain import SHAPES, is_shape
 from carving.web.messages import plain_message
 from carving.web.runs import check_size
 
@@ -100,11 +101,24 @@ def _check_lengths(pairs: Pairs) -> None:
             )
 
 
+def _check_terrain(pairs: Pairs) -> None:
+    """The page takes terrain shapes only: the server reads no file named in an address."""
+    for name, value in pairs:
+        if name == "terrain" and value.strip() and not is_shape(value):
+            raise ParameterError(
+                "terrain",
+                f"on this page is a shape, one of {', '.join(SHAPES)} (e.g. "
+                f"knoll:height=1.5,length=10,at=40), got {value[:40]!r}; a file's profile is "
+                "for carving run",
+            )
+
+
 def resolve(pairs: Iterable[tuple[str, str]]) -> PageState:
     """The run that ``pairs`` describe, or the plain-words reason there is none."""
     pairs = tuple((str(k), str(v)) for k, v in pairs)
     try:
         _check_lengths(pairs)
+        _check_terrain(pairs)
         built = build_run(RunSpec.from_pairs(pairs))
         check_size(built)
         return PageState(pairs, built, None)
