@@ -15,10 +15,12 @@ import signal
 import socket
 import subprocess
 import sys
+import urllib.parse
 import urllib.request
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 try:
@@ -31,14 +33,25 @@ pytest.importorskip("dash", reason="the web extra is not installed: pip install 
 from carving.analysis.critical import critical_gradient
 from carving.analysis.spec_build import build_run
 from carving.cli.main import main
+from carving.model.errors import ParameterError
 from carving.model.simulate import simulate_run
 from carving.model.spec import RunSpec
 from carving.model.spec_options import OPTION_BY_NAME
+from carving.plotting.palette import SKID_PHASE_COLOUR
 from carving.web import critical_map as cmap
 from carving.web.app import package_version
-from carving.web.controls import SLIDERS, page_order, slider_text, slider_value
+from carving.web.callbacks import draw_state
+from carving.web.controls import (
+    SLIDERS,
+    TERRAIN_EXAMPLES,
+    page_order,
+    slider_text,
+    slider_value,
+)
 from carving.web.downloads import csv_parameters, csv_preamble, file_name, run_file
-from carving.web.runs import MAX_SAMPLES, slope_search
+from carving.web.figures import SKID_NAME, TRANSITION_NAME
+from carving.web.messages import error_text, plain_message
+from carving.web.runs import MAX_SAMPLES, run_of, slope_search
 from carving.web.state import (
     MAX_URL_CHARS,
     changed,
@@ -408,3 +421,92 @@ def test_figures_keep_their_margins_and_hold_their_legend():
     # the 20-turn run has 20 x 201 samples; it is drawn with at most MAX_POINTS points
     line = alone[0]["data"][0]
     assert 0 < len(base64.b64decode(line["x"]["bdata"])) // 4 <= MAX_POINTS + 20  # + gaps
+
+
+# --- terrain, finite transitions and flights ---------------------------------------------------
+
+#: A run that takes off from a sharp knoll and lands (docs/terrain.md's third example).
+FLIGHT_QUERY = (
+    "slope=30&v0=0.3&beta0=35&root=squared&turns=2"
+    "&terrain=knoll%3Aheight%3D1%2Clength%3D5%2Cat%3D3&flight=true"
+)
+#: Finite transitions with a skidded pivot (docs/transitions.md's options).
+TRANSITION_QUERY = "turns=4&steering=5&transition_time=0.3&lateral_resistance=0.5"
+
+
+def _decoded(spec: dict) -> np.ndarray:
+    return np.frombuffer(base64.b64decode(spec["bdata"]), dtype="<f4").astype(float)
+
+
+def _api_run(query: str):
+    built = build_run(RunSpec.from_query(query))
+    return simulate_run(built.setup, built.solver)
+
+
+def test_the_page_reads_terrain_shapes_but_no_file():
+    error = resolve_search("?terrain=/etc/passwd").error
+    assert "terrain on this page is a shape, one of constant, gradient, knoll" in error
+    assert "for carving run" in error
+    state = resolve_search("?terrain=knoll%3Aheight%3D1.5%2Clength%3D10%2Cat%3D40&slope=12")
+    assert state.error is None and state.built is not None
+    assert state.built.setup.terrain is not None
+
+
+@pytest.mark.parametrize("text", [text for _, text in TERRAIN_EXAMPLES])
+def test_each_terrain_example_is_a_run_unlike_the_plane(text):
+    """The menu's shapes are valid, and reach the run: over 8 turns its end speed differs
+    from the plane's (the shapes lie within the first 60 m)."""
+    query = "turns=8&terrain=" + urllib.parse.quote(text)
+    state = resolve_search(query)
+    assert state.error is None, state.error
+    assert run_of(state.built).final_speed != _api_run("turns=8").final_speed
+
+
+def test_the_terrain_menu_writes_its_shape_into_the_url(server):
+    text = TERRAIN_EXAMPLES[2][1]
+    request = _sync_request("")
+    request["inputs"][-1]["value"] = text
+    request["changedPropIds"] = ["terrain-example.value"]
+    response = _post(server.url, request)["response"]
+    assert response["url"]["search"] == "?preset=15deg&terrain=" + urllib.parse.quote(text, safe="")
+    assert response["terrain-example"]["value"] is None  # ready for the next choice
+
+
+def test_finite_transitions_are_drawn_and_instantaneous_ones_are_not():
+    """The dotted transition trace is the API's transition paths (float32), one piece per
+    transition; its skidded phases are a trace of their own; the plain run has neither."""
+    result = _api_run(TRANSITION_QUERY)
+    trajectory, panels, summary, *_ = draw_state(TRANSITION_QUERY, [])
+    by_name = {t["name"]: t for t in trajectory["data"]}
+    line = by_name[TRANSITION_NAME]
+    scale = result.scales.sidecut_radius
+    paths = [t.transition_after.path for t in result.turns if t.transition_after is not None]
+    assert len(paths) == result.setup.turns - 1
+    expected = np.concatenate([np.append(p.y * scale, np.nan) for p in paths])
+    np.testing.assert_allclose(_decoded(line["x"]), expected, rtol=1e-6)
+    assert by_name[SKID_NAME]["line"]["color"] == SKID_PHASE_COLOUR
+    assert [t["name"] for t in panels["data"]].count(TRANSITION_NAME) == 1
+    assert "Transitions and flight" in json.dumps([s.children for s in summary])
+    plain, plain_panels, *_ = draw_state("turns=4", [])
+    names = {t["name"] for t in plain["data"] + plain_panels["data"]}
+    assert TRANSITION_NAME not in names and SKID_NAME not in names
+
+
+def test_a_flight_is_drawn_from_take_off_to_landing():
+    result = _api_run(FLIGHT_QUERY)
+    assert result.takeoff is not None and result.landing is not None and result.landing.landed
+    trajectory, _panels, summary, *_ = draw_state(FLIGHT_QUERY, [])
+    flight = [t for t in trajectory["data"] if t["name"].startswith("airborne")]
+    assert len(flight) == 1
+    assert flight[0]["x"] == [result.takeoff.s_m, result.landing.s_m]
+    assert flight[0]["y"] == [result.takeoff.across_m, result.landing.across_m]
+    text = json.dumps([s.children for s in summary], ensure_ascii=False)
+    assert f"s = {result.takeoff.s_m:.2f} m" in text and f"s = {result.landing.s_m:.2f} m" in text
+    plain, *_ = draw_state("turns=2&slope=30&v0=0.3&beta0=35&root=squared", [])
+    assert not [t for t in plain["data"] if t["name"].startswith("airborne")]
+
+
+def test_analysis_errors_read_as_the_page_words_them():
+    err = ParameterError("slope", "must be in (0, 90) [deg], got 95 (--slope DEG)")
+    assert error_text(err) == plain_message(err) == "slope must be in (0, 90) [deg], got 95"
+    assert error_text(ArithmeticError("overflow\nmore")) == "overflow"

@@ -62,6 +62,7 @@ from carving.web.state import (
 from carving.web.summary import (
     asymptotic_section,
     critical_section,
+    extensions_section,
     outcome_section,
     speeds_section,
 )
@@ -403,6 +404,9 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
         speeds_section(result, speed_window(state.built.setup)),
         asymptotic_section(asymptotic_of(state.built), sc),
     ]
+    extensions = extensions_section(result)
+    if extensions is not None:
+        sections.insert(1, extensions)
     link = state.query or "?"
     trajectory, panels = trajectory_figure(shown), panels_figure(shown)
     if track:  # its key in datarevision too: a new track is new data

@@ -148,3 +148,31 @@ def critical_section(critical: Critical) -> Section:
     return Section(
         "Critical slopes", rows, f"For K = {c.sidecut_parameter:.4g} and μ = {c.friction:.4g}."
     )
+
+
+def extensions_section(result: RunResult) -> Section | None:
+    """The run's finite transitions between turns (docs/transitions.md) and its take-off
+    and landing over a terrain profile (docs/terrain.md); None when it has neither."""
+    sc = result.scales
+    rows: list[Row] = []
+    done = [t.transition_after for t in result.turns if t.transition_after is not None]
+    if done:
+        total = sum(tr.summary.duration for tr in done)
+        rows.append(Row("finite transitions", f"{len(done)}"))
+        rows.append(Row("time in them", f"{_num(total)} T_sc",
+                        "" if sc is None else f"{_num(sc.time_s(total), '.2f')} s"))  # fmt: skip
+        skids = sum(1 for tr in done if tr.summary.skidded)
+        if skids:
+            rows.append(Row("skidded pivots", f"{skids}"))
+    off, land = result.takeoff, result.landing
+    if off is not None:
+        rows.append(Row("take-off (turn, s)", f"turn {off.turn}", f"s = {off.s_m:.2f} m"))
+        rows.append(_speed("speed at take-off", off.v, sc))
+        rows.append(Row("pitch at take-off", f"{off.pitch_deg:.1f}° below the horizontal"))
+    if land is not None:
+        where = "landing (s)" if land.landed else "flight passed the profile's end (s)"
+        rows.append(Row(where, f"{land.time_s:.2f} s of flight", f"s = {land.s_m:.2f} m"))
+        rows.append(Row("fall height of the landing", "", f"{_num(land.fall_height_m, '.3g')} m"))
+    if not rows:
+        return None
+    return Section("Transitions and flight", tuple(rows))
