@@ -281,6 +281,7 @@ MALFORMED = [
     ("?preset=nosuch", "preset must be one of SL, GS, DH"),
     ("?turns=1e9&slope=" + "7" * 3000, "slope has at most 100 characters"),
     ("?slope=35&v0=0.3", "must be at least the lower speed limit"),
+    ("?terrain=/etc/passwd", "terrain on this page is a shape"),
 ]
 
 
@@ -361,3 +362,52 @@ def test_an_uploaded_track_is_overlaid_and_a_bad_file_gives_its_message(
     page.wait_for_function(TRACK_TRACES, arg=["#trajectory", 1], timeout=TIMEOUT_MS)
     page.click("#track-remove")
     page.wait_for_function(TRACK_TRACES, arg=["#panels", 0], timeout=TIMEOUT_MS)
+
+
+#: A run that takes off from a sharp knoll and lands (docs/terrain.md's third example).
+FLIGHT_QUERY = (
+    "slope=30&v0=0.3&beta0=35&root=squared&turns=2"
+    "&terrain=knoll%3Aheight%3D1%2Clength%3D5%2Cat%3D3&flight=true"
+)
+
+
+def test_a_terrain_url_gives_the_api_run_with_its_flight(page, server, artifacts):
+    """The terrain and flight options come from the URL into their controls; the page's
+    run is the API's (end speed, take-off and landing) and its flight is drawn."""
+    built = build_run(RunSpec.from_query(FLIGHT_QUERY))
+    result = simulate_run(built.setup, built.solver)
+    assert _open(page, server.url + "?" + FLIGHT_QUERY) == built.spec.to_query()
+    assert page.input_value("#control-terrain input") == "knoll:height=1,length=5,at=3"
+    summary = _summary(page)
+    assert f"{result.final_speed:.4g} V_sc" in summary
+    assert f"s = {result.takeoff.s_m:.2f} m" in summary
+    assert f"s = {result.landing.s_m:.2f} m" in summary
+    flight = [t for t in _traces(page) if t["name"].startswith("airborne")]
+    assert len(flight) == 1 and flight[0]["mode"] == "lines+markers"
+    legend = page.locator("#trajectory .legend").text_content() or ""
+    assert "airborne: take-off to landing" in legend
+    page.screenshot(path=artifacts / "terrain-flight.png", full_page=True)
+
+
+def test_a_transition_run_shows_its_transition_traces(page, server, artifacts):
+    """Typing a transition time and a lateral resistance: the trajectory draws the
+    transitions dotted and their skidded phases, with legend entries, the v panel the
+    speed between the turns."""
+    from carving.web.figures import SKID_NAME, TRANSITION_NAME
+
+    before = _open(page, server.url + "?turns=4&steering=5")
+    for name, value in (("transition_time", "0.3"), ("lateral_resistance", "0.5")):
+        box = page.locator(f"#control-{name} input")
+        box.fill(value)
+        box.press("Enter")
+        before = _wait_redrawn(page, before)
+    query = "preset=15deg&turns=4&steering=5.0&transition_time=0.3&lateral_resistance=0.5"
+    assert before == query
+    _wait_for(page, query, "#panels")
+    names = [t["name"] for t in _traces(page)]
+    assert TRANSITION_NAME in names and SKID_NAME in names
+    assert TRANSITION_NAME in [t["name"] for t in _traces(page, "#panels")]
+    legend = page.locator("#trajectory .legend").text_content() or ""
+    assert TRANSITION_NAME in legend and SKID_NAME in legend
+    assert "Transitions and flight" in _summary(page)
+    page.screenshot(path=artifacts / "transitions.png", full_page=True)
