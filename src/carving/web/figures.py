@@ -140,11 +140,14 @@ TRANSITION_NAME = "transitions between turns (flat skis)"
 SKID_NAME = "skidded phase of the transitions"
 
 
-def _transition_joined(turns: Sequence[Turn], column: str, stride: int, skid: bool = False
-                       ) -> np.ndarray:  # fmt: skip
+def _transition_joined(
+    turns: Sequence[Turn], column: str, stride: int, skid: bool = False, phases: bool = False
+) -> np.ndarray:
     """A column (``x``, ``y``, ``v`` or ``beta_deg``) of the finite transitions after the
     turns, thinned by ``stride`` (each keeps its ends), transitions separated by NaN; only
-    the skidded phases' samples when ``skid``."""
+    the skidded phases' samples when ``skid``; with ``phases``, a NaN between a
+    transition's crossover and its skidded phase too (against β they lie apart: the
+    crossover at the turn's β_fin, the skid at the next turn's β)."""
     parts = []
     for t in turns:
         tr = t.transition_after
@@ -157,8 +160,13 @@ def _transition_joined(turns: Sequence[Turn], column: str, stride: int, skid: bo
         keep[-1] = True
         if skid:
             keep &= path.phase == PHASE_SKID
-        if keep.any():
-            parts.append(np.append(np.asarray(values, float)[keep], np.nan))
+        if not keep.any():
+            continue
+        kept, phase = np.asarray(values, float)[keep], path.phase[keep]
+        if phases:
+            cut = np.nonzero(phase[1:] != phase[:-1])[0] + 1
+            kept = np.insert(kept, cut, np.nan)
+        parts.append(np.append(kept, np.nan))
     return np.concatenate(parts) if parts else np.array([])
 
 
@@ -366,10 +374,11 @@ def panels_figure(runs: Sequence[RunView]) -> dict[str, Any]:
                 "line": {"color": run.colour, "width": 3.5}, "opacity": 0.6,
                 "hovertemplate": hover, "legendgroup": run.key, "showlegend": False, **on,
             })  # fmt: skip
-        tv = _transition_joined(res.turns, "v", stride)
+        tv = _transition_joined(res.turns, "v", stride, phases=True)
         if np.isfinite(tv).any():  # the speed on the flat skis between the turns
+            tb = _transition_joined(res.turns, "beta_deg", stride, phases=True)
             traces.append({
-                "type": "scatter", "x": typed(_transition_joined(res.turns, "beta_deg", stride)),
+                "type": "scatter", "x": typed(tb),
                 "y": typed(tv), "mode": "lines", "name": TRANSITION_NAME,
                 "line": {"color": run.colour, "dash": "dot", "width": 1.2},
                 "hovertemplate": f"{TRANSITION_NAME}<br>β = %{{x:.1f}}°<br>v = %{{y:.4g}} V_sc"
