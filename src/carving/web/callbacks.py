@@ -23,9 +23,10 @@ from typing import Any, NamedTuple, TypeVar
 import dash
 from dash import ALL, Input, Output, State, html, no_update
 
+from carving.analysis.critical import SlopeSearch
 from carving.model.errors import ParameterError
 from carving.web import critical_map as cmap
-from carving.web.controls import slider_text, slider_value
+from carving.web.controls import TERRAIN_MENU, slider_text, slider_value
 from carving.web.figures import (
     KEY_SEPARATOR,
     fit_legend,
@@ -36,8 +37,10 @@ from carving.web.figures import (
     views,
 )
 from carving.web.layout import section_table
+from carving.web.messages import plain_message
 from carving.web.runs import (
     asymptotic_of,
+    built_of,
     critical_of,
     key_of,
     run_of,
@@ -59,6 +62,7 @@ from carving.web.state import (
 from carving.web.summary import (
     asymptotic_section,
     critical_section,
+    extensions_section,
     outcome_section,
     speeds_section,
 )
@@ -142,6 +146,8 @@ def register(app: dash.Dash) -> None:
         Output("download-json", "href"),
         Output("download-csv", "href"),
         Output("download-toml", "href"),
+        Output("analysis", "data"),
+        Output(TERRAIN_MENU, "value"),
         Input("url", "search"),
         Input("url", "hash"),
         Input(opt, "value"),
@@ -151,11 +157,13 @@ def register(app: dash.Dash) -> None:
         Input("clear-pins", "n_clicks"),
         Input({"type": "unpin", "index": ALL}, "n_clicks"),
         Input("track", "data"),
+        Input(TERRAIN_MENU, "value"),
         State("state", "data"),
     )
-    @guarded(13, message_at=5)
+    @guarded(15, message_at=5)
     def sync(search, hash_, values, slider_values, *rest):  # type: ignore[no-untyped-def]
         previous = rest[-1] or {}
+        track_data, terrain_choice = rest[-3], rest[-2]
         ctx = dash.callback_context
         trigger = ctx.triggered_id
         opt_names = _ids(ctx.inputs_list[2])
@@ -174,6 +182,10 @@ def register(app: dash.Dash) -> None:
                 name = trigger["name"]
                 value = slider_values[slider_names.index(name)]
                 pairs = changed(pairs, name, None if value is None else slider_text(name, value))
+            elif trigger == TERRAIN_MENU:
+                if not terrain_choice:
+                    raise dash.exceptions.PreventUpdate  # the menu was only cleared
+                pairs = changed(pairs, "terrain", terrain_choice)
             elif trigger == "reset":
                 pairs = reset(pairs)
             elif trigger == "pin":
@@ -205,8 +217,10 @@ def register(app: dash.Dash) -> None:
             "error": state.error,
             "pins": pins,
             "last_valid": last_valid,
-            "track": _track_key(rest[-2]),
+            "track": _track_key(track_data),
         }
+        shown_query = _shown_query(data)
+        data["analysis"] = analysis_key(shown_query)
         if state.error:
             shown_note = state.error
             if last_valid is not None:
@@ -222,7 +236,12 @@ def register(app: dash.Dash) -> None:
             data,
             message if _message_key(data) != _message_key(previous) or note else no_update,
             _pin_list(pins) if pins != previous.get("pins") else no_update,
-            *_views(data, previous, rest[-2]),
+            *_views(data, previous, track_data),
+            # The critical slopes and the map only when what they depend on changes.
+            {"query": shown_query, "key": data["analysis"]}
+            if data["analysis"] != previous.get("analysis", "?")
+            else no_update,
+            None if trigger == TERRAIN_MENU else no_update,  # the menu is a one-off choice
         )
 
     @app.callback(
@@ -243,18 +262,18 @@ def register(app: dash.Dash) -> None:
         try:
             overlay = overlay_of(contents, filename)
         except ParameterError as err:
-            return None, _track_message(str(err)), None
+            return None, _track_message(plain_message(err)), None
         return overlay, _track_message(None, overlay["summary"]), None
 
     @app.callback(
         Output("critical", "children"),
         Output("critical-shown", "data"),
-        Input("state", "data"),
+        Input("analysis", "data"),
         State("critical-shown", "data"),
     )
     @guarded(2)
-    def critical(data, shown):  # type: ignore[no-untyped-def]
-        query = _shown_query(data)
+    def critical(analysis, shown):  # type: ignore[no-untyped-def]
+        query = (analysis or {}).get("query")
         if query is None:
             raise dash.exceptions.PreventUpdate
         state = resolve_search(query)
@@ -275,11 +294,13 @@ def register(app: dash.Dash) -> None:
         Output("map-shown", "data"),
         Input("map-start", "n_clicks"),
         Input("map-poll", "n_intervals"),
-        Input("state", "data"),
+        Input("analysis", "data"),
         State("map-shown", "data"),
     )
     @guarded(6)
-    def critical_map(_clicks, _ticks, data, shown):  # type: ignore[no-untyped-def]
+    def critical_map(_clicks, _ticks, analysis, shown):  # type: ignore[no-untyped-def]
+        query = (analysis or {}).get("query")
+        data = {"query": query, "valid": query is not None}
         view = map_view(data, dash.callback_context.triggered_id == "map-start")
         if view.key == shown:  # the same map at the same stage: nothing to redraw
             raise dash.exceptions.PreventUpdate
@@ -314,6 +335,21 @@ def _shown_query(data: dict[str, Any] | None) -> str | None:
         return None
     query = data["query"] if data["valid"] else data.get("last_valid")
     return None if query is None else str(query)
+
+
+def analysis_key(query: str | None) -> str | None:
+    """What the critical slopes and the map of the run ``query`` depend on (everything of
+    the run but its slope, and the skier's drag length and sidecut radius), as text; None
+    without a run.  A change of the slope alone leaves it unchanged."""
+    if query is None:
+        return None
+    setup = built_of(query).setup
+    try:
+        search: SlopeSearch | None = slope_search(setup)
+    except ParameterError:
+        search = None
+    skier = setup.skier
+    return repr((search, None if skier is None else (skier.drag_length, skier.sidecut_radius)))
 
 
 def _changes(new: list[Any], old: list[Any]) -> list[Any]:
@@ -351,7 +387,7 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
     try:
         result = run_of(state.built)
     except ParameterError as err:
-        text = f"Nothing to draw: {err}"
+        text = f"Nothing to draw: {plain_message(err)}"
         return (message_figure(text), message_figure(text), [], "", "", "")
     entries = [(key_of(state.built), f"this run: {label_of(state)}", result)]
     for i, pin in enumerate(pins):
@@ -368,6 +404,9 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
         speeds_section(result, speed_window(state.built.setup)),
         asymptotic_section(asymptotic_of(state.built), sc),
     ]
+    extensions = extensions_section(result)
+    if extensions is not None:
+        sections.insert(1, extensions)
     link = state.query or "?"
     trajectory, panels = trajectory_figure(shown), panels_figure(shown)
     if track:  # its key in datarevision too: a new track is new data
@@ -410,7 +449,7 @@ def map_view(data: dict[str, Any] | None, start: bool) -> MapView:
     try:
         key = cmap.map_key(slope_search(setup), setup.skier.drag_length)
     except ParameterError as err:
-        return _map_message(f"No map here: {err}")
+        return _map_message(f"No map here: {plain_message(err)}")
     job = cmap.start(key) if start else cmap.job_status(key)
     if job is None:
         return _map_message("Press “Compute the map” to draw α_c over μ and R_sc.")

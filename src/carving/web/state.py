@@ -14,7 +14,6 @@ names the option and its valid range in plain words.
 
 from __future__ import annotations
 
-import re
 import urllib.parse
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, NamedTuple
@@ -27,8 +26,9 @@ from carving.model.spec_options import (
     DEFAULT_PRESET,
     OPTION_BY_NAME,
     OPTIONS,
-    OptionError,
 )
+from carving.model.terrain import SHAPES, is_shape
+from carving.web.messages import plain_message
 from carving.web.runs import check_size
 
 #: Longest query or hash the page reads [characters]: far above any real state (all
@@ -85,16 +85,6 @@ def query_pairs(search: str | None) -> Pairs:
     return tuple(urllib.parse.parse_qsl(text, keep_blank_values=True))
 
 
-def plain_message(err: ParameterError) -> str:
-    """The one-line message of an error, with the option named as in the URL (and without
-    the command line's flags, which the model's messages mention in brackets)."""
-    if isinstance(err, OptionError):
-        text = err.render(str) if err.option else str(err)
-    else:
-        text = str(err)
-    return re.sub(r" \(--[a-z0-9-]+(?: [^()]*)?\)", "", text)
-
-
 def _check_lengths(pairs: Pairs) -> None:
     for name, value in pairs:
         if len(name) > MAX_VALUE_CHARS:
@@ -111,11 +101,24 @@ def _check_lengths(pairs: Pairs) -> None:
             )
 
 
+def _check_terrain(pairs: Pairs) -> None:
+    """The page takes terrain shapes only: the server reads no file named in an address."""
+    for name, value in pairs:
+        if name == "terrain" and value.strip() and not is_shape(value):
+            raise ParameterError(
+                "terrain",
+                f"on this page is a shape, one of {', '.join(SHAPES)} (e.g. "
+                f"knoll:height=1.5,length=10,at=40), got {value[:40]!r}; a file's profile is "
+                "for carving run",
+            )
+
+
 def resolve(pairs: Iterable[tuple[str, str]]) -> PageState:
     """The run that ``pairs`` describe, or the plain-words reason there is none."""
     pairs = tuple((str(k), str(v)) for k, v in pairs)
     try:
         _check_lengths(pairs)
+        _check_terrain(pairs)
         built = build_run(RunSpec.from_pairs(pairs))
         check_size(built)
         return PageState(pairs, built, None)
