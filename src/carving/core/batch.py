@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from carving.core.events import COMPLETED
 from carving.core.jit import formula, internal, jit, jit_parallel
+from carving.core.jit import lazy_numba as numba  # numba only when used
 from carving.core.system import N_STATE, S_U
 from carving.core.turn import integrate_turn_compiled
 

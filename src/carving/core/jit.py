@@ -21,13 +21,24 @@ inlines code from another module keeps the old code when only that module
 changes.  :func:`_purge_stale_cache` therefore stamps the cache directory with
 a hash of all the core's sources and empties it when the hash changes.
 
+The entry points a ``carving run`` calls are also compiled ahead of time, when the
+package is installed, into the extension module ``carving.core._aot``
+(:mod:`carving.core.aot`, built by ``setup.py`` with :mod:`carving.core.aot_build`):
+a stand-in (:class:`Deferred`) calls the extension's version when it was built from
+the present sources and the arguments have the types it was compiled for, so a run
+neither imports numba nor compiles anything.  ``CARVING_AOT=0`` switches the extension
+off.  Everything else (and everything, without the extension) is numba's JIT:
+
 Compilation is lazy: a function is compiled on its first call, for the argument
 types of that call, so a command compiles only what it uses, and a later command
 that uses other parts (the batch core of a sweep, say) compiles those on its own
 first use.  Whenever a process compiles (a cache miss), its first compile writes one
 line to standard error saying so and roughly how long a run's parts take
-(:data:`COMPILE_SECONDS`, measured on a 2-core machine); a process that loads
-everything from the cache says nothing.
+(:data:`COMPILE_SECONDS`, measured on a 2-core machine), and why the compiled extension
+did not spare it (not built, or older than the sources) where that is the case; a
+process that loads everything from the cache says nothing.  A call from compiled code
+compiles its callee for the arguments' plain types (:func:`_plain_types_dispatcher`),
+so that constants passed as arguments do not compile a function once per value.
 ``CARVING_COMPILE_NOTICE=0`` silences the line.  With ``NUMBA_DISABLE_JIT=1``
 nothing is compiled and everything runs as plain Python (slowly), which is how the
 core's line coverage is measured.
@@ -106,12 +117,17 @@ _CORE_DIR = Path(__file__).resolve().parent
 _STAMP = "carving-core-sources.sha256"
 
 
-def _sources_hash() -> str:
+def sources_hash() -> str:
+    """SHA-256 of the core's sources (every ``core/*.py``, names and contents): the key of
+    the compiled-code cache and of the ahead-of-time compiled extension."""
     h = hashlib.sha256()
     for f in sorted(_CORE_DIR.glob("*.py")):
         h.update(f.name.encode())
         h.update(f.read_bytes())
     return h.hexdigest()
+
+
+_sources_hash = sources_hash
 
 
 def _locator_subpath() -> str:
@@ -136,7 +152,7 @@ def _cache_dirs(location: str) -> list[Path]:
 
 def _purge_stale_cache(location: str) -> None:
     """Delete the core's compiled-code cache if any core source changed since it was written."""
-    digest = _sources_hash()
+    digest = sources_hash()
     for d in _cache_dirs(location):
         stamp = d / _STAMP
         try:
@@ -158,7 +174,9 @@ def _purge_stale_cache(location: str) -> None:
 #: ``"none"`` (nothing writable: every process compiles afresh).
 CACHE_LOCATION = _cache_location()
 
-_JIT_ENABLED = os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
+#: False under ``NUMBA_DISABLE_JIT=1``: every compiled function is then plain Python.
+JIT_ENABLED = os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
+_JIT_ENABLED = JIT_ENABLED
 
 _OPTIONS: dict[str, Any] = {
     "cache": CACHE_LOCATION != "none",
@@ -172,12 +190,39 @@ _OPTIONS: dict[str, Any] = {
 _INTERNAL: dict[str, Any] = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 
 
+_UNKNOWN = object()  # a stand-in's extension function, before its first call
+
+
+class _AotFunction:
+    """An entry point of the ahead-of-time compiled extension and its argument check."""
+
+    def __init__(self, qualified_name: str, function: Callable[..., Any]) -> None:
+        self.qualified_name = qualified_name
+        self.function = function
+
+    def accepts(self, args: tuple[Any, ...]) -> bool:
+        from carving.core import aot
+
+        return aot.accepts(self.qualified_name, args)
+
+
+def _aot_function(qualified_name: str) -> _AotFunction | None:
+    """The extension's compiled ``qualified_name`` (:mod:`carving.core.aot`), or None."""
+    from carving.core import aot
+
+    function = aot.compiled_function(qualified_name)
+    return None if function is None else _AotFunction(qualified_name, function)
+
+
 class Deferred:
     """Stands in for a compiled function until numba is loaded (:func:`load_numba`).
 
-    Calling it, or reading any attribute numba's dispatchers have (``py_func``,
-    ``signatures``, ...), loads numba and forwards to the compiled function; loading
-    also replaces the stand-in by the compiled function in the package's modules.
+    Calling it runs the ahead-of-time compiled extension's version when there is one
+    for this function and these argument types (:mod:`carving.core.aot`), without
+    numba; otherwise, and on reading any attribute numba's dispatchers have
+    (``py_func``, ``signatures``, ...), it loads numba and forwards to the compiled
+    function.  Loading also replaces the stand-in by the compiled function in the
+    package's modules (from then on, numba's JIT runs everything in the process).
     """
 
     def __init__(self, func: Callable[..., Any], options: dict[str, Any]) -> None:
@@ -185,6 +230,7 @@ class Deferred:
         self._func = func
         self._options = options
         self._compiled: Any = None
+        self._aot: Any = _UNKNOWN
 
     def compiled(self) -> Any:
         """The compiled function (numba's dispatcher), loading numba if need be."""
@@ -193,10 +239,14 @@ class Deferred:
         return self._compiled
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        if self._aot is _UNKNOWN:
+            self._aot = _aot_function(f"{self._func.__module__}.{self._func.__qualname__}")
+        if self._aot is not None and not kwargs and self._aot.accepts(args):
+            return self._aot.function(*args)
         return self.compiled()(*args, **kwargs)
 
     def __getattr__(self, name: str) -> Any:
-        if name.startswith("__") or name in ("_func", "_options", "_compiled"):
+        if name.startswith("__") or name in ("_func", "_options", "_compiled", "_aot"):
             raise AttributeError(name)
         return getattr(self.compiled(), name)
 
@@ -209,9 +259,45 @@ _DEFERRED: list[Deferred] = []
 _FORMULAS: list[Callable[..., Any]] = []
 
 
+_DISPATCHER_CLASSES: dict[type, type] = {}
+
+
+def _plain_types_dispatcher(base: type) -> type:
+    """numba's dispatcher class ``base``, changed in one thing: a call from compiled code
+    compiles the function for the arguments' plain types (``int64``, not the literal
+    ``Literal[int](0)`` of a constant such as ``S_U`` or of a counter's start value).
+
+    numba compiles a callee for each distinct argument type it sees, and types a
+    constant argument as its literal value: ``dense_component(rc, S_U, theta)``,
+    ``dense_component(rc, S_Y, theta)`` and ``dense_component(rc, j, theta)`` were three
+    compiles of one function, and ``_grown(..., n_steps)`` two (``n_steps`` is the literal
+    0 where type inference first meets it).  With plain types each compiles once; the
+    compiled code is the same (LLVM still sees the constants where it inlines).
+    """
+    if base not in _DISPATCHER_CLASSES:
+        from numba.core import types
+
+        def get_call_template(self: Any, args: tuple[Any, ...], kws: dict[str, Any]) -> Any:
+            plain_args = tuple(types.unliteral(a) for a in args)
+            plain_kws = {k: types.unliteral(v) for k, v in kws.items()}
+            return base.get_call_template(self, plain_args, plain_kws)  # type: ignore[attr-defined]
+
+        _DISPATCHER_CLASSES[base] = type(
+            base.__name__, (base,), {"get_call_template": get_call_template}
+        )
+    return _DISPATCHER_CLASSES[base]
+
+
+def _njit(numba: ModuleType, func: Callable[..., Any], options: dict[str, Any]) -> Any:
+    """``numba.njit(**options)(func)``, with :func:`_plain_types_dispatcher`'s typing."""
+    dispatcher = numba.njit(**options)(func)
+    dispatcher.__class__ = _plain_types_dispatcher(type(dispatcher))
+    return dispatcher
+
+
 def _compile_later(func: F, options: dict[str, Any]) -> F:
     if _numba is not None:
-        return _numba.njit(**options)(func)
+        return _njit(_numba, func, options)
     stand_in = Deferred(func, options)
     _DEFERRED.append(stand_in)
     return stand_in  # type: ignore[return-value]
@@ -277,8 +363,30 @@ def _import_numba_without_coverage_probe() -> ModuleType:
     return numba
 
 
-def _put_in_place(replaced: dict[int, Any]) -> None:
-    """Replace every stand-in held in a module of the package by its compiled function."""
+class _LazyNumba:
+    """Stands in for the ``numba`` module in a core module that uses numba's API
+    (``numba.prange`` in compiled code, ``numba.set_parallel_chunksize`` from Python):
+    ``from carving.core.jit import lazy_numba as numba`` imports nothing, so that a run
+    through the ahead-of-time compiled extension never imports numba.  Reading an
+    attribute imports numba; :func:`load_numba` puts numba itself in its place before
+    anything is compiled (compiled code must see the module)."""
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(_numba or _import_numba_without_coverage_probe(), name)
+
+    def __repr__(self) -> str:
+        return "<numba, imported on first use>"
+
+
+#: See :class:`_LazyNumba`.
+lazy_numba: Any = _LazyNumba()
+
+
+def _put_in_place(replaced: dict[int, Any], numba: ModuleType) -> None:
+    """Replace every stand-in held in a module of the package by its compiled function,
+    and :data:`lazy_numba` by numba itself."""
     for name, module in list(sys.modules.items()):
         if module is None or not name.startswith("carving"):
             continue
@@ -286,6 +394,8 @@ def _put_in_place(replaced: dict[int, Any]) -> None:
         for key, value in list(space.items()):
             if isinstance(value, Deferred) and id(value) in replaced:
                 space[key] = replaced[id(value)]
+            elif value is lazy_numba:
+                space[key] = numba
 
 
 def load_numba() -> ModuleType:
@@ -308,15 +418,17 @@ def load_numba() -> ModuleType:
     _FORMULAS.clear()
     replaced: dict[int, Any] = {}
     for stand_in in _DEFERRED:
-        stand_in._compiled = numba.njit(**stand_in._options)(stand_in._func)
+        stand_in._compiled = _njit(numba, stand_in._func, stand_in._options)
         replaced[id(stand_in)] = stand_in._compiled
     _DEFERRED.clear()
-    _put_in_place(replaced)
+    _put_in_place(replaced, numba)
+    global lazy_numba
+    lazy_numba = numba  # for core modules imported from now on
     return numba
 
 
-#: Rough duration of a first compile of the README's main job (``carving run``) on a
-#: 2-core machine, for the notice (``benchmarks/startup.py`` measures it).
+#: Rough duration of a first compile of the README's main job (``carving run``) by numba's
+#: JIT on a 2-core machine, for the notice (``benchmarks/startup.py`` measures it).
 COMPILE_SECONDS = 30
 
 
@@ -325,15 +437,29 @@ def _notice_wanted() -> bool:
     return os.environ.get("CARVING_COMPILE_NOTICE", "").strip() != "0"
 
 
+#: Why numba compiles what the ahead-of-time compiled extension holds, by the
+#: extension's state (:class:`carving.core.aot.Extension`); none when it is used (numba
+#: compiles only what it does not hold) or switched off (``CARVING_AOT=0``).
+_EXTENSION_NOTE = {
+    "absent": "; the install built no compiled core (see the installation docs)",
+    "stale": "; the compiled core is older than the core's sources: reinstall to rebuild it",
+    "broken": "; the compiled core does not import: reinstall to rebuild it",
+}
+
+
 def compile_notice() -> str:
-    """The line written to standard error when a process compiles the core."""
+    """The line written to standard error when a process compiles the core (with numba's
+    JIT: what the ahead-of-time compiled extension holds is never compiled at run time)."""
+    from carving.core import aot
+
     if CACHE_LOCATION == "none":
         later = "no cache directory is writable, so every run compiles (set NUMBA_CACHE_DIR)"
     else:
         later = "later runs load them from the cache"
+    note = _EXTENSION_NOTE.get(aot.extension().state, "")
     return (
         f"carving: compiling the numeric core's parts this command uses, each once, on its "
-        f"first use (about {COMPILE_SECONDS} s for a run); {later}"
+        f"first use (about {COMPILE_SECONDS} s for a run{note}); {later}"
     )
 
 

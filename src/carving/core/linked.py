@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from carving.core.batch import CHUNK, start_of_turn
 from carving.core.events import COMPLETED
 from carving.core.jit import internal, jit, jit_parallel
+from carving.core.jit import lazy_numba as numba  # numba only when used
 from carving.core.system import N_STATE, P_K, P_MU, P_SIGN, P_TAN_ALPHA, S_U
 from carving.core.transition_phase import (
     K_A,
