@@ -45,6 +45,10 @@ from carving.model.simulate import simulate_run
 from carving.model.spec import RunSpec
 cases = json.loads(sys.argv[2])
 arrays = {}
+
+def numbers(record):
+    return np.array([v for v in astuple(record) if isinstance(v, (int, float))], dtype=float)
+
 for name, assignments in cases.items():
     built = build_run(RunSpec.from_assignments(assignments))
     result = simulate_run(built.setup, built.solver)
@@ -52,11 +56,9 @@ for name, assignments in cases.items():
         key = f"{name}/{turn.index}"
         for field, value in vars(turn.samples).items():
             arrays[f"{key}/{field}"] = np.asarray(value)
-        arrays[f"{key}/summary"] = np.array(astuple(turn.summary), dtype=float)
+        arrays[f"{key}/summary"] = numbers(turn.summary)
         if turn.transition_after is not None:
-            arrays[f"{key}/transition"] = np.array(
-                astuple(turn.transition_after.summary), dtype=float
-            )
+            arrays[f"{key}/transition"] = numbers(turn.transition_after.summary)
 np.savez(sys.argv[1], **arrays)
 from carving.core import aot
 print(json.dumps({"state": aot.extension().state, "numba": "numba" in sys.modules}))

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from carving.core import jit
+from carving.core import aot, jit
 
 
 def test_location_prefers_the_package_then_the_user_directory(monkeypatch):
@@ -36,9 +36,12 @@ def test_user_cache_directory_is_outside_the_package():
     assert d.name == jit._locator_subpath()
 
 
-def test_environment_cache_directory_is_used(tmp_path):
+def test_environment_cache_directory_is_used(tmp_path, monkeypatch):
     """With an empty cache the first run compiles, says so once on standard error, and
-    fills $NUMBA_CACHE_DIR; the next run loads it and says nothing."""
+    fills $NUMBA_CACHE_DIR; the next run loads it and says nothing.  (numba's JIT: the
+    ahead-of-time compiled core, which would spare the run's compile, is switched off.)"""
+    monkeypatch.setenv("CARVING_AOT", "0")
+    monkeypatch.setattr(aot, "_found", None)
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     env.pop("NUMBA_DISABLE_JIT", None)
     env.pop("CARVING_COMPILE_NOTICE", None)  # the notice is on by default, not only on a TTY

@@ -380,13 +380,15 @@ class _LazyNumba:
         return "<numba, imported on first use>"
 
 
-#: See :class:`_LazyNumba`.
-lazy_numba: Any = _LazyNumba()
+_LAZY_NUMBA = _LazyNumba()
+#: See :class:`_LazyNumba` (numba itself once :func:`load_numba` ran).
+lazy_numba: Any = _LAZY_NUMBA
 
 
 def _put_in_place(replaced: dict[int, Any], numba: ModuleType) -> None:
     """Replace every stand-in held in a module of the package by its compiled function,
-    and :data:`lazy_numba` by numba itself."""
+    and :data:`lazy_numba` by numba itself (here too, for modules imported later)."""
+    proxy = _LAZY_NUMBA  # compared with, never replaced (this module's names change too)
     for name, module in list(sys.modules.items()):
         if module is None or not name.startswith("carving"):
             continue
@@ -394,7 +396,7 @@ def _put_in_place(replaced: dict[int, Any], numba: ModuleType) -> None:
         for key, value in list(space.items()):
             if isinstance(value, Deferred) and id(value) in replaced:
                 space[key] = replaced[id(value)]
-            elif value is lazy_numba:
+            elif value is proxy and key != "_LAZY_NUMBA":
                 space[key] = numba
 
 
@@ -422,8 +424,6 @@ def load_numba() -> ModuleType:
         replaced[id(stand_in)] = stand_in._compiled
     _DEFERRED.clear()
     _put_in_place(replaced, numba)
-    global lazy_numba
-    lazy_numba = numba  # for core modules imported from now on
     return numba
 
 
