@@ -241,6 +241,7 @@ def test_disabled_jit_runs_plain_python_without_the_extension():
 def test_the_build_without_a_compiler_leaves_the_install_working(tmp_path):
     """With no usable C compiler the build step says so and builds nothing, and does not
     fail (the extension is optional): the install goes on, and numba compiles on use."""
+    pytest.importorskip("setuptools")  # in every venv of Python 3.11; pip's build env has it
     root = Path(__file__).resolve().parents[1]
     env = _environment(CC=str(tmp_path / "no-such-compiler"))
     proc = subprocess.run(
