@@ -451,7 +451,11 @@ def test_simulate_run(
         assert_finite(d)
         assert all(t["reason"] for t in d["turns"])
         for t in result.turns:
-            assert_finite(t.samples.columns())
+            columns = t.samples.columns()
+            if t.summary.unbounded:  # R = 0 at the end: g has no value there (only)
+                assert math.isinf(columns["g_force"][-1])
+                columns["g_force"] = columns["g_force"][:-1]
+            assert_finite(columns)
 
 
 @settings(max_examples=40, deadline=None)

@@ -14,7 +14,7 @@ from carving.cli.terrain_report import flight_lines, terrain_lines
 from carving.io.files import parquet_available, write_run_csv, write_run_json, write_run_parquet
 from carving.io.spec_files import write_spec_toml
 from carving.io.terrain_files import write_terrain_csv
-from carving.model.results import RunResult
+from carving.model.results import RunResult, TurnSummary
 from carving.model.setup import RunSetup, SolverOptions
 from carving.model.simulate import simulate_run
 
@@ -180,13 +180,20 @@ def format_run(result: RunResult) -> str:
         "  <v>, <1/R>: the turn's mean speed and mean curvature, averaged over beta "
         "(the paper's mean turn values, eq. s5)"
     )
+    singular = [str(t.index) for t in result.turns if t.summary.unbounded]
+    if singular:
+        lines.append(
+            f"  unbounded (turn {', '.join(singular)}): g max and the beta-averages <1/R>, <g> "
+            "and friction grow without bound, as the turn radius R -> 0 where balance is "
+            "lost (eq. cc1d); their time averages are in --json"
+        )
     lines += _transition_table(result)
     lines += terrain_lines(result)
     lines += ["", f"status: {result.status.value}: {result.message}", *flight_lines(result)]
     last = result.turns[-1].summary
     lines.append(
         f"last turn: force budget (eq. s5, beta-averages) geometric {last.geometric_term:.4f}, "
-        f"friction {last.friction_term:.4f}, drag {last.drag_term:.4f}"
+        f"friction {_quantity(last, 'friction_term', '.4f')}, drag {last.drag_term:.4f}"
     )
     return "\n".join(lines) + "\n"
 
@@ -233,9 +240,9 @@ def _turn_table(result: RunResult) -> list[str]:
             row.append(_num(sc.length_m(s.R_min), ".2f"))
         row += [
             _num(s.phi_max_deg, ".2f"),
-            _num(s.g_max, ".3f"),
+            _quantity(s, "g_max", ".3f"),
             _num(s.mean_v, ".3f"),
-            _num(s.mean_inv_R, ".3f"),
+            _quantity(s, "mean_inv_R", ".3f"),
             t.reason.value,
         ]
         rows.append(row)
@@ -277,6 +284,14 @@ def _transition_table(result: RunResult) -> list[str]:
             f"{_num(s.skid_share, '.3f'):>10}  {s.reason}"
         )
     return out
+
+
+def _quantity(summary: TurnSummary, name: str, spec: str) -> str:
+    """A turn's quantity ``name`` in format ``spec``, or "unbounded" where it grows
+    without bound (``TurnSummary.unbounded``)."""
+    if name in summary.unbounded:
+        return "unbounded"
+    return _num(getattr(summary, name), spec)
 
 
 def _num(x: float, spec: str) -> str:

@@ -129,6 +129,28 @@ class TurnSamples:
         }
 
 
+#: Where a turn's quantities grow without bound: the end of a turn at a loss of balance
+#: on the branch where the turn radius goes to zero (a' -> 1 with b' >= 0).
+_ZERO_RADIUS_END = (
+    "the turn radius R -> 0 where balance is lost at the end of the turn (the upper speed "
+    "limit, eq. cc1d)"
+)
+
+
+def _diverges(time_twin: str) -> str:
+    return f"unbounded: its beta-average diverges as {_ZERO_RADIUS_END}; {time_twin} is finite"
+
+
+#: Why each quantity of :class:`TurnSummary` that can grow without bound has no value.
+UNBOUNDED_AT_ZERO_RADIUS: dict[str, str] = {
+    "g_max": "unbounded: the g-force cos alpha / cos Phi grows without bound as "
+    + _ZERO_RADIUS_END,
+    "mean_inv_R": _diverges("time_mean_inv_R"),
+    "mean_g": _diverges("time_mean_g"),
+    "friction_term": _diverges("time_friction_term"),
+}
+
+
 @dataclass(frozen=True)
 class TurnSummary:
     """What a turn did, in numbers.
@@ -172,6 +194,13 @@ class TurnSummary:
         (``a' + b' < 0``; only under the squared root policy) [-].
     steps : int
         Integrator steps taken.
+    unbounded : tuple of str
+        The quantities that grow without bound over the turn, whose value is ``inf``
+        (:data:`UNBOUNDED_AT_ZERO_RADIUS`): a turn that ends where balance is lost with
+        the turn radius going to zero (``a' → 1`` with ``b' ≥ 0``, eq. cc1d) has an
+        unbounded g-force and divergent β-averages of 1/R, g and μ/cos Φ (R falls
+        linearly to zero in β, so their integrals over β grow like log(1/R)); the time
+        averages stay finite.  Empty for every other turn.
     """
 
     beta_start_deg: float
@@ -204,15 +233,25 @@ class TurnSummary:
     time_friction_term: float
     time_drag_term: float
     steps: int
+    unbounded: tuple[str, ...] = ()
 
     @property
     def friction_to_drag(self) -> float:
         """Ratio of the friction and drag terms of eq. s5 (inf without drag)."""
         return self.friction_term / self.drag_term if self.drag_term > 0.0 else math.inf
 
+    def omissions(self, scales: Scales | None = None) -> dict[str, str]:
+        """Why each key that :meth:`as_dict` leaves out has no value (unbounded ones)."""
+        out = {name: UNBOUNDED_AT_ZERO_RADIUS[name] for name in self.unbounded}
+        if scales is not None and "mean_inv_R" in self.unbounded:
+            out["mean_inv_R_per_m"] = UNBOUNDED_AT_ZERO_RADIUS["mean_inv_R"]
+        return out
+
     def as_dict(self, scales: Scales | None = None) -> dict[str, Any]:
-        """The summary as a flat dict, with dimensional twins when ``scales`` is given."""
+        """The summary as a flat dict, with dimensional twins when ``scales`` is given;
+        the unbounded quantities are left out (:meth:`omissions` says why)."""
         d: dict[str, Any] = asdict(self)
+        del d["unbounded"]
         if scales is not None:
             for key in ("v_start", "v_end", "mean_v", "time_mean_v"):
                 d[f"{key}_kmh"] = scales.speed_kmh(d[key])
@@ -221,6 +260,8 @@ class TurnSummary:
                 d[f"{key}_m"] = scales.length_m(d[key])
             d["duration_s"] = scales.time_s(d["duration"])
             d["mean_inv_R_per_m"] = d["mean_inv_R"] / scales.sidecut_radius
+        for key in self.omissions(scales):
+            del d[key]
         return d
 
 
@@ -486,6 +527,9 @@ class RunResult:
             data["takeoff"] = self.takeoff.as_dict()
         if self.landing is not None:
             data["landing"] = self.landing.as_dict()
+        for i, t in enumerate(self.turns):
+            for key, why in t.summary.omissions(self.scales).items():
+                omitted[f"turns[{i}].{key}"] = why
         if omitted:
             data["omitted"] = omitted
         return data

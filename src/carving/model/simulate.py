@@ -8,7 +8,8 @@ from dataclasses import replace
 import numpy as np
 
 from carving.core import sampling
-from carving.core.events import COMPLETED
+from carving.core.closure import upper_margin
+from carving.core.events import COMPLETED, NO_BALANCE
 from carving.core.linked import (
     N_PHASE,
     PH_SKID_DX,
@@ -42,11 +43,18 @@ from carving.core.system import (
     S_U,
     S_X,
     S_Y,
+    local_coefficients,
 )
 from carving.core.terrain import T_START
 from carving.core.turn import TurnOutcome, integrate_turn, raw_lower_margin
 from carving.model.reasons import Termination
-from carving.model.results import RunResult, Turn, TurnSamples, TurnSummary
+from carving.model.results import (
+    UNBOUNDED_AT_ZERO_RADIUS,
+    RunResult,
+    Turn,
+    TurnSamples,
+    TurnSummary,
+)
 from carving.model.setup import RunSetup, SolverOptions
 from carving.model.terrain_run import terrain_outcome
 from carving.model.transition_build import transition_record
@@ -204,6 +212,13 @@ def _build_turn(
     span = out.beta - beta0
     grid = np.linspace(beta0, out.beta, n_samples) if span > 0.0 else np.array([beta0])
     table, extrema = sampling.sample_turn(out.nodes_beta, out.nodes_y, out.dense, p, grid)
+    unbounded = ends_at_zero_radius(p, out)
+    summary = _summary(p, beta0, start, out, table, extrema, unbounded)
+    if unbounded:
+        # R = 0 at the end (not the rounding left of the root's location), where
+        # g = cos α / cos Φ has no value.
+        table[-1, sampling.C_R] = 0.0
+        table[-1, sampling.C_G] = math.inf
     u = np.maximum(table[:, sampling.C_U], 0.0)
     samples = TurnSamples(
         beta=grid,
@@ -221,8 +236,31 @@ def _build_turn(
         direction="right" if right else "left",
         reason=Termination.from_code(out.status),
         samples=samples,
-        summary=_summary(p, beta0, start, out, table, extrema),
+        summary=summary,
     )
+
+
+#: The balance margin below which a turn that lost its balance ended on the margin's
+#: root (located to about 1e-14 of a step); a turn ended by a balance schedule's jump at
+#: a breakpoint (core/turn.py) has a finite margin under the law it ended in.
+_ROOT_MARGIN = 1e-9
+
+
+def ends_at_zero_radius(p: np.ndarray, out: TurnOutcome) -> bool:
+    """Whether a turn ended where balance is lost with the turn radius going to zero.
+
+    The balance margin ``1 − a'² + min(b', 0)²`` (eq. cc1d) vanishes in two ways: for
+    ``b' < 0`` where the two roots merge, at a finite R, and for ``b' ≥ 0`` where
+    ``a' → 1``, where R ≈ (1 − a')/b' → 0 and the g-force ``cos α / cos Φ`` and the
+    β-averages of 1/R, g and μ/cos Φ grow without bound (docs/model.md).  This is the
+    second case: a turn ended (or could not start) with ``no_balance`` on the margin's
+    root with ``b' ≥ 0``.
+    """
+    if out.status != NO_BALANCE:
+        return False
+    cb, sb = math.cos(out.beta), math.sin(out.beta)
+    ap, bp, *_ = local_coefficients(cb, sb, float(out.y[S_U]), float(out.y[S_Y]), p)
+    return bp >= 0.0 and upper_margin(ap, bp) <= _ROOT_MARGIN
 
 
 def _beta_means(
@@ -247,7 +285,7 @@ def _beta_means(
     lower = raw_lower_margin(beta0, start[S_U], p)
     return (
         math.sqrt(max(start[S_U], 0.0)),
-        1.0 / table[0, sampling.C_R],
+        1.0 / max(float(table[0, sampling.C_R]), 1e-300),  # R = 0: see ends_at_zero_radius
         table[0, sampling.C_G],
         float(p[P_MU]) * table[0, sampling.C_G] / float(p[P_COS_ALPHA]),
         float(p[P_K]) * start[S_U],
@@ -281,8 +319,11 @@ def _summary(
     out: TurnOutcome,
     table: np.ndarray,
     extrema: np.ndarray,
+    at_zero_radius: bool = False,
 ) -> TurnSummary:
-    """The summary of one integrated turn."""
+    """The summary of one integrated turn; with ``at_zero_radius`` (see
+    :func:`ends_at_zero_radius`) the unbounded quantities are ``inf`` and named in
+    ``TurnSummary.unbounded``."""
     end, beta1 = out.y, out.beta
     (b_r, r_min), (b_phi, tphi_max), (b_g, g_max) = (
         extrema[sampling.MIN_RADIUS],
@@ -293,6 +334,12 @@ def _summary(
     means = _beta_means(p, beta0, start, out, table)
     mean_v, mean_xi, mean_g, friction, drag, geometric, counter_fraction = means
     t_v, t_xi, t_g, t_geo, t_fr, t_dr = _time_means(out, duration, means)
+    unbounded: tuple[str, ...] = ()
+    if at_zero_radius:
+        unbounded = tuple(UNBOUNDED_AT_ZERO_RADIUS)
+        g_max = mean_xi = mean_g = friction = math.inf
+        b_r = b_g = beta1  # R reaches 0 at the end, where g is unbounded
+        r_min = 0.0
     return TurnSummary(
         beta_start_deg=math.degrees(beta0),
         beta_end_deg=math.degrees(beta1),
@@ -324,4 +371,5 @@ def _summary(
         time_friction_term=float(t_fr),
         time_drag_term=float(t_dr),
         steps=int(out.n_steps),
+        unbounded=unbounded,
     )

@@ -1,0 +1,116 @@
+"""Leftovers of issue 7 (output a reader can use; no crash, hang or silent no-op on any
+input): unbounded quantities at a loss of balance, options that need another option,
+terrain with transitions, the terrain shape syntax, the course search on a terrain, and
+model-layer messages that name parameters rather than command-line flags."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+import carving
+from carving.cli.main import main
+from carving.model.results import UNBOUNDED_AT_ZERO_RADIUS
+
+#: A turn on a plane whose angulation ratio grows through the turn (η from 1 to 2): the
+#: skier reaches a' = η v² = 1 past the fall line (b' > 0), where R → 0 and balance is
+#: lost (eq. cc1d).
+ZERO_RADIUS_END = ("--slope", "15", "--eta", "0:1,180:2", "--turns", "1")
+#: A turn that loses balance before the fall line (b' < 0), where the two roots merge at
+#: a finite R: g is finite there.
+FINITE_RADIUS_END = ("--slope", "20", "--v0", "0.6", "--turns", "3")
+
+
+def invoke(capsys: pytest.CaptureFixture[str], *args: object) -> tuple[object, str, str]:
+    """``carving ARGS`` in-process: (exit code, stdout, stderr)."""
+    try:
+        rc: object = main([str(a) for a in args])
+    except SystemExit as exc:
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def numbers(value: Any) -> list[float]:
+    """Every number in parsed JSON."""
+    if isinstance(value, dict):
+        return [x for v in value.values() for x in numbers(v)]
+    if isinstance(value, list):
+        return [x for v in value for x in numbers(v)]
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return [float(value)]
+    return []
+
+
+def run_of(*args: str) -> carving.RunResult:
+    from carving.cli.main import build_parser
+    from carving.cli.run_spec import build_from_args
+
+    ns = build_parser("run", all_commands=False).parse_args(["run", *args])
+    built = build_from_args(ns).built
+    return carving.simulate_run(built.setup, built.solver)
+
+
+# --- 1. a loss of balance where R -> 0 -------------------------------------------------------
+
+
+def test_zero_radius_end_reports_unbounded_quantities_not_huge_numbers(capsys):
+    rc, out, err = invoke(capsys, "run", *ZERO_RADIUS_END, "--json", "-")
+    assert rc == 0, err
+    d = json.loads(out)
+    turn = d["turns"][0]
+    assert turn["reason"] == "no_balance"
+    # the old code printed g max ~ 1e299 and <1/R> ~ 1e296 here
+    assert max(abs(x) for x in numbers(d)) < 1e6
+    for key in UNBOUNDED_AT_ZERO_RADIUS:
+        assert key not in turn
+        assert d["omitted"][f"turns[0].{key}"].startswith("unbounded:")
+    assert "turns[0].mean_inv_R_per_m" in d["omitted"]
+    assert turn["R_min"] == 0.0 and turn["beta_at_R_min_deg"] == turn["beta_end_deg"]
+    # the time averages exist (dt = R dβ / v removes the 1/R)
+    assert 0.0 < turn["time_mean_g"] < 100.0 and 0.0 < turn["time_mean_inv_R"] < 100.0
+
+
+def test_zero_radius_end_in_the_table_and_the_csv(capsys):
+    rc, out, err = invoke(capsys, "run", *ZERO_RADIUS_END)
+    assert rc == 0, err
+    row = next(ln for ln in out.splitlines() if ln.strip().startswith("1 right"))
+    assert row.count("unbounded") == 2  # g max and <1/R>
+    assert "e+29" not in out and "inf" not in out.replace("information", "")
+    assert "friction unbounded" in out
+    rc, out, err = invoke(capsys, "run", *ZERO_RADIUS_END, "--samples", "21", "--csv", "-")
+    assert rc == 0, err
+    rows = list(csv.DictReader(io.StringIO(out)))
+    assert rows[-1]["g_force"] == "" and float(rows[-1]["R"]) == 0.0
+    assert all(float(r["g_force"]) < 1e6 for r in rows[:-1])
+
+
+def test_g_grows_without_bound_towards_the_zero_radius_end():
+    """The model's g-force diverges as R -> 0 (not a numerical artefact): sampled more
+    finely towards the end, the last finite sample's g keeps growing, as 1/R."""
+    coarse = run_of(*ZERO_RADIUS_END, "--samples", "21").turns[0]
+    fine = run_of(*ZERO_RADIUS_END, "--samples", "2001").turns[0]
+    assert coarse.summary.unbounded == fine.summary.unbounded == tuple(UNBOUNDED_AT_ZERO_RADIUS)
+    assert math.isinf(fine.summary.g_max) and math.isinf(fine.samples.g_force[-1])
+    g_coarse, g_fine = coarse.samples.g_force[-2], fine.samples.g_force[-2]
+    assert g_fine > 10.0 * g_coarse
+    # R g = cos α R / cos Φ stays finite: g ~ 1/R
+    rg = fine.samples.R[-2] * g_fine
+    assert 0.1 < rg < 10.0
+
+
+def test_finite_radius_loss_of_balance_keeps_its_g_max():
+    """The other side: balance lost before the fall line (b' < 0) at a finite R, where
+    g at the end is the value the event gives on the dense output."""
+    turn = run_of(*FINITE_RADIUS_END, "--samples", "101").turns[-1]
+    s = turn.summary
+    assert turn.reason.value == "no_balance" and s.unbounded == ()
+    assert s.R_min > 0.01 and math.isfinite(s.g_max) and s.g_max < 100.0
+    assert s.g_max == pytest.approx(float(np.max(turn.samples.g_force)), rel=1e-6)
+    assert s.beta_at_g_max_deg == pytest.approx(s.beta_end_deg, abs=1e-6)
