@@ -114,3 +114,87 @@ def test_finite_radius_loss_of_balance_keeps_its_g_max():
     assert s.R_min > 0.01 and math.isfinite(s.g_max) and s.g_max < 100.0
     assert s.g_max == pytest.approx(float(np.max(turn.samples.g_force)), rel=1e-6)
     assert s.beta_at_g_max_deg == pytest.approx(s.beta_end_deg, abs=1e-6)
+
+
+# --- 2. options the run would ignore -----------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (("--lateral-resistance", "0.5", "--turns", "2"), ("--lateral-resistance", "--steering")),
+        (("--steering", "0", "--lateral-resistance", "2"), ("--lateral-resistance", "--steering")),
+        (("--steering", "10", "--turns", "1"), ("--steering", "--turns")),
+        (("--transition-time", "0.2", "--turns", "1"), ("--transition-time", "--turns")),
+        (("--transition-length", "2", "--turns", "1"), ("--transition-length", "--turns")),
+        (("--inside-load", "0", "--stance-width", "0.3"), ("--stance-width", "--inside-load")),
+    ],
+)
+def test_an_option_the_run_ignores_is_refused_naming_both(capsys, args, named):
+    rc, out, err = invoke(capsys, "run", *args, "--samples", "11", "--quiet")
+    assert rc == 2 and out == ""
+    line = err.strip()
+    assert "\n" not in line and "has no effect" in line
+    assert line.startswith(f"carving run: error: {named[0]} ")
+    assert named[1] in line
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        # the other side of each rule: the same options where they have an effect
+        ("--lateral-resistance", "0.5", "--steering", "20", "--turns", "2"),
+        ("--preset", "20deg-steered-45", "--lateral-resistance", "0.5", "--turns", "2"),
+        ("--steering", "10", "--turns", "2"),
+        ("--transition-time", "0.2", "--turns", "2"),
+        ("--inside-load", "0.3", "--stance-width", "0.3", "--turns", "2"),
+        # a preset's own steering with one turn is not an option the user gave
+        ("--preset", "20deg-steered-45", "--turns", "1"),
+    ],
+)
+def test_the_same_options_are_accepted_where_they_act(capsys, args):
+    rc, _out, err = invoke(capsys, "run", *args, "--samples", "11", "--quiet")
+    assert rc == 0, err
+
+
+def test_the_lateral_resistance_changes_the_run_where_it_is_accepted():
+    """Accepted means it acts: the skidded pivot moves the next turn's start."""
+    plain = run_of("--steering", "20", "--turns", "2", "--samples", "11")
+    skid = run_of(
+        "--steering", "20", "--turns", "2", "--samples", "11", "--lateral-resistance", "1"
+    )
+    assert skid.turns[0].transition_after is not None and plain.turns[0].transition_after is None
+    assert skid.turns[1].samples.y[0] != plain.turns[1].samples.y[0]
+
+
+def test_ineffective_options_through_the_specification_name_the_parameters():
+    from carving.analysis.spec_build import build_run
+    from carving.model.spec_options import OptionError
+
+    with pytest.raises(OptionError) as exc:
+        build_run({"lateral_resistance": 0.5, "turns": 2})
+    assert exc.value.option == "lateral_resistance" and "steering = 0" in str(exc.value)
+    assert "--" not in str(exc.value)
+
+
+# --- 3. a terrain with finite transitions, whatever the number of turns --------------------
+
+
+@pytest.mark.parametrize("turns", ["1", "2"])
+@pytest.mark.parametrize(
+    "transition",
+    [("--transition-time", "0.2"), ("--steering", "10", "--lateral-resistance", "0.5")],
+)
+def test_terrain_with_a_finite_transition_is_refused_for_any_number_of_turns(
+    capsys, turns, transition
+):
+    rc, _out, err = invoke(
+        capsys, "run", "--terrain", "knoll:height=1", *transition, "--turns", turns, "--quiet"
+    )
+    assert rc == 2
+    assert err.startswith("carving run: error: --terrain cannot be combined with a finite")
+
+
+def test_terrain_with_one_turn_and_no_transition_runs(capsys):
+    rc, _out, err = invoke(capsys, "run", "--terrain", "knoll:height=1", "--turns", "1", "--quiet")
+    assert rc == 0, err

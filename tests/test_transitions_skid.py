@@ -150,7 +150,8 @@ def test_lateral_resistance_is_validated() -> None:
     with pytest.raises(OptionError) as err:
         build_run({"lateral_resistance": 0})
     assert err.value.option == "lateral_resistance"
-    assert build_run({"lateral_resistance": 1e3}).setup.transition.skid is not None
+    built = build_run({"lateral_resistance": 1e3, "steering": 10.0})
+    assert built.setup.transition.skid is not None
 
 
 def test_without_steering_the_skid_is_the_papers_transition() -> None:

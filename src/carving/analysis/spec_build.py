@@ -42,7 +42,7 @@ from carving.model.presets import (
 from carving.model.schedules import PhaseSchedule, TableSchedule
 from carving.model.setup import RunSetup, SolverOptions
 from carving.model.spec import RunSpec
-from carving.model.spec_options import OPTION_BY_NAME, OptionError
+from carving.model.spec_options import OPTION_BY_NAME, OptionError, check_effective
 from carving.model.spec_skier import parameters_from_options, skier_from_options
 from carving.model.terrain import TerrainProfile, is_shape, shape_profile
 from carving.model.transitions import Crossover, SkiddedPivot, Transition
@@ -73,6 +73,7 @@ def build_run(
     *,
     shortest: bool = True,
     terrain: TerrainProfile | None = None,
+    check_effect: bool = True,
 ) -> BuiltRun:
     """The run setup and solver options that ``spec`` (or a mapping of options) describes.
 
@@ -88,6 +89,11 @@ def build_run(
     terrain : TerrainProfile, optional
         The profile of a ``terrain`` option that names a file, read by the caller
         (:func:`carving.io.terrain_files.read_terrain`; ``carving run`` does so).
+    check_effect : bool
+        Refuse an option the run ignores given the others (``lateral_resistance`` with
+        no steering, a transition with one turn: :data:`carving.model.spec_options.
+        INEFFECTIVE`).  False for a caller that sets those values itself afterwards (a
+        course's per-turn controls).
 
     Raises
     ------
@@ -97,6 +103,8 @@ def build_run(
     if not isinstance(spec, RunSpec):
         spec = RunSpec.from_mapping(spec)
     setup, solver = _assemble(spec, terrain)
+    if check_effect:
+        check_effective([k for k, v in spec.values if v is not False], setup)
     if not shortest:
         # Named after the preset exactly when the shortest specification would be the
         # preset alone, i.e. when the run is the preset's own.

@@ -128,7 +128,8 @@ def base_run(course: Course, spec: RunSpec | Mapping[str, Any] | None = None) ->
         "beta0": beta0,
         "turns": len(course.gates),
     }
-    return build_run(values)
+    # The course's per-turn controls set the steering afterwards.
+    return build_run(values, check_effect=False)
 
 
 @dataclass(frozen=True)

@@ -406,8 +406,12 @@ def check_controls(setup: RunSetup) -> None:
 def check_transition_plane(setup: RunSetup) -> None:
     """Raise :class:`ParameterError` for finite transitions on a terrain profile: the
     crossover and the skidded phase are derived on the plane slope (docs/transitions.md)."""
-    # Per-turn controls set the steering, which makes a skidded phase of the run's.
-    finite = not all(setup.transition_after(i).is_instantaneous for i in range(setup.turns - 1))
+    # Per-turn controls set the steering, which makes a skidded phase of the run's.  The
+    # run's own transition counts even with one turn (none follows it), so that the
+    # refusal does not depend on the number of turns.
+    finite = not setup.transition.is_instantaneous or not all(
+        setup.transition_after(i).is_instantaneous for i in range(setup.turns - 1)
+    )
     if setup.terrain is not None and finite:
         raise ParameterError(
             "terrain",

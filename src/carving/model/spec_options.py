@@ -28,7 +28,7 @@ from carving.model.schedules import (
     is_schedule_text,
     parse_schedule,
 )
-from carving.model.setup import MAX_SPEED
+from carving.model.setup import MAX_SPEED, RunSetup
 from carving.model.transitions import DEFAULT_LATERAL_RESISTANCE, LATERAL_RESISTANCE_RANGE
 
 #: Longest straight crossover of a specification, in seconds and metres (a transition
@@ -519,3 +519,65 @@ REQUIRES: tuple[tuple[str, str], ...] = (
     ("hardness", "critical_shear"),
     ("flight", "terrain"),
 )
+
+
+@dataclass(frozen=True)
+class Ineffective:
+    """Options that the run ignores when another option has a certain value: giving
+    them then is refused, naming both (:func:`check_effective`).
+
+    Parameters
+    ----------
+    options : tuple of str
+        The options that have no effect.
+    on : str
+        The option whose value takes their effect away.
+    when : callable
+        True for a run (a :class:`carving.model.setup.RunSetup`) in which they have none.
+    why : str
+        The rest of the message after the option's name, naming ``on``.
+    """
+
+    options: tuple[str, ...]
+    on: str
+    when: Callable[[RunSetup], bool]
+    why: str
+
+
+def _no_steering(setup: RunSetup) -> bool:
+    return all(setup.steering_after(i) == 0.0 for i in range(setup.turns - 1))
+
+
+#: The options whose effect depends on another option's value, in one table (the
+#: alternatives and the options that need another are :data:`ALTERNATIVES` and
+#: :data:`REQUIRES`, checked on the options given).
+INEFFECTIVE: tuple[Ineffective, ...] = (
+    Ineffective(
+        ("steering", "transition_time", "transition_length", "lateral_resistance"),
+        "turns",
+        lambda setup: setup.turns == 1,
+        "has no effect with turns = 1: a single turn has no transition after it",
+    ),
+    Ineffective(
+        ("lateral_resistance",),
+        "steering",
+        _no_steering,
+        "has no effect with steering = 0: there is no pivot to skid (eq. str2); give steering > 0",
+    ),
+    Ineffective(
+        ("stance_width", "edge_to_cm"),
+        "inside_load",
+        lambda setup: setup.balance.load == 0.0,
+        "has no effect with inside_load = 0 (the loading term of appendix LIS is zero)",
+    ),
+)
+
+
+def check_effective(given: Sequence[str], setup: RunSetup) -> None:
+    """Raise :class:`OptionError` for an option in ``given`` that ``setup`` (the run the
+    options describe) ignores (:data:`INEFFECTIVE`): a silent no-op would let a user
+    believe it did something."""
+    for rule in INEFFECTIVE:
+        for name in rule.options:
+            if name in given and rule.when(setup):
+                raise OptionError(name, rule.why, (rule.on,))
