@@ -198,3 +198,37 @@ def test_terrain_with_a_finite_transition_is_refused_for_any_number_of_turns(
 def test_terrain_with_one_turn_and_no_transition_runs(capsys):
     rc, _out, err = invoke(capsys, "run", "--terrain", "knoll:height=1", "--turns", "1", "--quiet")
     assert rc == 0, err
+
+
+# --- 4. the terrain shape syntax -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["knoll:at=10,,height=2", "knoll:height=1,", "knoll:,height=1", "gradient:,", "knoll:"],
+)
+def test_a_shape_with_an_empty_item_is_refused(capsys, text):
+    rc, out, err = invoke(capsys, "run", "--terrain", text, "--turns", "1", "--quiet")
+    assert rc == 2 and out == ""
+    assert err.strip() == (
+        f"carving run: error: --terrain {text.split(':')[0]}: has an empty item in {text!r} "
+        f"(write {text.split(':')[0]} or {text.split(':')[0]}:key=value,key=value with no "
+        "empty item)"
+    )
+
+
+def test_a_shape_giving_a_parameter_twice_is_refused():
+    from carving.model.errors import ParameterError
+    from carving.model.terrain import shape_profile
+
+    with pytest.raises(ParameterError, match="gives height twice"):
+        shape_profile("knoll:height=1,height=2", 15.0)
+
+
+def test_the_same_shapes_without_empty_items_are_accepted():
+    from carving.model.terrain import shape_profile
+
+    a = shape_profile("knoll:at=10,height=2", 15.0)
+    b = shape_profile("knoll: at = 10 , height=2", 15.0)
+    assert a.length == b.length and np.array_equal(a.at(30.0).elevation, b.at(30.0).elevation)
+    assert shape_profile("knoll", 15.0).length > 0.0

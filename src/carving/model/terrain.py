@@ -366,11 +366,18 @@ def shape_text_help() -> str:
 
 
 def _parse_shape(text: str, slope_deg: float) -> tuple[str, dict[str, float]]:
-    name, _, rest = text.partition(":")
+    name, colon, rest = text.partition(":")
     name = name.strip().lower()
     shape = SHAPES[name]
     values: dict[str, float] = {}
-    for item in filter(None, (r.strip() for r in rest.split(","))):
+    for item in (r.strip() for r in rest.split(",")) if colon else ():
+        if not item:
+            # "knoll:height=1,,length=5" or "knoll:": an empty item is a typo, not a default
+            raise ParameterError(
+                "terrain",
+                f"{name}: has an empty item in {text!r} (write {name} or "
+                f"{name}:key=value,key=value with no empty item)",
+            )
         key, eq, value = item.partition("=")
         key = key.strip().lower()
         if not eq and name == "constant" and not values:
@@ -379,6 +386,8 @@ def _parse_shape(text: str, slope_deg: float) -> tuple[str, dict[str, float]]:
             raise ParameterError(
                 "terrain", f"{name} takes {', '.join(shape.keys)}, got {item!r} in {text!r}"
             )
+        if key in values:
+            raise ParameterError("terrain", f"{name}: gives {key} twice in {text!r}")
         try:
             x = float(value)
         except ValueError:
