@@ -5,10 +5,13 @@ model-layer messages that name parameters rather than command-line flags."""
 
 from __future__ import annotations
 
+import ast
 import csv
 import io
 import json
 import math
+import re
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -232,3 +235,100 @@ def test_the_same_shapes_without_empty_items_are_accepted():
     b = shape_profile("knoll: at = 10 , height=2", 15.0)
     assert a.length == b.length and np.array_equal(a.at(30.0).elevation, b.at(30.0).elevation)
     assert shape_profile("knoll", 15.0).length > 0.0
+
+
+# --- 5. the course search on a plane with instantaneous transitions --------------------------
+
+
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        ({"terrain": "knoll:height=1"}, "terrain"),
+        ({"transition_time": 0.2}, "transition_time"),
+        ({"lateral_resistance": 0.5}, "lateral_resistance"),
+    ],
+)
+def test_a_course_refuses_what_its_search_cannot_follow(options, named):
+    from carving.courses import LineOptions, optimise_line
+    from carving.model.course import generated_course
+    from carving.model.errors import ParameterError
+
+    small = LineOptions(max_evaluations=10, time_limit_s=60.0, starts=1, iterations=1)
+    with pytest.raises(ParameterError) as exc:
+        optimise_line(generated_course(gates=2), options, small)
+    assert exc.value.parameter == named and "not supported by a course" in str(exc.value)
+
+
+def test_search_line_refuses_a_terrain_and_a_finite_transition():
+    """search_line from Python: the old code followed a terrain run's first turn on the
+    profile's start and dropped the crossover, disagreeing with simulate_run."""
+    from carving.courses.line import base_run, course_frame
+    from carving.courses.search import search_line
+    from carving.model.course import generated_course
+    from carving.model.errors import ParameterError
+    from carving.model.setup import TurnControl
+    from carving.model.terrain import shape_profile
+    from carving.model.transitions import Crossover, Transition
+
+    course = generated_course(gates=2)
+    built = base_run(course)
+    frame = course_frame(course, built)
+    controls = tuple(TurnControl(turn_end_deg=150.0 if i == 0 else 179.0) for i in range(2))
+    line = built.setup.with_changes(controls=controls)
+    assert search_line(frame, line, built.solver).margins.shape == (2,)  # a plane: fine
+    hilly = line.with_changes(terrain=shape_profile("knoll:height=1", course.slope_deg))
+    with pytest.raises(ParameterError, match="terrain is not supported by the course search"):
+        search_line(frame, hilly, built.solver)
+    straight = line.with_changes(transition=Transition(0.0, Crossover(duration=0.1)))
+    with pytest.raises(ParameterError, match="transition must be instantaneous"):
+        search_line(frame, straight, built.solver)
+
+
+# --- 6. model-layer messages name parameters; the command line shows its flags ---------------
+
+
+def _message_strings(path: Path) -> list[tuple[int, str]]:
+    """The string literals of a module (f-string parts too), without its docstrings."""
+    tree = ast.parse(path.read_text())
+    docstrings = set()
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        first = body[0] if isinstance(body, list) and body else None
+        if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+            docstrings.add(id(first.value))
+    return [
+        (node.lineno, node.value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Constant) and isinstance(node.value, str)
+        and id(node) not in docstrings
+    ]  # fmt: skip
+
+
+def test_model_and_analysis_messages_carry_no_command_line_flags():
+    src = Path(carving.__file__).parent
+    found = [
+        f"{path.relative_to(src)}:{line}: {text!r}"
+        for layer in ("model", "analysis")
+        for path in sorted((src / layer).glob("*.py"))
+        for line, text in _message_strings(path)
+        if re.search(r"(?<![\w-])--[a-z]", text)
+    ]
+    assert not found, found
+
+
+def test_a_model_message_names_the_parameters_and_the_cli_its_flags(capsys):
+    from carving.analysis.cycle import asymptotic_turn
+    from carving.analysis.spec_build import build_run
+    from carving.model.errors import ParameterError
+
+    with pytest.raises(ParameterError) as exc:
+        asymptotic_turn(build_run({"transition_time": 0.2}).setup)
+    text = str(exc.value)
+    assert "--" not in text and "transition_time, transition_length" in text
+    assert exc.value.mentions[:3] == ("transition_time", "transition_length", "lateral_resistance")
+    rc, _out, err = invoke(capsys, "cycle", "--transition-time", "0.2", "--json", "-")
+    assert rc == 2
+    assert "(--transition-time, --transition-length, --lateral-resistance)" in err
+    assert "instead (carving run)" in err
+    rc, _out, err = invoke(capsys, "cycle", "--terrain", "knoll", "--json", "-")
+    assert rc == 2 and err.startswith("carving cycle: error: --terrain is not supported")

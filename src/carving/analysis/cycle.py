@@ -462,15 +462,9 @@ def _multiplier(turn_map: TurnMap, v: float) -> float:
 def _check_setup(setup: object) -> RunSetup:
     if not isinstance(setup, RunSetup):
         raise ParameterError("setup", f"must be a RunSetup, got {type(setup).__name__}")
-    if not setup.transition.is_instantaneous:
-        # The map's speed range and its link u_start = u_fin cos² Δβ hold for the
-        # instantaneous transition only (docs/transitions.md).
-        raise ParameterError(
-            "transition",
-            "must be instantaneous for the asymptotic turn: no crossover and no skidded "
-            "phase (--transition-time, --transition-length, --lateral-resistance); simulate such "
-            "runs with carving run",
-        )
+    # The map's speed range and its link u_start = u_fin cos² Δβ hold for the
+    # instantaneous transition only (docs/transitions.md).
+    setup.check_instantaneous("the asymptotic turn")
     return setup
 
 

@@ -20,7 +20,7 @@ from carving.model.parameters import MAX_ETA, ModelParameters, SkierSki
 from carving.model.presets import SKIER_PRESETS, preset_names
 from carving.model.schedules import is_schedule_text
 from carving.model.spec import RunSpec
-from carving.model.spec_options import OPTION_BY_NAME, OptionError
+from carving.model.spec_options import OPTION_BY_NAME, OptionError, replace_word
 from carving.model.spec_skier import (
     DIMENSIONAL_OPTIONS,
     parameters_from_options,
@@ -166,7 +166,12 @@ def option_message(err: ParameterError | OutputError | UsageError) -> str:
     if isinstance(err, OptionError):
         return err.render(_flag)
     name = err.parameter
-    message = f"{OPTION_NAMES.get(name, name)} {err.requirement}"
+    text = err.requirement
+    # The model names other parameters (spec names) and API functions: show them as the
+    # command line's options and commands.
+    for other in sorted(err.mentions, key=len, reverse=True):
+        text = replace_word(text, other, _mention(other))
+    message = f"{OPTION_NAMES.get(name) or _flag(name)} {text}"
     settings = getattr(err, "options", ())  # a track's analysis settings (TrackError)
     if settings:
         flags = " or ".join(TRACK_OPTION_NAMES.get(s, s) for s in settings)
@@ -185,6 +190,15 @@ TRACK_OPTION_NAMES = {
 
 def _flag(name: str) -> str:
     return OPTION_BY_NAME[name].flag if name in OPTION_BY_NAME else name
+
+
+#: The API functions that model messages point to, as the command that does the same.
+COMMAND_OF = {"simulate_run": "carving run"}
+
+
+def _mention(name: str) -> str:
+    """A name in a model message as the command line says it: a flag or a command."""
+    return COMMAND_OF.get(name) or OPTION_NAMES.get(name) or _flag(name)
 
 
 def check_eta(value: object) -> float:

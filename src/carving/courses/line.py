@@ -129,7 +129,25 @@ def base_run(course: Course, spec: RunSpec | Mapping[str, Any] | None = None) ->
         "turns": len(course.gates),
     }
     # The course's per-turn controls set the steering afterwards.
-    return build_run(values, check_effect=False)
+    built = build_run(values, check_effect=False)
+    _check_course_run(built.setup, spec)
+    return built
+
+
+def _check_course_run(setup: RunSetup, spec: RunSpec) -> None:
+    """Refuse what the line's search cannot follow (:func:`carving.courses.search.
+    search_line`): a terrain, and a finite transition (its crossover, or a skidded phase,
+    which the optimiser's steering would turn on)."""
+    setup.check_plane("a course")
+    tr = setup.transition
+    if tr.skid is not None or not tr.crossover.is_instantaneous:
+        names = ("transition_time", "transition_length", "lateral_resistance")
+        given = [n for n in names if n in spec.given]
+        raise ParameterError(
+            given[0] if given else "transition",
+            "is not supported by a course: its search links the turns by the "
+            "instantaneous transition (eqs. str1, str2)",
+        )
 
 
 @dataclass(frozen=True)

@@ -91,7 +91,18 @@ def search_line(
     frame: CourseFrame, setup: RunSetup, solver: SolverOptions, cache: TurnCache | None = None
 ) -> SearchLine:
     """The finish time and gate margins of the line of ``setup`` (per-turn controls);
-    with ``cache``, turns already integrated for the same start and controls are reused."""
+    with ``cache``, turns already integrated for the same start and controls are reused.
+
+    Raises
+    ------
+    ParameterError
+        For a setup with a terrain or a finite transition: the search links the turns as
+        :func:`carving.simulate_run` does for a plane slope and the instantaneous
+        transition only (``start_of_turn``), and would otherwise disagree with the
+        report's run.
+    """
+    setup.check_plane("the course search")
+    setup.check_instantaneous("the course search")
     sc = frame.scales
     gates = frame.course.gates
     targets = [frame.y_of(g.down_m) for g in gates]

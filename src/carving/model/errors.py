@@ -16,11 +16,15 @@ class ParameterError(ValueError):
         substitutes its option name).
     requirement : str
         What is wrong and what is valid, e.g. ``"must be in (0, 90) [deg], got 95"``.
+    mentions : tuple of str
+        Other parameters (or API functions) named in ``requirement`` as words, which a
+        front end may rename as it renames ``parameter`` (the command line: to its flags).
     """
 
-    def __init__(self, parameter: str, requirement: str) -> None:
+    def __init__(self, parameter: str, requirement: str, mentions: Iterable[str] = ()) -> None:
         self.parameter = parameter
         self.requirement = requirement
+        self.mentions = tuple(mentions)
         super().__init__(f"{parameter} {requirement}")
 
 

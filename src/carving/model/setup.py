@@ -247,6 +247,14 @@ class RunSetup:
             return self.transition
         return self.transition.with_steering(self.controls[i].steering_deg)
 
+    @property
+    def has_finite_transition(self) -> bool:
+        """True when the run's transition, or one after a turn (per-turn steering with a
+        skidded phase), is finite: a crossover or a skidded phase (docs/transitions.md)."""
+        return not self.transition.is_instantaneous or not all(
+            self.transition_after(i).is_instantaneous for i in range(self.turns - 1)
+        )
+
     def balance_of(self, i: int) -> BalanceLaw:
         """The balance law of turn i (from 0)."""
         law = self.controls[i].balance if self.controls else None
@@ -297,7 +305,21 @@ class RunSetup:
             raise ParameterError(
                 "terrain",
                 f"is not supported by {what}, which works on a plane slope only; simulate "
-                "the run instead (carving run --terrain)",
+                "the run instead (simulate_run)",
+                ("simulate_run",),
+            )
+
+    def check_instantaneous(self, what: str) -> None:
+        """Raise :class:`ParameterError` if the run has a finite transition (a crossover or
+        a skidded phase): ``what`` links the turns by the instantaneous transition of
+        eqs. str1, str2 only (the batch core's ``start_of_turn``)."""
+        if self.has_finite_transition:
+            names = ("transition_time", "transition_length", "lateral_resistance")
+            raise ParameterError(
+                "transition",
+                f"must be instantaneous for {what}: no crossover and no skidded phase "
+                f"({', '.join(names)}); simulate the run instead (simulate_run)",
+                (*names, "simulate_run"),
             )
 
     def with_changes(self, **changes: object) -> RunSetup:
@@ -409,10 +431,7 @@ def check_transition_plane(setup: RunSetup) -> None:
     # Per-turn controls set the steering, which makes a skidded phase of the run's.  The
     # run's own transition counts even with one turn (none follows it), so that the
     # refusal does not depend on the number of turns.
-    finite = not setup.transition.is_instantaneous or not all(
-        setup.transition_after(i).is_instantaneous for i in range(setup.turns - 1)
-    )
-    if setup.terrain is not None and finite:
+    if setup.terrain is not None and setup.has_finite_transition:
         raise ParameterError(
             "terrain",
             "cannot be combined with a finite transition (a transition time or length, or "

@@ -73,7 +73,7 @@ class OptionError(ParameterError):
         if not self.option:
             return text
         for other in sorted(self.mentions, key=len, reverse=True):
-            text = _replace_word(text, other, mention(other))
+            text = replace_word(text, other, mention(other))
         return f"{name(self.option)} {text}"
 
 
@@ -98,7 +98,7 @@ class UnknownOptionError(OptionError):
         return self.requirement
 
 
-def _replace_word(text: str, word: str, new: str) -> str:
+def replace_word(text: str, word: str, new: str) -> str:
     """``text`` with ``word`` replaced where it stands alone (not inside another name)."""
     out, i = [], 0
     while (j := text.find(word, i)) >= 0:
