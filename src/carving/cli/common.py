@@ -169,7 +169,7 @@ def option_message(err: ParameterError | OutputError | UsageError) -> str:
     text = err.requirement
     # The model names other parameters (spec names) and API functions: show them as the
     # command line's options and commands.
-    for other in sorted(err.mentions, key=len, reverse=True):
+    for other in sorted(getattr(err, "mentions", ()), key=len, reverse=True):
         text = replace_word(text, other, _mention(other))
     message = f"{OPTION_NAMES.get(name) or _flag(name)} {text}"
     settings = getattr(err, "options", ())  # a track's analysis settings (TrackError)
