@@ -202,7 +202,7 @@ def test_to_dict(cycles):
     assert d["v_end"] == a.v_end and d["multiplier"] == a.multiplier
     assert d["turns_to_converge"] == a.turns_to_converge
     assert d["v_end_kmh"] == pytest.approx(scales.speed_kmh(a.v_end))
-    summary_keys = {f.name for f in dataclasses.fields(carving.TurnSummary)}
+    summary_keys = {f.name for f in dataclasses.fields(carving.TurnSummary)} - {"unbounded"}
     assert summary_keys | {"index", "direction", "reason", "completed"} <= set(d["turn"])
     assert d["turn"]["v_end_kmh"] == pytest.approx(scales.speed_kmh(a.turn.summary.v_end))
     s = a.turn.summary

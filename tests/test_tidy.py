@@ -332,3 +332,16 @@ def test_a_model_message_names_the_parameters_and_the_cli_its_flags(capsys):
     assert "instead (carving run)" in err
     rc, _out, err = invoke(capsys, "cycle", "--terrain", "knoll", "--json", "-")
     assert rc == 2 and err.startswith("carving cycle: error: --terrain is not supported")
+
+
+# --- 7. regressions found by fuzzing the merged options ----------------------------------------
+
+
+def test_critical_with_one_friction_given_twice_has_no_fit(capsys):
+    """`critical --mu 0 0` gave exit 2 "frictions needs at least two distinct values",
+    naming no option: the same friction twice is a table without a fit."""
+    rc, out, err = invoke(capsys, "critical", "--mu", "0", "0", "--no-pure-carving", "--json", "-")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert len(d["table"]) == 2 and "fit" not in d
+    assert d["omitted"]["fit"] == "does not exist for this input"

@@ -116,7 +116,9 @@ def main(args: argparse.Namespace) -> int:
     else:
         good = [r for r in rows if r.alpha_c_deg is not None]
         alphas = [float(r.alpha_c_deg) for r in good if r.alpha_c_deg is not None]
-        fit = fit_tan_alpha([r.friction for r in good], alphas) if len(good) >= 2 else None
+        # A fit needs two distinct frictions (--mu 0 0 gives one twice: no fit).
+        distinct = len({r.friction for r in good}) >= 2
+        fit = fit_tan_alpha([r.friction for r in good], alphas) if distinct else None
         data = {
             "K": K,
             "critical_inclination_deg": phic,
