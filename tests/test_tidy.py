@@ -345,3 +345,19 @@ def test_critical_with_one_friction_given_twice_has_no_fit(capsys):
     d = json.loads(out)
     assert len(d["table"]) == 2 and "fit" not in d
     assert d["omitted"]["fit"] == "does not exist for this input"
+
+
+def test_a_turn_that_cannot_start_beyond_the_zero_radius_limit_has_no_huge_time_means(capsys):
+    """Found by fuzzing: after a crossover, turn 2 could not start (a' > 1 with b' > 0) and
+    its time averages, the point values at R = 0, were printed as 1e300."""
+    rc, out, err = invoke(
+        capsys, "run", "--beta-end=102", "--eta=upper=1.2238,lower=1.25", "--steering=13.5",
+        "--transition-time=1.01", "--turns=2", "--samples=11", "--json=-",
+    )  # fmt: skip
+    assert rc == 0, err
+    d = json.loads(out)
+    turn = d["turns"][1]
+    assert turn["steps"] == 0 and turn["reason"] == "no_balance"
+    assert max(abs(x) for x in numbers(d)) < 1e6
+    for key in ("time_mean_inv_R", "time_mean_g", "time_friction_term", "g_max"):
+        assert d["omitted"][f"turns[1].{key}"].startswith("unbounded:")

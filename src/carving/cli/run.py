@@ -185,7 +185,7 @@ def format_run(result: RunResult) -> str:
         lines.append(
             f"  unbounded (turn {', '.join(singular)}): g max and the beta-averages <1/R>, <g> "
             "and friction grow without bound, as the turn radius R -> 0 where balance is "
-            "lost (eq. cc1d); their time averages are in --json"
+            "lost (eq. cc1d); the time averages of a turn that started are finite (--json)"
         )
     lines += _transition_table(result)
     lines += terrain_lines(result)

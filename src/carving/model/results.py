@@ -149,6 +149,15 @@ UNBOUNDED_AT_ZERO_RADIUS: dict[str, str] = {
     "mean_g": _diverges("time_mean_g"),
     "friction_term": _diverges("time_friction_term"),
 }
+#: The same for the time averages of a turn that could not start there (no duration: its
+#: averages are the values at its one point).
+_AT_ZERO_RADIUS_START = (
+    "unbounded: the turn could not start, and its value at that point grows without bound "
+    "as " + _ZERO_RADIUS_END
+)
+UNBOUNDED_AT_ZERO_RADIUS_START: dict[str, str] = {
+    name: _AT_ZERO_RADIUS_START for name in ("time_mean_inv_R", "time_mean_g", "time_friction_term")
+}
 
 
 @dataclass(frozen=True)
@@ -242,7 +251,8 @@ class TurnSummary:
 
     def omissions(self, scales: Scales | None = None) -> dict[str, str]:
         """Why each key that :meth:`as_dict` leaves out has no value (unbounded ones)."""
-        out = {name: UNBOUNDED_AT_ZERO_RADIUS[name] for name in self.unbounded}
+        why = {**UNBOUNDED_AT_ZERO_RADIUS, **UNBOUNDED_AT_ZERO_RADIUS_START}
+        out = {name: why[name] for name in self.unbounded}
         if scales is not None and "mean_inv_R" in self.unbounded:
             out["mean_inv_R_per_m"] = UNBOUNDED_AT_ZERO_RADIUS["mean_inv_R"]
         return out

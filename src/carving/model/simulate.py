@@ -50,6 +50,7 @@ from carving.core.turn import TurnOutcome, integrate_turn, raw_lower_margin
 from carving.model.reasons import Termination
 from carving.model.results import (
     UNBOUNDED_AT_ZERO_RADIUS,
+    UNBOUNDED_AT_ZERO_RADIUS_START,
     RunResult,
     Turn,
     TurnSamples,
@@ -338,6 +339,9 @@ def _summary(
     if at_zero_radius:
         unbounded = tuple(UNBOUNDED_AT_ZERO_RADIUS)
         g_max = mean_xi = mean_g = friction = math.inf
+        if not duration > 0.0:  # could not start: the time averages are the point values
+            unbounded += tuple(UNBOUNDED_AT_ZERO_RADIUS_START)
+            t_xi = t_g = t_fr = math.inf
         b_r = b_g = beta1  # R reaches 0 at the end, where g is unbounded
         r_min = 0.0
     return TurnSummary(
