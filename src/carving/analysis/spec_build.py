@@ -91,9 +91,9 @@ def build_run(
         (:func:`carving.io.terrain_files.read_terrain`; ``carving run`` does so).
     check_effect : bool
         Refuse an option the run ignores given the others (``lateral_resistance`` with
-        no steering, a transition with one turn: :data:`carving.model.spec_options.
-        INEFFECTIVE`).  False for a caller that sets those values itself afterwards (a
-        course's per-turn controls).
+        no steering, a transition with one turn; the table
+        :data:`carving.model.spec_options.INEFFECTIVE`).  False for a caller that sets
+        those values itself afterwards (a course's per-turn controls).
 
     Raises
     ------

@@ -135,9 +135,9 @@ def base_run(course: Course, spec: RunSpec | Mapping[str, Any] | None = None) ->
 
 
 def _check_course_run(setup: RunSetup, spec: RunSpec) -> None:
-    """Refuse what the line's search cannot follow (:func:`carving.courses.search.
-    search_line`): a terrain, and a finite transition (its crossover, or a skidded phase,
-    which the optimiser's steering would turn on)."""
+    """Refuse what the line's search cannot follow
+    (:func:`carving.courses.search.search_line`): a terrain, and a finite transition (its
+    crossover, or a skidded phase, which the optimiser's steering would turn on)."""
     setup.check_plane("a course")
     tr = setup.transition
     if tr.skid is not None or not tr.crossover.is_instantaneous:
