@@ -361,3 +361,22 @@ def test_a_turn_that_cannot_start_beyond_the_zero_radius_limit_has_no_huge_time_
     assert max(abs(x) for x in numbers(d)) < 1e6
     for key in ("time_mean_inv_R", "time_mean_g", "time_friction_term", "g_max"):
         assert d["omitted"][f"turns[1].{key}"].startswith("unbounded:")
+
+
+def test_beta_means_spoilt_by_a_stage_past_the_boundary_are_computed_again():
+    """Found by fuzzing: a turn ended by the ski-bending limit next to an angulation
+    table's steep piece printed <1/R> = 4e295 (a step's stage had probed R <= 0, where the
+    integrator's quadrature guards 1/R to 1e300).  The means are now within their bounds
+    and agree with an independent trapezoidal rule on the turn's samples."""
+    args = ("--eta=129.8:1.18228,130.8:1.51,274.5:1.65762,291.3:1.29", "--ski-bending",
+            "--turns=1", "--beta-end=160", "--rtol=5.57e-05")  # fmt: skip
+    turn = run_of(*args, "--samples", "20001").turns[0]
+    s, samples = turn.summary, turn.samples
+    assert turn.reason.value == "ski_bending_limit"
+    assert s.mean_inv_R <= 1.0 / s.R_min and s.mean_g <= s.g_max
+    span = samples.beta[-1] - samples.beta[0]
+    assert s.mean_inv_R == pytest.approx(
+        np.trapezoid(1.0 / samples.R, samples.beta) / span, rel=1e-5
+    )
+    assert s.mean_g == pytest.approx(np.trapezoid(samples.g_force, samples.beta) / span, rel=1e-5)
+    assert s.friction_term == pytest.approx(0.04 * s.mean_g / math.cos(math.radians(15.0)))

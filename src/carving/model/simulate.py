@@ -295,6 +295,42 @@ def _beta_means(
     )
 
 
+def _exceeds_extrema(means: tuple[float, ...], r_min: float, g_max: float) -> bool:
+    """Whether the β-means of 1/R or g exceed their largest value over the turn, which no
+    mean can: the quadratures are summed with the steps' stages, and a stage that probes
+    past a boundary of the feasible region (R ≤ 0 there, 1/R guarded to 1e300 in
+    ``core.system.rhs_trig``) spoils them, though not the state under error control."""
+    _v, mean_xi, mean_g, *_rest = means
+    slack = 1.0 + 1e-6
+    return bool(mean_xi > slack / max(r_min, 1e-300) or mean_g > slack * g_max)
+
+
+#: Gauss–Legendre points per step of :func:`_requadrature`.
+_GAUSS_POINTS = 8
+
+
+def _requadrature(
+    p: np.ndarray, beta0: float, out: TurnOutcome, means: tuple[float, ...]
+) -> tuple[float, ...]:
+    """The β-means of 1/R, g and μ/cos Φ again, by Gauss–Legendre quadrature of each step
+    on the continuous extension (interior points only), where the integrator's own
+    quadratures were spoilt (:func:`_exceeds_extrema`)."""
+    nodes = out.nodes_beta
+    x, w = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
+    lo, hi = nodes[:-1, None], nodes[1:, None]
+    betas = (0.5 * (hi - lo) * x + 0.5 * (hi + lo)).ravel()
+    weights = (0.5 * (hi - lo) * w).ravel()
+    table, _extrema = sampling.sample_turn(nodes, out.nodes_y, out.dense, p, betas)
+    R = np.maximum(table[:, sampling.C_R], 1e-300)
+    g = table[:, sampling.C_G]
+    span = out.beta - beta0
+    mean_xi = float(weights @ (1.0 / R)) / span
+    mean_g = float(weights @ g) / span
+    friction = float(p[P_MU]) * mean_g / float(p[P_COS_ALPHA])
+    mean_v, _xi, _g, _friction, drag, geometric, counter = means
+    return mean_v, mean_xi, mean_g, friction, drag, geometric, counter
+
+
 def _time_means(
     out: TurnOutcome, duration: float, beta_means: tuple[float, ...]
 ) -> tuple[float, ...]:
@@ -333,6 +369,8 @@ def _summary(
     )
     duration = float(end[S_T] - start[S_T])
     means = _beta_means(p, beta0, start, out, table)
+    if not at_zero_radius and _exceeds_extrema(means, r_min, g_max):
+        means = _requadrature(p, beta0, out, means)
     mean_v, mean_xi, mean_g, friction, drag, geometric, counter_fraction = means
     t_v, t_xi, t_g, t_geo, t_fr, t_dr = _time_means(out, duration, means)
     unbounded: tuple[str, ...] = ()
