@@ -423,6 +423,21 @@ def _step_factor(err: float, previous_rejected: bool) -> float:
     return factor
 
 
+#: Rows of the work array of a turn (:func:`turn_work`): the stages, the continuous
+#: extension, and two states.
+N_WORK = N_EXTENDED + N_DENSE + 2
+#: Rows of the margins' work array: at the step's end, scratch, at its start, mid-step,
+#: at the previous step's start.
+N_MARGIN_ROWS = 5
+
+
+@internal
+def turn_work(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The work arrays of a turn with an n-component state: ``(work, margins)`` of shapes
+    ``(N_WORK, n)`` and ``(N_MARGIN_ROWS, N_MARGINS)`` (contents undefined)."""
+    return np.empty((N_WORK, n)), np.empty((N_MARGIN_ROWS, N_MARGINS))
+
+
 @internal
 def integrate_turn_compiled(
     p: np.ndarray,
@@ -466,15 +481,40 @@ def integrate_turn_compiled(
     TurnOutcome
         Termination code, end state, step counts and (with ``store``) the stored steps.
     """
-    n = y0.shape[0]
-    y = y0.copy()
-    # One allocation for all work arrays: a turn is short, and allocations show in its cost.
-    work = np.empty((N_EXTENDED + N_DENSE + 2, n))
+    work, marg = turn_work(y0.shape[0])
+    return integrate_turn_in(
+        p, beta0, y0.copy(), beta_end, rtol, atol, h_max, max_steps, store, work, marg
+    )
+
+
+@internal
+def integrate_turn_in(
+    p: np.ndarray,
+    beta0: float,
+    y: np.ndarray,
+    beta_end: float,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    store: bool,
+    work: np.ndarray,
+    marg: np.ndarray,
+) -> TurnOutcome:
+    """:func:`integrate_turn_compiled` in the caller's arrays: ``y`` holds the state at the
+    start and is advanced in place (the outcome's ``y`` is it), ``work`` and ``marg`` are
+    the work arrays of :func:`turn_work`.
+
+    A caller that integrates many turns allocates these once and hands them in as
+    views that compiled code does not reference-count (:mod:`carving.core.borrowed`):
+    numba's reference counts are atomic operations, and in the parallel loops the
+    threads would otherwise contend for the count of the shared parameter array.
+    """
+    n = y.shape[0]
     k = work[0:N_EXTENDED]
     rc = work[N_EXTENDED : N_EXTENDED + N_DENSE]
     ytmp = work[N_EXTENDED + N_DENSE]
     ynew = work[N_EXTENDED + N_DENSE + 1]
-    marg = np.empty((5, N_MARGINS))
     m_end = marg[0]
     scratch = marg[1]
     m_start = marg[2]
