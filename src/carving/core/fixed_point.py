@@ -253,6 +253,33 @@ def _outputs(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return scalars, np.full((m, N_FULL), np.nan), np.full((m, 3, 2), np.nan)
 
 
+@internal
+def _asymptotic_item(
+    i: int,
+    params: np.ndarray,
+    runs: np.ndarray,
+    tolerance: float,
+    v_cap: float,
+    xtol: float,
+    xrtol: float,
+    max_turns: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    scalars: np.ndarray,
+    ends: np.ndarray,
+    extrema: np.ndarray,
+) -> None:
+    """Run i of :func:`asymptotic_kernel` into row i of the outputs (the body of both loops)."""
+    r = runs[i]
+    _one_run(
+        params[i], r[R_BETA_INI], r[R_U_INI], r[R_BETA_START], r[R_U_FACTOR], r[R_BETA_END],
+        r[R_BETA_TURN], tolerance, v_cap, xtol, xrtol, max_turns, rtol, atol, h_max,
+        max_steps, scalars[i], ends[i], extrema[i],
+    )  # fmt: skip
+
+
 @jit
 def asymptotic_kernel_serial(
     params: np.ndarray,
@@ -268,14 +295,10 @@ def asymptotic_kernel_serial(
     max_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`asymptotic_kernel` on one thread (for one worker process of a pool)."""
-    m = params.shape[0]
-    scalars, ends, extrema = _outputs(m)
-    for i in range(m):
-        r = runs[i]
-        _one_run(
-            params[i], r[0], r[1], r[2], r[3], r[4], r[5], tolerance, v_cap, xtol, xrtol,
-            max_turns, rtol, atol, h_max, max_steps, scalars[i], ends[i], extrema[i],
-        )  # fmt: skip
+    scalars, ends, extrema = _outputs(params.shape[0])
+    for i in range(params.shape[0]):
+        _asymptotic_item(i, params, runs, tolerance, v_cap, xtol, xrtol, max_turns, rtol, atol,
+                         h_max, max_steps, scalars, ends, extrema)  # fmt: skip
     return scalars, ends, extrema
 
 
@@ -294,14 +317,10 @@ def _asymptotic_kernel_parallel(
     max_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The parallel loop of :func:`asymptotic_kernel`."""
-    m = params.shape[0]
-    scalars, ends, extrema = _outputs(m)
-    for i in numba.prange(m):
-        r = runs[i]
-        _one_run(
-            params[i], r[0], r[1], r[2], r[3], r[4], r[5], tolerance, v_cap, xtol, xrtol,
-            max_turns, rtol, atol, h_max, max_steps, scalars[i], ends[i], extrema[i],
-        )  # fmt: skip
+    scalars, ends, extrema = _outputs(params.shape[0])
+    for i in numba.prange(params.shape[0]):
+        _asymptotic_item(i, params, runs, tolerance, v_cap, xtol, xrtol, max_turns, rtol, atol,
+                         h_max, max_steps, scalars, ends, extrema)  # fmt: skip
     return scalars, ends, extrema
 
 
@@ -474,6 +493,14 @@ def _scan_one(
     out[S_CONVERGED] = converged
 
 
+@internal
+def _scan_outputs(m: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Arrays of the scans of m runs on n speeds: F(v), codes, end angles, the signs."""
+    f = np.empty((m, n))
+    codes = np.empty((m, n), dtype=np.int64)
+    return f, codes, np.empty((m, n)), np.empty((m, N_SCAN))
+
+
 @jit_parallel
 def _scan_kernel_parallel(
     params: np.ndarray,
@@ -487,12 +514,8 @@ def _scan_kernel_parallel(
     max_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The parallel loop of :func:`scan_kernel`."""
-    m, n = v.shape
-    f = np.empty((m, n))
-    codes = np.empty((m, n), dtype=np.int64)
-    ends = np.empty((m, n))
-    out = np.empty((m, N_SCAN))
-    for i in numba.prange(m):
+    f, codes, ends, out = _scan_outputs(v.shape[0], v.shape[1])
+    for i in numba.prange(v.shape[0]):
         _scan_one(params[i], links[i, 0], links[i, 1], links[i, 2], v[i], v_cap, max_iter,
                   rtol, atol, h_max, max_steps, f[i], codes[i], ends[i], out[i])  # fmt: skip
     return f, codes, ends, out
@@ -511,12 +534,8 @@ def scan_kernel_serial(
     max_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`scan_kernel` on one thread."""
-    m, n = v.shape
-    f = np.empty((m, n))
-    codes = np.empty((m, n), dtype=np.int64)
-    ends = np.empty((m, n))
-    out = np.empty((m, N_SCAN))
-    for i in range(m):
+    f, codes, ends, out = _scan_outputs(v.shape[0], v.shape[1])
+    for i in range(v.shape[0]):
         _scan_one(params[i], links[i, 0], links[i, 1], links[i, 2], v[i], v_cap, max_iter,
                   rtol, atol, h_max, max_steps, f[i], codes[i], ends[i], out[i])  # fmt: skip
     return f, codes, ends, out

@@ -16,7 +16,8 @@ import math
 import numba
 import numpy as np
 
-from carving.core.batch import CHUNK, start_of_turn
+from carving.core.batch import CHUNK, SCHEDULE_CHUNKS, start_of_turn
+from carving.core.borrowed import borrowed
 from carving.core.events import COMPLETED
 from carving.core.jit import internal, jit, jit_parallel
 from carving.core.system import N_STATE, P_K, P_MU, P_SIGN, P_TAN_ALPHA, S_U
@@ -34,7 +35,7 @@ from carving.core.transition_phase import (
     skid_phase,
     straight_segment,
 )
-from carving.core.turn import integrate_turn_compiled
+from carving.core.turn import integrate_turn_in, turn_work
 
 # --- the transition vector -------------------------------------------------------------
 TR_STEERING = 0  #: Δβ [rad]
@@ -165,6 +166,52 @@ def link_turns(
     return beta, COMPLETED
 
 
+@internal
+def _run_linked_in(
+    p: np.ndarray,
+    beta_ini: float,
+    u_ini: float,
+    beta_fin: float,
+    tr: np.ndarray,
+    turns: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    y: np.ndarray,
+    work: np.ndarray,
+    marg: np.ndarray,
+    record: np.ndarray,
+) -> tuple[float, int, float, int]:
+    """:func:`run_one_linked` in the caller's arrays (``y``: ``N_STATE``; ``work``, ``marg``:
+    :func:`carving.core.turn.turn_work`; ``record``: ``N_PHASE``), on views that compiled
+    code does not reference-count (as :func:`carving.core.batch.run_in`)."""
+    p = borrowed(p)
+    tr = borrowed(tr)
+    y = borrowed(y)
+    work = borrowed(work)
+    marg = borrowed(marg)
+    record = borrowed(record)
+    for j in range(N_STATE):
+        y[j] = 0.0
+    y[S_U] = u_ini
+    beta = beta_ini
+    status = COMPLETED
+    done = 0
+    for i in range(turns):
+        beta, status = link_turns(i, beta_ini, beta_fin, tr, p, y, rtol, atol, max_steps, record)
+        if status != COMPLETED:
+            break
+        out = integrate_turn_in(
+            p, beta, y, beta_fin, rtol, atol, h_max, max_steps, False, work, marg
+        )
+        status, beta = out.status, out.beta
+        if status != COMPLETED:
+            break
+        done += 1
+    return y[S_U], status, beta, done
+
+
 @jit
 def run_one_linked(
     p: np.ndarray,
@@ -181,24 +228,11 @@ def run_one_linked(
     """One run with the transition ``tr``; returns ``(u_end, status, beta_end,
     turns_completed)`` like :func:`carving.core.batch.run_one`, which it equals for an
     instantaneous transition."""
-    y = np.zeros(N_STATE)
-    y[S_U] = u_ini
-    record = np.empty(N_PHASE)
-    beta = beta_ini
-    status = COMPLETED
-    done = 0
-    for i in range(turns):
-        beta, status = link_turns(i, beta_ini, beta_fin, tr, p, y, rtol, atol, max_steps, record)
-        if status != COMPLETED:
-            break
-        out = integrate_turn_compiled(p, beta, y, beta_fin, rtol, atol, h_max, max_steps, False)
-        status, beta = out.status, out.beta
-        for j in range(N_STATE):
-            y[j] = out.y[j]
-        if status != COMPLETED:
-            break
-        done += 1
-    return y[S_U], status, beta, done
+    work, marg = turn_work(N_STATE)
+    return _run_linked_in(
+        p, beta_ini, u_ini, beta_fin, tr, turns, rtol, atol, h_max, max_steps,
+        np.empty(N_STATE), work, marg, np.empty(N_PHASE),
+    )  # fmt: skip
 
 
 @jit_parallel
@@ -217,11 +251,15 @@ def _run_many_linked_parallel(
     m = params.shape[0]
     u_end, beta_end = np.empty(m), np.empty(m)
     status, done = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
-    for i in numba.prange(m):
-        u_end[i], status[i], beta_end[i], done[i] = run_one_linked(
-            params[i], beta_ini[i], u_ini[i], beta_fin[i], transitions[i], turns, rtol, atol,
-            h_max, max_steps,
-        )  # fmt: skip
+    for c in numba.prange((m + CHUNK - 1) // CHUNK):
+        # One set of work arrays a chunk of CHUNK runs (carving.core.batch._run_chunk).
+        y, record = np.empty(N_STATE), np.empty(N_PHASE)
+        work, marg = turn_work(N_STATE)
+        for i in range(c * CHUNK, min((c + 1) * CHUNK, m)):
+            u_end[i], status[i], beta_end[i], done[i] = _run_linked_in(
+                params[i], beta_ini[i], u_ini[i], beta_fin[i], transitions[i], turns, rtol,
+                atol, h_max, max_steps, y, work, marg, record,
+            )  # fmt: skip
     return u_end, status, beta_end, done
 
 
@@ -239,7 +277,7 @@ def run_many_linked(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`carving.core.batch.run_many` with a transition vector per run (rows of
     ``transitions``, shape ``(m, N_TRANSITION)``), in parallel; the same arrays back."""
-    previous = numba.set_parallel_chunksize(CHUNK)
+    previous = numba.set_parallel_chunksize(SCHEDULE_CHUNKS)
     try:
         return _run_many_linked_parallel(
             params, beta_ini, u_ini, beta_fin, transitions, turns, rtol, atol, h_max, max_steps
