@@ -62,8 +62,11 @@ def measure(src: Path, repeats: int, speeds: Path) -> dict[str, Any]:
         env=env,
         capture_output=True,
         text=True,
-        check=True,
+        check=False,
     )
+    if proc.returncode != 0:
+        last = (proc.stderr.strip().splitlines() or [""])[-1]
+        raise SystemExit(f"compare_cores.py: the core in {src} failed: {last}")
     line: dict[str, Any] = json.loads(proc.stdout.strip().splitlines()[-1])
     return line
 
@@ -76,6 +79,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=3, help="processes per tree")
     parser.add_argument("--repeats", type=int, default=3, help="timings per process")
     args = parser.parse_args(argv)
+    for src in (args.old, args.new):
+        if not (src / "carving" / "core" / "batch.py").is_file():
+            parser.error(f"{src} is not a src directory of carving (no carving/core/batch.py)")
+    if args.rounds < 1 or args.repeats < 1:
+        parser.error("--rounds and --repeats must be at least 1")
     runs: dict[str, list[dict[str, Any]]] = {"old": [], "new": []}
     with tempfile.TemporaryDirectory() as tmp:
         files = {k: Path(tmp) / f"{k}.npy" for k in runs}
