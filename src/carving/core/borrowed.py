@@ -14,16 +14,18 @@ it and on every view cut from it costs nothing.  The view does not keep its arra
 alive: it may only be used while its owner is, for example passed down into a call
 while the caller holds the array.
 
-This module imports numba; only modules that do so already import it.
+numba learns the compiled form when it is loaded (:func:`carving.core.jit.on_numba_load`),
+so importing this module imports no numba.
 """
 
 from __future__ import annotations
 
+from types import ModuleType
 from typing import Any
 
 import numpy as np
-from numba.core import types
-from numba.extending import intrinsic, overload
+
+from carving.core.jit import on_numba_load
 
 
 def borrowed(a: np.ndarray) -> np.ndarray:
@@ -32,32 +34,39 @@ def borrowed(a: np.ndarray) -> np.ndarray:
     return a
 
 
-@intrinsic
-def _without_count(typingctx: Any, a: Any) -> Any:
-    """The view of :func:`borrowed`: the array's data, shape and strides with no owner."""
-    if not isinstance(a, types.Array):
-        return None
+def _register(numba: ModuleType) -> None:
+    """Teach numba the compiled form of :func:`borrowed` (when numba is loaded)."""
+    from numba.core import types
+    from numba.extending import intrinsic, overload
 
-    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
-        src = context.make_array(sig.args[0])(context, builder, args[0])
-        view = context.make_array(sig.return_type)(context, builder)
-        context.populate_array(
-            view,
-            data=src.data,
-            shape=src.shape,
-            strides=src.strides,
-            itemsize=src.itemsize,
-            meminfo=None,
-            parent=None,
-        )
-        return view._getvalue()
+    @intrinsic
+    def _without_count(typingctx: Any, a: Any) -> Any:
+        """The view of :func:`borrowed`: the array's data, shape and strides, no owner."""
+        if not isinstance(a, types.Array):
+            return None
 
-    return a(a), codegen
+        def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+            src = context.make_array(sig.args[0])(context, builder, args[0])
+            view = context.make_array(sig.return_type)(context, builder)
+            context.populate_array(
+                view,
+                data=src.data,
+                shape=src.shape,
+                strides=src.strides,
+                itemsize=src.itemsize,
+                meminfo=None,
+                parent=None,
+            )
+            return view._getvalue()
+
+        return a(a), codegen
+
+    @overload(borrowed)
+    def _borrowed_compiled(a: Any) -> Any:
+        def view(a: Any) -> Any:  # numba wants the overload's parameters, annotations too
+            return _without_count(a)  # type: ignore[call-arg]  # numba supplies the context
+
+        return view
 
 
-@overload(borrowed)
-def _borrowed_compiled(a: Any) -> Any:
-    def view(a: Any) -> Any:  # numba wants the overload's parameters, annotations too
-        return _without_count(a)  # type: ignore[call-arg]  # numba supplies the context
-
-    return view
+on_numba_load(_register)

@@ -258,6 +258,19 @@ _numba: ModuleType | None = None
 _DEFERRED: list[Deferred] = []
 _FORMULAS: list[Callable[..., Any]] = []
 
+#: Callables given numba when it is loaded (before anything is compiled): the core's
+#: extensions of numba itself (``core/borrowed.py``), registered only when numba is used.
+_ON_LOAD: list[Callable[[ModuleType], None]] = []
+
+
+def on_numba_load(register: Callable[[ModuleType], None]) -> None:
+    """Call ``register(numba)`` when numba is loaded (at once if it already is), so that a
+    module extending numba (an ``@intrinsic``, an ``@overload``) need not import it."""
+    if _numba is not None:
+        register(_numba)
+    else:
+        _ON_LOAD.append(register)
+
 
 _DISPATCHER_CLASSES: dict[type, type] = {}
 
@@ -415,6 +428,9 @@ def load_numba() -> ModuleType:
     event.register("numba:compile", _compile_notice_listener())
     _import_arraymath_without_blas_probe()
     _numba = numba
+    for register in _ON_LOAD:
+        register(numba)
+    _ON_LOAD.clear()
     for func in _FORMULAS:
         _register_formula(func)
     _FORMULAS.clear()
