@@ -153,6 +153,9 @@ def test_an_option_the_run_ignores_is_refused_naming_both(capsys, args, named):
         ("--inside-load", "0.3", "--stance-width", "0.3", "--turns", "2"),
         # a preset's own steering with one turn is not an option the user gave
         ("--preset", "20deg-steered-45", "--turns", "1"),
+        # an option at its default asks for nothing the run could ignore
+        ("--steering", "0", "--turns", "1"),
+        ("--inside-load", "0", "--stance-width", "0.25"),
     ],
 )
 def test_the_same_options_are_accepted_where_they_act(capsys, args):

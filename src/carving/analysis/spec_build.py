@@ -104,7 +104,7 @@ def build_run(
         spec = RunSpec.from_mapping(spec)
     setup, solver = _assemble(spec, terrain)
     if check_effect:
-        check_effective([k for k, v in spec.values if v is not False], setup)
+        check_effective(_given_options(spec), setup)
     if not shortest:
         # Named after the preset exactly when the shortest specification would be the
         # preset alone, i.e. when the run is the preset's own.
@@ -115,6 +115,17 @@ def build_run(
     if not short.values and short.preset in RUN_PRESETS:
         setup = replace(setup, name=short.preset)
     return BuiltRun(setup, solver, short)
+
+
+def _given_options(spec: RunSpec) -> list[str]:
+    """The options ``spec`` gives a value that does something: an option at its default
+    (``steering = 0``, the default stance) asks for nothing, so it cannot be ignored."""
+    return [
+        name
+        for name, value in spec.values
+        if value is not False
+        and not (name in OPTION_BY_NAME and value == OPTION_BY_NAME[name].default)
+    ]
 
 
 @functools.lru_cache(maxsize=len(RUN_PRESETS))
