@@ -682,7 +682,7 @@ def test_help_imports_no_numerical_code():
         (["presets"], []),
         (["limits"], []),
         (["limits", "--slope", "20", "--json", "-"], []),
-        (["run", "--turns", "1"], ["numba"]),  # the check can fail: a run needs numba
+        (["run", "--turns", "1"], ["numba"]),  # the check can fail: a JIT run needs numba
     ],
 )
 def test_commands_that_integrate_nothing_import_no_numba(tmp_path, argv, loaded):
@@ -701,6 +701,9 @@ def test_commands_that_integrate_nothing_import_no_numba(tmp_path, argv, loaded)
     )
     env = {**os.environ, "PYTHONPATH": str(Path(carving.__file__).parents[1])}
     env.pop("NUMBA_DISABLE_JIT", None)
+    # the JIT path: through the ahead-of-time compiled core a run imports no numba either
+    # (tests/test_aot.py), which would leave the control case nothing to see
+    env["CARVING_AOT"] = "0"
     if not loaded:
         env["NUMBA_CACHE_DIR"] = str(tmp_path)
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
