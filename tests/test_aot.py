@@ -110,8 +110,10 @@ def test_every_export_is_a_compiled_entry_point_with_its_own_arguments():
     for qualified, spec in aot.EXPORTS.items():
         module, name = qualified.rsplit(".", 1)
         func = getattr(__import__(module, fromlist=[name]), name)
-        assert isinstance(func, jit.Deferred) or hasattr(func, "py_func"), qualified
-        py_func = getattr(func, "_func", None) or func.py_func
+        # with NUMBA_DISABLE_JIT=1 (the coverage step) every entry point is plain Python
+        compiled = isinstance(func, jit.Deferred) or hasattr(func, "py_func")
+        assert compiled or not jit.JIT_ENABLED, qualified
+        py_func = getattr(func, "_func", None) or getattr(func, "py_func", func)
         assert "no_cpython_wrapper" not in getattr(func, "_options", {}), qualified
         params = list(inspect.signature(py_func).parameters.values())
         assert len(params) == len(spec.args), qualified

@@ -304,6 +304,8 @@ def _plain_types_dispatcher(base: type) -> type:
 def _njit(numba: ModuleType, func: Callable[..., Any], options: dict[str, Any]) -> Any:
     """``numba.njit(**options)(func)``, with :func:`_plain_types_dispatcher`'s typing."""
     dispatcher = numba.njit(**options)(func)
+    if not hasattr(dispatcher, "py_func"):  # NUMBA_DISABLE_JIT=1: the function itself
+        return dispatcher
     dispatcher.__class__ = _plain_types_dispatcher(type(dispatcher))
     return dispatcher
 
