@@ -103,6 +103,8 @@ def test_bad_csv_names_the_file_line_and_column(capsys, tmp_path, content, messa
         (("--terrain", "knoll:size=1"), "knoll takes height, length, at, slope, total"),
         (("--terrain", "nowhere.csv"), "nowhere.csv: cannot be read"),
         (("--terrain", "profile.txt"), "must be a .csv or .gpx file"),
+        # a misspelt shape is told the shapes there are
+        (("--terrain", "knol"), "or a named shape (constant, gradient, knoll, compression)"),
         (("--terrain", "knoll", "--K", 0), "needs the skier's sidecut radius"),
         (("--flight",), "--terrain is needed with --flight"),
         (("--write-terrain", "x.csv"), "--write-terrain needs --terrain"),

@@ -22,7 +22,7 @@ import numpy as np
 from carving.io.files import write_csv
 from carving.model.errors import ParameterError
 from carving.model.spec import RunSpec
-from carving.model.terrain import MAX_SMOOTHED_POINTS, TerrainProfile, is_shape
+from carving.model.terrain import MAX_SMOOTHED_POINTS, SHAPES, TerrainProfile, is_shape
 
 #: Columns a terrain CSV must have.
 CSV_COLUMNS = ("distance_m", "elevation_m")
@@ -52,7 +52,9 @@ def read_terrain(path: str | Path) -> TerrainProfile:
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in (".csv", ".gpx"):
-        raise TerrainFileError(path, "must be a .csv or .gpx file (or a named shape)")
+        raise TerrainFileError(
+            path, f"must be a .csv or .gpx file or a named shape ({', '.join(SHAPES)})"
+        )
     try:
         size = p.stat().st_size
     except OSError as err:
