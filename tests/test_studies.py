@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -84,6 +85,9 @@ def test_bad_input_on_the_command_line_is_one_line_and_exit_2(tmp_path, capsys):
         ["--vary", "slope=15:5:3"],
         ["--vary", "slope=5,6", "--vary", "slope=7"],
         ["--vary", "slope=5,6", "--set", "slope=7"],
+        # a varied option replaces its alternative at every point: a fixed one is refused
+        ["--vary", "v0_kmh=20,30", "--set", "v0=0.5"],
+        ["--set", "drag_area=0.3", "--vary", "drag_length=300,400"],
         ["--vary", "nosuch=1"],
         ["--vary", "slope=1:2:100000", "--vary", "mu=0:1:100000", "--vary", "K=0:1:100000"],
     ]
@@ -159,6 +163,20 @@ def test_another_study_on_a_store_is_refused_unless_overwrite(tmp_path, capsys):
     assert "holds another study" in capsys.readouterr().err
     assert main([*base, "--vary", "slope=10,13", "--overwrite"]) == 0
     assert open_results(out).slope.values.tolist() == [10.0, 13.0]
+
+
+def test_a_store_deleted_by_hand_is_computed_again_not_taken_as_done(tmp_path, capsys):
+    """The chunk record beside a Zarr store outlives it: a new store must not read it."""
+    out = tmp_path / "s.zarr"
+    base = ["sweep", "--compute", "last-turn", "--set", "turns=1", "--out", str(out), "--quiet",
+            "--workers", "1"]  # fmt: skip
+    assert main([*base, "--vary", "slope=10,12"]) == 0
+    shutil.rmtree(out)
+    assert main([*base, "--vary", "slope=10,13"]) == 0
+    assert "0 done before" in capsys.readouterr().out.splitlines()[-1]
+    ds = open_results(out)
+    assert ds.slope.values.tolist() == [10.0, 13.0]
+    assert np.isfinite(ds.v_end.values).all()
 
 
 def test_a_study_file_gives_the_same_study_and_is_stored(tmp_path, capsys):

@@ -23,7 +23,7 @@ import numpy as np
 
 from carving.model.errors import ParameterError
 from carving.model.schedules import PhaseSchedule, TableSchedule
-from carving.model.spec_options import OPTION_BY_NAME, Option, UnknownOptionError
+from carving.model.spec_options import ALTERNATIVES, OPTION_BY_NAME, Option, UnknownOptionError
 
 #: Options a study may not vary: the preset is the base of every point, and the number
 #: of samples per turn or the tolerance are the solver's, not the model's.
@@ -181,6 +181,16 @@ def check_unique(names: Sequence[str], fixed: Sequence[str] = ()) -> None:
     for n in fixed:
         if n in seen:
             raise StudyError(n, "is both varied (--vary) and fixed (--set): give it once")
+    # A varied option replaces its alternatives at every point (RunSpec.updated), so a
+    # fixed alternative would be silently ignored.
+    for first, second in ALTERNATIVES:
+        for varied, others in ((first, second), (second, first)):
+            v = [n for n in varied if n in seen]
+            f = [n for n in others if n in fixed]
+            if v and f:
+                raise StudyError(
+                    v[0], f"cannot be combined with --set {f[0]}: vary one of them, or fix one"
+                )
 
 
 @dataclass(frozen=True)

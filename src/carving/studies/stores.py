@@ -237,7 +237,10 @@ def create_work_store(study: Study, target: Target, attrs: Mapping[str, Any]) ->
             # back exactly but has not specified yet
             warnings.simplefilter("ignore")
             ds.to_zarr(tmp, mode="w", compute=False, encoding=encoding, consolidated=False)
-        target.record.mkdir(exist_ok=True)
+        # A new store has no chunk written: a record left beside it (its store deleted by
+        # hand) would mark chunks done that hold nothing.
+        shutil.rmtree(target.record, ignore_errors=True)
+        target.record.mkdir()
         os.replace(tmp, target.work)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
