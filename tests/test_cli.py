@@ -94,6 +94,26 @@ def test_no_command_exits_2():
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.parametrize(
+    ("argv", "prog"),
+    [
+        (["course", "--discipline", "SL", "--terrain", "knoll"], "carving course"),
+        (["run", "--bogus", "1"], "carving run"),
+        (["--bogus"], "carving"),
+    ],
+)
+def test_an_unknown_option_is_named_with_the_command_it_was_given_to(capsys, argv, prog):
+    try:
+        code = main(argv)
+    except SystemExit as exit_:  # no command: the light top-level parser exits itself
+        code = exit_.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    assert err.startswith(f"{prog}: error: unrecognized arguments: --"), err
+    assert err.endswith(f"(see {prog} --help)\n"), err
+
+
 def test_module_entry_point():
     proc = subprocess.run(
         [sys.executable, "-m", "carving.cli.main", "presets"],

@@ -182,11 +182,18 @@ def _run(argv: list[str]) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     prog = f"carving {command}"
-    from carving.cli.common import OPTION_NAMES, UsageError, fail, option_message
+    from carving.cli.common import OPTION_NAMES, UsageError, fail, option_message, terminal_text
     from carving.io.files import OutputError, output_transaction
     from carving.model.errors import ParameterError, ResourceError
 
-    args = build_parser(command, all_commands=False).parse_args(argv)
+    args, extra = build_parser(command, all_commands=False).parse_known_args(argv)
+    if extra:  # named by the command, whose --help lists what it takes
+        sys.stderr.write(
+            terminal_text(
+                f"{prog}: error: unrecognized arguments: {' '.join(extra)} (see {prog} --help)\n"
+            )
+        )
+        return EXIT_USAGE
     try:
         with output_transaction() as stage:
             code = int(args.handler(args))
