@@ -4,7 +4,7 @@
 :mod:`carving.core.aot_build`): numba compiles the entry points of the core that a
 ``carving run`` calls from Python (listed in :data:`EXPORTS`) ahead of time, with a C
 compiler, into a module that imports without numba.  Calling one of them then costs
-neither numba's import (about 1 s) nor a compile (about 30 s on a first run), and the
+neither numba's import (about 1 s) nor a compile (about 40 s on a first run), and the
 module is the same code as numba's JIT compiles (the same functions, compiled by the
 same numba with the same options), only compiled before.
 

@@ -445,7 +445,7 @@ def load_numba() -> ModuleType:
 
 #: Rough duration of a first compile of the README's main job (``carving run``) by numba's
 #: JIT on a 2-core machine, for the notice (``benchmarks/startup.py`` measures it).
-COMPILE_SECONDS = 30
+COMPILE_SECONDS = 40
 
 
 def _notice_wanted() -> bool:
