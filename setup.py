@@ -49,7 +49,15 @@ class BuildCompiledCore(build_ext):
             self._without("CARVING_BUILD_AOT=0")
             return
         target = Path(self.get_ext_fullpath(ext.name)).resolve()
-        command = [sys.executable, "-m", "carving.core.aot_build", str(target)]
+        # The sources go on the child's path by its own first statement, not only by
+        # PYTHONPATH: pip's build environment drops from the path every directory that the
+        # installing venv's .pth files name, and a venv that already holds this project
+        # (a second `pip install -e .`) names exactly this `src`.
+        bootstrap = (
+            f"import runpy, sys; sys.path.insert(0, {str(HERE / 'src')!r}); "
+            "runpy.run_module('carving.core.aot_build', run_name='__main__', alter_sys=True)"
+        )
+        command = [sys.executable, "-c", bootstrap, str(target)]
         with tempfile.TemporaryDirectory(prefix="carving-aot-") as cache:
             try:
                 proc = subprocess.run(
@@ -73,7 +81,7 @@ class BuildCompiledCore(build_ext):
         print(
             f"carving: the compiled core ({COMPILED_CORE}) was not built ({reason}); the "
             "install goes on without it, and numba compiles the core on first use instead "
-            "(about 30 s once, then cached)",
+            "(about 40 s once, then cached)",
             file=sys.stderr,
         )
 
