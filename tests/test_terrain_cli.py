@@ -7,19 +7,8 @@ import json
 
 import pytest
 
-from carving.cli.main import main
 from carving.io.terrain_files import read_terrain
-
-
-def invoke(capsys: pytest.CaptureFixture[str], *args: object) -> tuple[object, str, str]:
-    """``carving ARGS`` in-process: (exit code, stdout, stderr)."""
-    try:
-        rc: object = main([str(a) for a in args])
-    except SystemExit as exc:
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
-
+from cli_support import invoke
 
 AIRBORNE = ("--slope", 30, "--v0", 0.3, "--beta0", 35, "--root", "squared", "--turns", 2)
 

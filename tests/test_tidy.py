@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 import carving
-from carving.cli.main import main
 from carving.model.results import UNBOUNDED_AT_ZERO_RADIUS
+from cli_support import invoke
 
 #: A turn on a plane whose angulation ratio grows through the turn (η from 1 to 2): the
 #: skier reaches a' = η v² = 1 past the fall line (b' > 0), where R → 0 and balance is
@@ -28,16 +28,6 @@ ZERO_RADIUS_END = ("--slope", "15", "--eta", "0:1,180:2", "--turns", "1")
 #: A turn that loses balance before the fall line (b' < 0), where the two roots merge at
 #: a finite R: g is finite there.
 FINITE_RADIUS_END = ("--slope", "20", "--v0", "0.6", "--turns", "3")
-
-
-def invoke(capsys: pytest.CaptureFixture[str], *args: object) -> tuple[object, str, str]:
-    """``carving ARGS`` in-process: (exit code, stdout, stderr)."""
-    try:
-        rc: object = main([str(a) for a in args])
-    except SystemExit as exc:
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def numbers(value: Any) -> list[float]:
