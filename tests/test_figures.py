@@ -636,6 +636,32 @@ def test_signal_handlers_are_restored():
     assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
 
 
+@pytest.mark.parametrize(
+    ("sig", "expected"), [(signal.SIGTERM, SystemExit), (signal.SIGINT, KeyboardInterrupt)]
+)
+def test_a_signal_swallowed_by_extension_code_still_ends_the_run(sig, expected):
+    # matplotlib's pybind11 bindings catch the exception a signal raised while they convert
+    # arguments and raise a TypeError without its cause (the CI failure of a SIGTERM during
+    # a 1200-dpi PNG); the block still ends as the signal asks.
+    def swallowed() -> None:
+        try:
+            os.kill(os.getpid(), sig)
+            time.sleep(1.0)
+        except BaseException:
+            raise TypeError("incompatible function arguments") from None
+
+    with pytest.raises(expected) as e, cli_figures.signals_end_cleanly():
+        swallowed()
+    assert isinstance(e.value.__cause__, TypeError)
+    if expected is SystemExit:
+        assert e.value.code == 128 + sig
+
+
+def test_an_error_without_a_signal_is_left_alone():
+    with pytest.raises(TypeError, match="a bug"), cli_figures.signals_end_cleanly():
+        raise TypeError("a bug")
+
+
 # --- the schematics, from the model's definitions -----------------------------------------------
 
 

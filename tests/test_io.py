@@ -658,6 +658,39 @@ def test_signal_during_a_long_run(tmp_path, sig, code, word):
     assert os.listdir(tmp_path) == []
 
 
+@pytest.mark.parametrize(
+    ("sig", "code", "word"),
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+)
+def test_a_signal_swallowed_by_extension_code_still_ends_the_command(
+    monkeypatch, capsys, sig, code, word
+):
+    """Extension code may catch the exception a signal raised and raise another without
+    its cause (pybind11's TypeError in matplotlib, as in a CI run): the command still
+    ends as the signal asks, with its one line; the same error without a signal is a
+    bug and escapes."""
+    import carving.cli.presets as presets
+
+    def swallowing(args):
+        try:
+            os.kill(os.getpid(), sig)
+            time.sleep(1.0)
+        except BaseException:
+            raise TypeError("incompatible function arguments") from None
+        return 0
+
+    monkeypatch.setattr(presets, "main", swallowing)
+    assert cli_main(["presets"]) == code
+    assert capsys.readouterr().err == f"carving presets: {word}; no file was left half-written\n"
+
+    def buggy(args):
+        raise TypeError("a bug")
+
+    monkeypatch.setattr(presets, "main", buggy)
+    with pytest.raises(TypeError, match="a bug"):
+        cli_main(["presets"])
+
+
 def test_help_imports_no_numerical_code():
     """`carving --help` lists the commands without importing a subcommand module or
     numba (the package's own __init__ must be light as well: see wip-core)."""

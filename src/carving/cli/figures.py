@@ -142,8 +142,9 @@ def prepare_directory(path: str) -> Path:
     return p
 
 
-def _exit_on_signal(signum: int, _frame: FrameType | None) -> None:
-    raise SystemExit(128 + signum)
+def _as_signal(signum: int) -> BaseException:
+    """What a signal raises inside :func:`signals_end_cleanly`."""
+    return KeyboardInterrupt() if signum == signal.SIGINT else SystemExit(128 + signum)
 
 
 @contextlib.contextmanager
@@ -155,14 +156,29 @@ def signals_end_cleanly() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    wanted = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: _exit_on_signal}
+    wanted = [signal.SIGINT, signal.SIGTERM]
     if hasattr(signal, "SIGHUP"):
-        wanted[signal.SIGHUP] = _exit_on_signal
+        wanted.append(signal.SIGHUP)
+    received: list[int] = []
+
+    def handle(signum: int, _frame: FrameType | None) -> None:
+        received.append(signum)
+        raise _as_signal(signum)
+
     # A signal the caller ignores (nohup, a background job) stays ignored.
-    wanted = {s: h for s, h in wanted.items() if signal.getsignal(s) is not signal.SIG_IGN}
-    previous = {sig: signal.signal(sig, handler) for sig, handler in wanted.items()}
+    previous = {
+        sig: signal.signal(sig, handle)
+        for sig in wanted
+        if signal.getsignal(sig) is not signal.SIG_IGN
+    }
     try:
         yield
+    except Exception as err:
+        # Extension code may catch the exception a signal raised and raise another
+        # (matplotlib's pybind11 bindings turn it into a TypeError that drops the cause).
+        if received:
+            raise _as_signal(received[0]) from err
+        raise
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

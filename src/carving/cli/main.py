@@ -62,6 +62,13 @@ class Terminated(BaseException):
     files on the way out (like KeyboardInterrupt for SIGINT)."""
 
 
+#: The signals received while a command runs ("interrupted", "terminated"), oldest
+#: first.  Compiled and extension code may catch the exception a signal raises and
+#: raise another (numba a SystemError, pybind11 in matplotlib a TypeError that drops
+#: the cause); this record tells such an exception from a bug.
+RECEIVED: list[str] = []
+
+
 class _TopParser(argparse.ArgumentParser):
     """The top-level parser: one-line errors with exit code 2, like the subcommands'."""
 
@@ -133,15 +140,19 @@ def _signal_handling() -> Iterator[None]:
     Restored on exit (the command may run in-process, e.g. in tests)."""
 
     def terminate(signum: int, frame: FrameType | None) -> None:
+        RECEIVED.append("terminated")
         raise Terminated
 
+    def interrupt(signum: int, frame: FrameType | None) -> None:
+        RECEIVED.append("interrupted")
+        raise KeyboardInterrupt
+
+    RECEIVED.clear()
     try:
         old_term = signal.signal(signal.SIGTERM, terminate)
         # an inherited "ignore" (a background job, nohup) is respected
         ignored = signal.getsignal(signal.SIGINT) == signal.SIG_IGN
-        old_int = signal.signal(
-            signal.SIGINT, signal.SIG_IGN if ignored else signal.default_int_handler
-        )
+        old_int = signal.signal(signal.SIGINT, signal.SIG_IGN if ignored else interrupt)
     except ValueError:  # not the main thread: signals stay as they are
         yield
         return
@@ -244,17 +255,18 @@ def report_written(prog: str, paths: Sequence[os.PathLike[str] | str]) -> None:
 
 
 def _signal_cause(err: BaseException) -> str | None:
-    """ "interrupted" or "terminated" when ``err`` was caused by SIGINT or SIGTERM."""
+    """ "interrupted" or "terminated" when ``err`` was caused by SIGINT or SIGTERM: found
+    in its chain of causes, or else the first signal received while the command ran."""
     seen: BaseException | None = err
     for _ in range(20):
         if seen is None:
-            return None
+            break
         if isinstance(seen, KeyboardInterrupt):
             return "interrupted"
         if isinstance(seen, Terminated):
             return "terminated"
         seen = seen.__cause__ or seen.__context__
-    return None
+    return RECEIVED[0] if RECEIVED else None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -265,11 +277,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _signal_handling():
             try:
                 return _run(words)
-            except SystemError as err:  # numba wraps a signal inside its calls
-                signal.signal(signal.SIGINT, signal.SIG_IGN)
+            except Exception as err:  # a signal wrapped by compiled code, or a bug
                 cause = _signal_cause(err)
                 if cause is None:
                     raise
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
                 _remove_temporaries()
                 sys.stderr.write(f"{prog}: {cause}; no file was left half-written\n")
                 return EXIT_INTERRUPTED if cause == "interrupted" else EXIT_TERMINATED
