@@ -284,6 +284,22 @@ def test_bad_value_gets_one_line_naming_the_option_everywhere(capsys, tmp_path, 
             assert out == ""
 
 
+def test_a_partial_spec_may_lack_what_an_option_needs_and_its_points_may_not():
+    # The fixed options of a study: stance_width needs inside_load, which the study varies.
+    fixed = RunSpec.from_assignments(["stance_width=0.3"], partial=True)
+    assert fixed.get("stance_width") == 0.3
+    point = fixed.updated({"inside_load": 0.2})
+    assert (point.get("inside_load"), point.get("stance_width")) == (0.2, 0.3)
+    with pytest.raises(OptionError, match="inside_load is needed with stance_width"):
+        fixed.updated({"slope": 12})
+    with pytest.raises(OptionError, match="inside_load is needed with stance_width"):
+        RunSpec.from_assignments(["stance_width=0.3"])
+    # options that exclude each other stay refused in a part
+    with pytest.raises(OptionError, match="v0 cannot be combined with v0_kmh"):
+        RunSpec.from_mapping({"v0": 0.5, "v0_kmh": 30}, partial=True)
+    assert RunSpec.from_mapping({"slope": 12}, partial=True) == RunSpec.from_mapping({"slope": 12})
+
+
 COMBINATIONS = [
     ({"v0": 0.5, "v0_kmh": 30}, "v0 cannot be combined with v0_kmh", ["--v0", "--v0-kmh"]),
     ({"drag_length": 400, "drag_area": 0.2}, "drag_length cannot be combined with drag_area",

@@ -100,6 +100,32 @@ def test_bad_input_on_the_command_line_is_one_line_and_exit_2(tmp_path, capsys):
     assert not any(tmp_path.iterdir())  # nothing was written
 
 
+def test_a_fixed_option_may_need_a_varied_one(tmp_path, capsys):
+    # stance_width needs inside_load: varied here, so every point has both.
+    out = tmp_path / "s.zarr"
+    words = [
+        "--vary",
+        "inside_load=0.1,0.2",
+        "--set",
+        "stance_width=0.3",
+        "--compute",
+        "asymptotic",
+    ]
+    assert main(["sweep", *words, "--out", str(out), "--quiet"]) == 0
+    ds = open_results(out)
+    for i, load in enumerate((0.1, 0.2)):
+        spec = RunSpec.from_mapping({"inside_load": load, "stance_width": 0.3})
+        reference = asymptotic_turn(build_run(spec).setup)
+        assert reference.v_end is not None
+        assert float(ds.v_end[i]) == pytest.approx(reference.v_end, rel=1e-12)
+    # without the varied one, the points lack it: refused before any work, naming both
+    assert main(["sweep", "--vary", "slope=10,12", "--set", "stance_width=0.3",
+                 "--out", str(tmp_path / "t.zarr"), "--quiet"]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert "inside_load is needed with stance_width" in err.replace("-", "_"), err
+    assert not (tmp_path / "t.zarr").exists()
+
+
 # --- sweeps against the point-by-point API ------------------------------------------------------
 
 

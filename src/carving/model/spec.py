@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import urllib.parse
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from carving.model.errors import ParameterError
@@ -56,6 +56,12 @@ class RunSpec:
         with its option's type and checked against its range; they are kept in the
         order of :data:`OPTIONS`, so equal specifications compare equal.
 
+    partial : bool
+        True for a part of a run's options, such as the fixed options of a study whose
+        points add the varied ones: an option that needs another one (``stance_width``
+        needs ``inside_load``) is then not refused for its absence; the complete
+        specifications built from it (:meth:`updated`) are checked in full.
+
     Raises
     ------
     OptionError
@@ -64,6 +70,7 @@ class RunSpec:
 
     preset: str | None = None
     values: tuple[tuple[str, Any], ...] = ()
+    partial: bool = field(default=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         preset = DEFAULT_PRESET if self.preset is None else self.preset
@@ -77,15 +84,16 @@ class RunSpec:
             given[name] = opt.parse(value)
         ordered = tuple((o.name, given[o.name]) for o in OPTIONS if o.name in given)
         object.__setattr__(self, "values", ordered)
-        _check_combinations(dict(ordered))
+        _check_combinations(dict(ordered), self.partial)
 
     # --- construction -----------------------------------------------------------------------
     @classmethod
-    def from_mapping(cls, mapping: Mapping[str, Any]) -> RunSpec:
+    def from_mapping(cls, mapping: Mapping[str, Any], *, partial: bool = False) -> RunSpec:
         """A specification from ``{name: value}``, e.g. a dict or a TOML table.
 
         ``preset`` is the base; every other key is an option.  Values may be strings
-        (converted with the option's type); None means "not given".
+        (converted with the option's type); None means "not given".  ``partial``: see
+        :class:`RunSpec`.
         """
         if not isinstance(mapping, Mapping):
             raise ParameterError(
@@ -93,7 +101,7 @@ class RunSpec:
             )
         items = {str(k): v for k, v in mapping.items() if v is not None}
         preset = items.pop("preset", None)
-        return cls(preset, tuple(items.items()))
+        return cls(preset, tuple(items.items()), partial)
 
     @classmethod
     def from_query(cls, query: str) -> RunSpec:
@@ -103,18 +111,19 @@ class RunSpec:
         return cls.from_pairs(pairs)
 
     @classmethod
-    def from_assignments(cls, assignments: Iterable[str]) -> RunSpec:
-        """A specification from ``NAME=VALUE`` strings (as ``--set`` would give)."""
+    def from_assignments(cls, assignments: Iterable[str], *, partial: bool = False) -> RunSpec:
+        """A specification from ``NAME=VALUE`` strings (as ``--set`` would give);
+        ``partial``: see :class:`RunSpec`."""
         pairs = []
         for text in assignments:
             name, sep, value = str(text).partition("=")
             if not sep or not name.strip():
                 raise ParameterError("set", f"must be NAME=VALUE, got {text!r}")
             pairs.append((name.strip(), value))
-        return cls.from_pairs(pairs)
+        return cls.from_pairs(pairs, partial=partial)
 
     @classmethod
-    def from_pairs(cls, pairs: Iterable[tuple[str, Any]]) -> RunSpec:
+    def from_pairs(cls, pairs: Iterable[tuple[str, Any]], *, partial: bool = False) -> RunSpec:
         """A specification from (name, value) pairs; a name may appear once."""
         seen: dict[str, Any] = {}
         for name, value in pairs:
@@ -122,7 +131,7 @@ class RunSpec:
                 _known(name)
                 raise OptionError(name, "is given more than once")
             seen[name] = value
-        return cls.from_mapping(seen)
+        return cls.from_mapping(seen, partial=partial)
 
     # --- conversion -------------------------------------------------------------------------
     def to_mapping(self) -> dict[str, Any]:
@@ -184,14 +193,15 @@ def _known(name: object) -> Option:
     return OPTION_BY_NAME[name]
 
 
-def _check_combinations(given: Mapping[str, Any]) -> None:
-    """Raise for options that exclude each other or lack the one they need."""
+def _check_combinations(given: Mapping[str, Any], partial: bool = False) -> None:
+    """Raise for options that exclude each other or (unless ``partial``) lack the one
+    they need."""
     on = {k for k, v in given.items() if v is not False}  # ski_bending = false is "not given"
     for first, second in ALTERNATIVES:
         a = [n for n in first if n in on]
         b = [n for n in second if n in on]
         if a and b:
             raise OptionError(a[0], f"cannot be combined with {'/'.join(b)}", b)
-    for name, needs in REQUIRES:
+    for name, needs in () if partial else REQUIRES:
         if name in on and needs not in on:
             raise OptionError(needs, f"is needed with {name}", (name,))

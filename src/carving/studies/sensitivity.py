@@ -93,7 +93,7 @@ def sensitivity_study(
              "bounds": json.dumps({b.name: [b.low, b.high] for b in bounds})}  # fmt: skip
     return Study(
         Sample.from_mapping(columns),
-        RunSpec.from_assignments(assignments),
+        RunSpec.from_assignments(assignments, partial=True),
         compute,
         chunk_points or DEFAULT_CHUNK_POINTS,
         (("sensitivity", json.dumps(extra, sort_keys=True)),),

@@ -110,7 +110,7 @@ class Study:
             return 1
         from carving.analysis.spec_build import build_run
 
-        return build_run(self.fixed).setup.turns
+        return build_run(self.spec(0)).setup.turns
 
     def check_points(self) -> None:
         """Build the runs at the grid's corners (and a sample's first points): a bad
@@ -232,7 +232,7 @@ def study_from_options(
         raise StudyError("vary", "is needed: give at least one --vary NAME=start:stop:num")
     axes = tuple(parse_vary(v) for v in vary)
     check_unique([a.name for a in axes])
-    fixed = RunSpec.from_assignments(assignments)
+    fixed = RunSpec.from_assignments(assignments, partial=True)
     return Study(Grid(axes), fixed, compute, chunk_points or DEFAULT_CHUNK_POINTS)
 
 
@@ -253,7 +253,7 @@ def study_from_mapping(table: Mapping[str, Any]) -> Study:
         raise StudyError(
             "study", f"has unknown key {unknown[0]!r}; valid: {', '.join(sorted(known))}"
         )
-    fixed = RunSpec.from_mapping(_table(table, "set"))
+    fixed = RunSpec.from_mapping(_table(table, "set"), partial=True)
     compute = table.get("compute", "asymptotic")
     chunk = table.get("chunk_size", DEFAULT_CHUNK_POINTS)
     extra = tuple(
