@@ -85,7 +85,8 @@ _MESSAGES = {
         "skier counter-inclined"
     ),
     Termination.NO_BALANCE: (
-        "no balance exists: the speed exceeded the carving limit V_sc (eqs. cc1d, cc2da)"
+        "no balance exists: the Ideal Carving Equation has no root at this speed and angle "
+        "(for a stacked skier on a plane, after the speed exceeded V_sc: eqs. cc1d, cc2da)"
     ),
     Termination.STOPPED: "the skier stopped: the speed fell to zero",
     Termination.INCLINATION_LIMIT: "the inclination Φ reached the set maximum",
