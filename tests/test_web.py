@@ -33,7 +33,8 @@ pytest.importorskip("dash", reason="the web extra is not installed: pip install 
 from carving.analysis.critical import critical_gradient
 from carving.analysis.spec_build import build_run
 from carving.cli.main import main
-from carving.model.errors import ParameterError
+from carving.model.errors import ParameterError, ResourceError
+from carving.model.option_names import SPEC_OPTION_OF
 from carving.model.simulate import simulate_run
 from carving.model.spec import RunSpec
 from carving.model.spec_options import OPTION_BY_NAME
@@ -51,7 +52,7 @@ from carving.web.controls import (
 from carving.web.downloads import csv_parameters, csv_preamble, file_name, run_file
 from carving.web.figures import SKID_NAME, TRANSITION_NAME
 from carving.web.messages import error_text, plain_message
-from carving.web.runs import MAX_SAMPLES, run_of, slope_search
+from carving.web.runs import MAX_SAMPLES, critical_of, run_of, slope_search
 from carving.web.state import (
     MAX_URL_CHARS,
     changed,
@@ -510,3 +511,32 @@ def test_analysis_errors_read_as_the_page_words_them():
     err = ParameterError("slope", "must be in (0, 90) [deg], got 95 (--slope DEG)")
     assert error_text(err) == plain_message(err) == "slope must be in (0, 90) [deg], got 95"
     assert error_text(ArithmeticError("overflow\nmore")) == "overflow"
+
+
+def test_model_errors_name_the_option_the_user_set_not_the_python_name():
+    """K = 20 is a valid run (K in the spec's range) but outside the critical-slope
+    search's [0, 10]: the model names ``sidecut_parameter``, the page the option ``K``."""
+    critical = critical_of(resolve_search("K=20").built)
+    assert critical.slopes is None
+    assert "not defined here: K must be in [0, 10], got 20" in critical.note
+    assert "sidecut_parameter" not in critical.note
+    err = ParameterError("initial_speed", "must exceed 0.51 V_sc at turn_end_deg", ["turn_end_deg"])
+    assert plain_message(err) == "v0 must exceed 0.51 V_sc at beta_end"
+    # a name no run option sets is kept, and so is an error's own wording
+    assert plain_message(ParameterError("v_star", "must be > 0")) == "v_star must be > 0"
+    tracked = ResourceError(("samples_per_turn", "turns"), "about 9 GiB", "2 GiB available")
+    assert plain_message(tracked).endswith("lower samples or turns")
+
+
+def test_one_table_names_the_options_for_the_page_and_the_command_line():
+    """Every API name maps to a run option of the table, and the command line's flag of
+    it is the option's flag (``initial_speed`` -> ``v0`` -> ``--v0``)."""
+    from carving.analysis.spec_build import _OPTION_OF
+    from carving.cli.common import OPTION_NAMES
+
+    for api, option in SPEC_OPTION_OF.items():
+        assert option in OPTION_BY_NAME, api
+        assert OPTION_NAMES[api] == OPTION_BY_NAME[option].flag
+    assert OPTION_NAMES["initial_speed"] == "--v0" and OPTION_NAMES["traverse_deg"] == "--beta"
+    # the specification builder renames the model's errors the same way
+    assert _OPTION_OF.items() <= SPEC_OPTION_OF.items()

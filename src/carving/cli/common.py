@@ -16,6 +16,7 @@ from typing import Any, NoReturn
 from carving.cli.setup_args import add_options
 from carving.io.files import OutputError, check_output_path
 from carving.model.errors import ParameterError, check_range
+from carving.model.option_names import COMMAND_LINE_FLAG_OF, SPEC_OPTION_OF
 from carving.model.parameters import MAX_ETA, ModelParameters, SkierSki
 from carving.model.presets import SKIER_PRESETS, preset_names
 from carving.model.schedules import is_schedule_text
@@ -30,51 +31,11 @@ from carving.model.spec_skier import (
 #: Exit code for bad input.
 EXIT_USAGE = 2
 
-#: API parameter names and the options that set them.
+#: API parameter names and the options that set them (the table's home is
+#: :mod:`carving.model.option_names`, which the web page uses too).
 OPTION_NAMES = {
-    "slope_deg": "--slope",
-    "friction": "--mu",
-    "sidecut_parameter": "--K",
-    "sidecut_radius": "--sidecut-radius",
-    "drag_length": "--drag-length",
-    "mass": "--mass",
-    "drag_area": "--drag-area",
-    "air_density": "--air-density",
-    "gravity": "--g",
-    "ski_length": "--ski-length",
-    "initial_speed": "--v0",
-    "initial_traverse_deg": "--beta0",
-    "turn_end_deg": "--beta-end",
-    "turns": "--turns",
-    "steering_deg": "--steering",
-    "eta": "--eta",
-    "angulation_offset": "--angulation-offset",
-    "angulation_offset_deg": "--angulation-offset",
-    "root_policy": "--root",
-    "max_inclination_deg": "--max-inclination",
-    "max_g_force": "--max-g",
-    "min_radius": "--min-radius",
-    "snow_shear": "--snow-shear",
-    "preset": "--preset",
-    "rtol": "--rtol",
-    "atol": "--atol",
-    "samples_per_turn": "--samples",
-    "max_evaluations": "--max-evaluations",
-    "time_limit_s": "--time-limit",
-    "fraction": "--inside-load",
-    "stance_width": "--stance-width",
-    "edge_to_cm": "--edge-to-cm",
-    "snow": "--snow",
-    "critical_shear_stress": "--critical-shear",
-    "hardness": "--hardness",
-    "speed": "--speed",
-    "a": "--a",
-    "b": "--b",
-    "g": "--max-g",
-    "traverse_deg": "--beta",
-    "critical_inclination_deg": "--phi-c",
-    "tolerance": "--tolerance",
-    "spec": "--spec",
+    **{api: OPTION_BY_NAME[option].flag for api, option in SPEC_OPTION_OF.items()},
+    **COMMAND_LINE_FLAG_OF,
 }
 
 
