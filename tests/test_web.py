@@ -540,3 +540,35 @@ def test_one_table_names_the_options_for_the_page_and_the_command_line():
     assert OPTION_NAMES["initial_speed"] == "--v0" and OPTION_NAMES["traverse_deg"] == "--beta"
     # the specification builder renames the model's errors the same way
     assert _OPTION_OF.items() <= SPEC_OPTION_OF.items()
+
+
+def test_thinned_views_keep_every_turns_extrema_and_the_files_every_sample():
+    """A 20-turn run (20 x 201 samples) is drawn with fewer points, but the least R, the
+    greatest g-force (and the other panels' extrema) and the widest point across the
+    slope drawn are the API run's, turn by turn; the CSV keeps every sample."""
+    from carving.web.figures import MAX_POINTS
+
+    query = "slope=12"
+    result = _api_run(query)
+    trajectory, panels, *_ = draw_state(query, [])
+    n_samples = sum(len(t.samples) for t in result.turns)
+    assert n_samples > MAX_POINTS
+    main = [t for t in panels["data"] if t["name"].startswith("this run") and "turn" not in t["name"]]
+    assert [t["yaxis"] for t in main] == ["y1", "y2", "y3", "y4"]
+    beta = _decoded(main[0]["x"])
+    assert np.isfinite(beta).sum() + len(result.turns) <= MAX_POINTS + len(result.turns)
+    gaps = np.flatnonzero(np.isnan(beta))
+    for trace, column in zip(main, ("R", "v", "phi_deg", "g_force"), strict=True):
+        drawn = np.split(_decoded(trace["y"]), gaps + 1)[: len(result.turns)]
+        for turn, values in zip(result.turns, drawn, strict=True):
+            exact = np.asarray(getattr(turn.samples, column), dtype="<f4")
+            assert np.nanmin(values) == exact.min() and np.nanmax(values) == exact.max()
+    # across the slope (the trajectory's y axis, in metres): the widest point of each turn
+    line = trajectory["data"][0]
+    across = _decoded(line["y"])
+    widest = np.array([np.abs(t.samples.x).max() for t in result.turns])
+    sc = result.scales.sidecut_radius
+    assert np.nanmax(np.abs(across)) == pytest.approx(widest.max() * sc, rel=1e-6)
+    csv_text = run_file(build_run(RunSpec.from_query(query)), "csv").content
+    rows = [r for r in csv_text.decode().splitlines() if r and r[0].isdigit()]
+    assert len(rows) == n_samples

@@ -30,11 +30,16 @@ from carving.plotting.palette import (
     SKID_PHASE_COLOUR,
 )
 
-#: Most points drawn per run in a view: a run with more is thinned evenly for drawing
-#: (the files keep every sample).  A view is about 1000 px wide, so a 20-turn run still
-#: has about one point per pixel, and fewer points is less for the browser to decode and
-#: draw on every change.
+#: Most points drawn per run in a view: a run with more is thinned for drawing (the files
+#: keep every sample).  A view is about 1000 px wide, so a 20-turn run still has about one
+#: point per pixel, and fewer points is less for the browser to decode and draw.
 MAX_POINTS = 1000
+#: The columns whose least and greatest sample of each turn are always drawn, so that
+#: thinning never hides an extremum (the least R, the greatest g-force, the widest
+#: point across the slope): the panels' quantities and the trajectory's coordinates.
+KEPT_EXTREMA = ("R", "v", "phi_deg", "g_force", "x", "y")
+#: Points kept for each turn's extrema at most.
+EXTREMA_PER_TURN = 2 * len(KEPT_EXTREMA)
 #: Line dash of the current run and of the pinned ones, in order.
 DASHES = ("solid", "dash", "dot", "dashdot")
 #: The colours runs are given: the ski classes' and the one for other skis.
@@ -78,8 +83,30 @@ def views(entries: Sequence[tuple[str, str, RunResult]]) -> list[RunView]:
     ]
 
 
-def _stride(n: int) -> int:
-    return max(1, math.ceil(n / MAX_POINTS))
+def _stride(turns: Sequence[Turn]) -> int:
+    """Every how many samples a run is drawn: at most :data:`MAX_POINTS` points with the
+    turns' extrema, keeping at least half of them for the evenly spaced samples."""
+    budget = max(MAX_POINTS // 2, MAX_POINTS - EXTREMA_PER_TURN * len(turns))
+    return max(1, math.ceil(sum(len(t.samples) for t in turns) / budget))
+
+
+def display_index(turn: Turn, stride: int) -> np.ndarray:
+    """The samples of ``turn`` drawn when a run is thinned by ``stride``: every
+    ``stride``-th, the last, and the least and greatest of each of :data:`KEPT_EXTREMA`
+    (so the drawn extrema are the run's own), in order."""
+    n = len(turn.samples)
+    if stride <= 1 or n == 0:
+        return np.arange(n)
+    keep = np.zeros(n, dtype=bool)
+    keep[::stride] = True
+    keep[-1] = True
+    for column in KEPT_EXTREMA:
+        values = getattr(turn.samples, column)
+        if np.isfinite(values).all():  # the common case: argmin is much faster than nanargmin
+            keep[values.argmin()] = keep[values.argmax()] = True
+        elif np.isfinite(values).any():
+            keep[np.nanargmin(values)] = keep[np.nanargmax(values)] = True
+    return np.flatnonzero(keep)
 
 
 def typed(values: np.ndarray) -> dict[str, str]:
@@ -92,23 +119,31 @@ def typed(values: np.ndarray) -> dict[str, str]:
     return spec
 
 
-def _joined(turns: Sequence[Turn], column: str, stride: int) -> np.ndarray:
-    """A column of every turn, thinned by ``stride``, turns separated by NaN (a gap)."""
+def _kept(turns: Sequence[Turn], stride: int) -> list[np.ndarray]:
+    """:func:`display_index` of each turn."""
+    return [display_index(t, stride) for t in turns]
+
+
+def _joined(turns: Sequence[Turn], column: str, kept: Sequence[np.ndarray]) -> np.ndarray:
+    """A column of every turn at its samples ``kept`` (:func:`_kept`), turns separated by
+    NaN (a gap)."""
     parts = []
-    for t in turns:
-        values = np.asarray(t.samples.columns()[column], dtype=float)
+    for t, index in zip(turns, kept, strict=True):
+        values = np.asarray(getattr(t.samples, column), dtype=float)
         if len(values):
-            parts.append(np.append(values[::stride], np.nan))
+            parts.append(np.append(values[index], np.nan))
     return np.concatenate(parts) if parts else np.array([])
 
 
-def _hover(result: RunResult, turns: Sequence[Turn], stride: int) -> tuple[np.ndarray, str]:
+def _hover(
+    result: RunResult, turns: Sequence[Turn], kept: Sequence[np.ndarray]
+) -> tuple[np.ndarray, str]:
     """Custom data and the hover template: turn, β, v, R, Φ, g (dimensional beside)."""
     sc = result.scales
     cols = ["beta_deg", "v", "R", "phi_deg", "g_force"]
-    data = [_joined(turns, c, stride) for c in cols]
+    data = [_joined(turns, c, kept) for c in cols]
     index = np.concatenate(
-        [np.append(np.full(len(t.samples.beta[::stride]), t.index), np.nan) for t in turns]
+        [np.append(np.full(len(k), t.index), np.nan) for t, k in zip(turns, kept, strict=True)]
     )
     template = (
         "turn %{customdata[0]:.0f}<br>β = %{customdata[1]:.1f}°<br>v = %{customdata[2]:.3f} V_sc"
@@ -124,10 +159,12 @@ def _hover(result: RunResult, turns: Sequence[Turn], stride: int) -> tuple[np.nd
     return np.column_stack([index, *data, *extra]), template + "<extra>%{fullData.name}</extra>"
 
 
-def _positions(result: RunResult, turns: Sequence[Turn], stride: int) -> tuple[Any, Any, str]:
+def _positions(
+    result: RunResult, turns: Sequence[Turn], kept: Sequence[np.ndarray]
+) -> tuple[Any, Any, str]:
     """Plot coordinates: down the fall line (the run's y) across the page, the run's x
     up the page, in metres (R_sc without a skier)."""
-    x, y = _joined(turns, "x", stride), _joined(turns, "y", stride)
+    x, y = _joined(turns, "x", kept), _joined(turns, "y", kept)
     sc = result.scales
     if sc is None:
         return y, x, "R_sc"
@@ -283,17 +320,19 @@ def trajectory_figure(runs: Sequence[RunView]) -> dict[str, Any]:
     shown: set[str] = set()  # the legend entries of transitions and flights already given
     for i, run in enumerate(runs):
         res = run.result
-        stride = _stride(sum(len(t.samples) for t in res.turns))
-        x, y, unit = _positions(res, res.turns, stride)
-        data, template = _hover(res, res.turns, stride)
+        stride = _stride(res.turns)
+        kept = _kept(res.turns, stride)
+        x, y, unit = _positions(res, res.turns, kept)
+        data, template = _hover(res, res.turns, kept)
         traces.append({
             "type": "scatter", "x": typed(x), "y": typed(y), "mode": "lines", "name": run.label,
             "line": {"color": run.colour, "dash": run.dash, "width": 2.0 if i == 0 else 1.5},
             "customdata": typed(data), "hovertemplate": template, "legendgroup": run.key,
         })  # fmt: skip
         last = [res.turns[-1]]
-        lx, ly, _ = _positions(res, last, 1)
-        ldata, ltemplate = _hover(res, last, 1)
+        every = _kept(last, 1)
+        lx, ly, _ = _positions(res, last, every)
+        ldata, ltemplate = _hover(res, last, every)
         traces.append({
             "type": "scatter", "x": typed(lx), "y": typed(ly), "mode": "lines",
             "name": f"{run.label}: turn {last[0].index}, where the run ends",
@@ -354,22 +393,24 @@ def panels_figure(runs: Sequence[RunView]) -> dict[str, Any]:
     traces: list[dict[str, Any]] = []
     for run in runs:
         res = run.result
-        stride = _stride(sum(len(t.samples) for t in res.turns))
-        beta = typed(_joined(res.turns, "beta_deg", stride))
+        stride = _stride(res.turns)
+        kept = _kept(res.turns, stride)
+        beta = typed(_joined(res.turns, "beta_deg", kept))
         last = [res.turns[-1]]
-        lbeta = typed(_joined(last, "beta_deg", 1))
+        every = _kept(last, 1)
+        lbeta = typed(_joined(last, "beta_deg", every))
         for k, (column, title) in enumerate(PANELS):
             on = {"xaxis": f"x{k + 1}", "yaxis": f"y{k + 1}"}
             quantity = title.split(" [")[0]
             hover = f"β = %{{x:.1f}}°<br>{quantity} = %{{y:.4g}}<extra>%{{fullData.name}}</extra>"
             traces.append({
-                "type": "scatter", "x": beta, "y": typed(_joined(res.turns, column, stride)),
+                "type": "scatter", "x": beta, "y": typed(_joined(res.turns, column, kept)),
                 "mode": "lines", "name": run.label, "hovertemplate": hover,
                 "line": {"color": run.colour, "dash": run.dash, "width": 1.2},
                 "legendgroup": run.key, "showlegend": k == 0, **on,
             })  # fmt: skip
             traces.append({
-                "type": "scatter", "x": lbeta, "y": typed(_joined(last, column, 1)),
+                "type": "scatter", "x": lbeta, "y": typed(_joined(last, column, every)),
                 "mode": "lines", "name": f"{run.label}: turn {last[0].index}",
                 "line": {"color": run.colour, "width": 3.5}, "opacity": 0.6,
                 "hovertemplate": hover, "legendgroup": run.key, "showlegend": False, **on,
