@@ -14,6 +14,18 @@ What is measured, on a server of ``carving.web.app.create_app()`` in this proces
    process (the server) spend on those changes, divided by their number.  Unlike the
    wall time, it does not grow when other jobs share the machine.
 
+With ``--levers``, also what each way of making a change cheaper would save, measured in
+the same run (alternating, so that the load is shared alike):
+
+4. **server parts**: of the main callback's work, in this process: building and
+   simulating the run, its asymptotic turn, the two figures (plain dictionaries) and
+   their JSON.  Medians over slopes not seen before.
+5. **plotly.js levers**, in the page: ``Plotly.react`` of both views with new data as a
+   change draws them (``react``), with the axes' ranges fixed (``fixed_ranges``: no
+   autorange), with a quarter of the points (``quarter_points``), and ``Plotly.restyle``
+   of the data alone (``restyle``, as ``Patch`` or ``extendTraces`` would leave the
+   layout).  Median ms per change of both views.
+
 The machine (CPU, cores, load average) is printed with the results: on a busy machine
 the times are inflated.  No time is asserted.  The last line of standard output is one
 JSON object with every number.  ``--screenshot PNG`` also saves the page (the docs'
@@ -240,18 +252,127 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> Redraws | N
     return changes
 
 
+class ServerParts(NamedTuple):
+    """Medians [s] of the parts of a change on the server."""
+
+    run: float  # build the specification's run and simulate it
+    asymptotic: float  # the asymptotic turn of the summary
+    figures: float  # the trajectory and the panels as plotly.js dictionaries
+    json: float  # both figures as JSON (as Dash sends them)
+
+
+def server_parts(repeats: int) -> ServerParts:
+    """The server's part of a change, piece by piece, for slopes not seen before (so no
+    cache answers)."""
+    import plotly.utils
+
+    from carving.web import figures, runs
+    from carving.web.state import resolve_search
+
+    rows = []
+    for i in range(repeats + 1):
+        # slopes the other measurements do not ask for (they ask for 5 to 14 degrees)
+        built = resolve_search(f"?slope={15 + 2 * i / (repeats + 1):.6g}").built
+        assert built is not None
+        start = time.perf_counter()
+        result = runs.run_of(built)
+        ran = time.perf_counter()
+        assert len(result.turns) == 20, result.status
+        runs.asymptotic_of(built)
+        asymptotic = time.perf_counter()
+        shown = figures.views([(runs.key_of(built), "this run", result)])
+        drawn = (figures.trajectory_figure(shown), figures.panels_figure(shown))
+        drew = time.perf_counter()
+        json.dumps(drawn, cls=plotly.utils.PlotlyJSONEncoder)
+        encoded = time.perf_counter()
+        rows.append((ran - start, asymptotic - ran, drew - asymptotic, encoded - drew))
+    columns = list(zip(*rows[1:], strict=True))  # the first is the warm-up
+    return ServerParts(*(statistics.median(c) for c in columns))
+
+
+#: ``Plotly.react`` (or ``restyle``) of both views with the data scaled by a factor that
+#: alternates (new arrays, as a change sends), in one of the ways named in the module's
+#: docstring; the median ms per change of both views, drawn and the frame after painted.
+LEVER = r"""async ([variant, n]) => {
+  const graphs = ['trajectory', 'panels'].map(
+    id => document.querySelector('#' + id + ' .js-plotly-plot'));
+  const saved = graphs.map(gd => [gd.data.map((t, k) => {
+      const c = Object.assign({}, t), full = gd._fullData[k];
+      for (const a of ['x', 'y', 'customdata']) if (full[a] && full[a].length) c[a] = full[a];
+      return c; }), JSON.parse(JSON.stringify(gd.layout))]);
+  const times = [];
+  for (let i = 0; i < n; i++) {
+    const f = 1 + 0.01 * (i % 2 ? 1 : -1);
+    const t0 = performance.now();
+    for (const [g, gd] of graphs.entries()) {
+      const [traces, base] = saved[g];
+      let data = traces.map(t => { const c = Object.assign({}, t);
+        if (t.y && t.y.length > 1) c.y = Float32Array.from(t.y, v => v * f); return c; });
+      const layout = Object.assign({}, base, {datarevision: variant + i});
+      if (variant === 'fixed_ranges') for (const k of Object.keys(layout))
+        if (/^[xy]axis\d*$/.test(k)) layout[k] = Object.assign({}, layout[k],
+          {autorange: false, range: gd._fullLayout[k].range.slice()});
+      if (variant === 'quarter_points') data = data.map(t => {
+        if (!(t.y && t.y.length > 100)) return t;
+        const c = Object.assign({}, t), keep = (_, j) => j % 4 === 0;
+        for (const a of ['x', 'y']) c[a] = t[a].filter(keep);
+        if (t.customdata) c.customdata = Array.from(t.customdata).filter(keep);
+        return c; });
+      if (variant === 'restyle') await Plotly.restyle(gd, {y: data.map(t => t.y)});
+      else await Plotly.react(gd, data, layout);
+    }
+    await new Promise(r => requestAnimationFrame(() => setTimeout(r, 0)));
+    times.push(performance.now() - t0);
+  }
+  for (const [g, gd] of graphs.entries()) await Plotly.react(gd, ...saved[g]);
+  times.sort((a, b) => a - b);
+  return times[Math.floor(times.length / 2)];
+}"""
+LEVERS = ("react", "fixed_ranges", "quarter_points", "restyle")
+
+
+def plotly_levers(url: str, repeats: int) -> dict[str, list[float]] | None:
+    """ms per change of both views for each of :data:`LEVERS`, three rounds alternating
+    (None without a browser)."""
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        return None
+    executable = shutil.which("chromium")
+    if executable is None:
+        return None
+    found: dict[str, list[float]] = {v: [] for v in LEVERS}
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=executable, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        page.goto(url + "?slope=5")
+        for view in VIEWS:
+            page.wait_for_function(DRAWN, arg=[f"#{view}", "?"], timeout=120_000)
+        page.evaluate(LEVER, ["react", 2])  # the warm-up
+        for _ in range(3):
+            for variant in LEVERS:
+                found[variant].append(float(page.evaluate(LEVER, [variant, repeats])))
+        browser.close()
+    return found
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats (5)")
     parser.add_argument("--repeats", type=int, default=15, help="changes timed (default 15)")
     parser.add_argument("--json-only", action="store_true", help="print only the JSON line")
     parser.add_argument("--screenshot", metavar="PNG", help="also save the page as PNG")
+    parser.add_argument(
+        "--levers", action="store_true", help="also time the server's parts and plotly.js levers"
+    )
     args = parser.parse_args(argv)
     repeats = 5 if args.quick else max(1, args.repeats)
     url, server = _serve()
     try:
         srv = server_times(url, repeats)
         web = browser_times(url, repeats, args.screenshot)
+        parts = server_parts(repeats) if args.levers else None
+        levers = plotly_levers(url, repeats) if args.levers else None
     finally:
         server.shutdown()
     report = {
@@ -259,6 +380,8 @@ def main(argv: list[str] | None = None) -> int:
         "browser_redraw_median_s": None if web is None else statistics.median(web.seconds),
         "browser_cpu_per_change_s": None if web is None else web.browser_cpu,
         "server_cpu_per_change_s": None if web is None else web.server_cpu,
+        "server_parts_median_s": None if parts is None else parts._asdict(),
+        "plotly_levers_ms": levers,
         "repeats": repeats,
         "turns": 20,
         "machine": machine(),
@@ -279,6 +402,12 @@ def main(argv: list[str] | None = None) -> int:
             print("CPU per change: chromium "
                   + ("not measured (needs psutil)" if cpu is None else f"{cpu * 1e3:.0f} ms")
                   + f", server {web.server_cpu * 1e3:.0f} ms")  # fmt: skip
+        if parts is not None:
+            print("server parts (median): " + ", ".join(
+                f"{k} {v * 1e3:.1f} ms" for k, v in parts._asdict().items()))  # fmt: skip
+        if levers is not None:
+            print("plotly.js, both views per change (three rounds): " + "; ".join(
+                f"{k} {', '.join(f'{t:.0f}' for t in v)} ms" for k, v in levers.items()))  # fmt: skip
     print(json.dumps(report))
     return 0
 
