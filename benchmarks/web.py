@@ -406,8 +406,9 @@ def main(argv: list[str] | None = None) -> int:
             print("server parts (median): " + ", ".join(
                 f"{k} {v * 1e3:.1f} ms" for k, v in parts._asdict().items()))  # fmt: skip
         if levers is not None:
-            print("plotly.js, both views per change (three rounds): " + "; ".join(
-                f"{k} {', '.join(f'{t:.0f}' for t in v)} ms" for k, v in levers.items()))  # fmt: skip
+            rounds = {k: ", ".join(f"{t:.0f}" for t in v) for k, v in levers.items()}
+            print("plotly.js, both views per change (three rounds): "
+                  + "; ".join(f"{k} {v} ms" for k, v in rounds.items()))  # fmt: skip
     print(json.dumps(report))
     return 0
 

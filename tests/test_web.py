@@ -41,7 +41,7 @@ from carving.model.spec_options import OPTION_BY_NAME
 from carving.plotting.palette import SKID_PHASE_COLOUR
 from carving.web import critical_map as cmap
 from carving.web.app import package_version
-from carving.web.callbacks import draw_state
+from carving.web.callbacks import draw_state, label_of
 from carving.web.controls import (
     SLIDERS,
     TERRAIN_EXAMPLES,
@@ -551,12 +551,13 @@ def test_thinned_views_keep_every_turns_extrema_and_the_files_every_sample():
     query = "slope=12"
     result = _api_run(query)
     trajectory, panels, *_ = draw_state(query, [])
+    label = label_of(resolve_search(query))
     n_samples = sum(len(t.samples) for t in result.turns)
     assert n_samples > MAX_POINTS
-    main = [t for t in panels["data"] if t["name"].startswith("this run") and "turn" not in t["name"]]
+    main = [t for t in panels["data"] if t["name"] == f"this run: {label}"]
     assert [t["yaxis"] for t in main] == ["y1", "y2", "y3", "y4"]
     beta = _decoded(main[0]["x"])
-    assert np.isfinite(beta).sum() + len(result.turns) <= MAX_POINTS + len(result.turns)
+    assert np.isfinite(beta).sum() <= MAX_POINTS
     gaps = np.flatnonzero(np.isnan(beta))
     for trace, column in zip(main, ("R", "v", "phi_deg", "g_force"), strict=True):
         drawn = np.split(_decoded(trace["y"]), gaps + 1)[: len(result.turns)]
