@@ -4,6 +4,7 @@ Run from the repository root::
 
     .venv/bin/python benchmarks/sweep.py                 # 400 points each way
     .venv/bin/python benchmarks/sweep.py --points 100000 # the issue's full 100,000
+    .venv/bin/python benchmarks/sweep.py --points 100000 --ways pool  # the default way only
     .venv/bin/python benchmarks/sweep.py --quick         # smoke mode, 16 points
 
 What is measured: ``carving sweep --compute asymptotic`` over a slope × friction grid
@@ -12,12 +13,19 @@ store, through the same chunked machinery as the command (:func:`run_study`), th
 in this process (``--workers 1``: the compiled loop on all cores), in a local pool of two
 processes (the default on this machine; each worker's compiled loop on one thread), and
 on a dask.distributed ``LocalCluster`` of two worker processes (one thread each), with
-``--chunk`` points per chunk (default 256).  Each point builds its run from the
-specification (:func:`carving.analysis.spec_build.build_run` without the shortest-spec
-search) and each chunk finds its asymptotic turns together in compiled code
-(:func:`carving.analysis.cycle_batch.asymptotic_table`).  The start-up of the pools
-(process spawn, loading the compiled core) is excluded: each is warmed with one small
-sweep first.  The time of 100,000 points is extrapolated from the rate unless
+``--chunk`` points per chunk (default: the command's own default,
+:func:`carving.studies.study.default_chunk_points`); ``--ways`` picks some of the three.
+Each point builds its run from the specification
+(:func:`carving.analysis.spec_build.build_run` without the shortest-spec search) and
+each chunk finds its asymptotic turns together in compiled code
+(:func:`carving.analysis.cycle_batch.asymptotic_table`).  Each way is measured warm:
+the start-up of the processes (spawn, imports, loading the compiled core) is excluded.
+Every process that computes chunks first runs :func:`warm_process` (a pool's workers as
+their initializer, a cluster's through ``Client.run``): a small chunk through the
+parallel and the serial batch kernels, and an asymptotic turn through the per-run
+analysis that a chunk hands its undecided points to, so that no code the measured sweep
+uses is compiled or loaded while it is timed; then a small sweep of the same grid warms
+the store's writing.  The time of 100,000 points is extrapolated from the rate unless
 ``--points 100000`` is given.
 
 A reference is measured in the same run, on a sample of the grid's points, one thread:
@@ -46,10 +54,11 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from carving.analysis.cycle import TIGHT, TurnMap
+from carving.analysis.cycle import TIGHT, TurnMap, asymptotic_turn
 from carving.analysis.cycle_batch import asymptotic_table
 from carving.analysis.spec_build import build_run
 from carving.core.batch import run_many_serial
+from carving.studies.chunks import compute_chunk
 from carving.studies.executors import DaskCluster, InProcess, LocalPool
 from carving.studies.runner import prepare, run_study
 from carving.studies.study import study_from_options
@@ -57,14 +66,27 @@ from carving.studies.study import study_from_options
 #: Points the issue asks to evaluate in under 30 s.
 TARGET_POINTS = 100_000
 TARGET_SECONDS = 30.0
+#: The ways a sweep is measured (``--ways``), by their names in the output.
+WAYS = {"one": "local_1", "pool": "local_pool_2", "dask": "dask_2"}
 
 
-def grid_study(points: int, chunk: int):  # type: ignore[no-untyped-def]
+def grid_study(points: int, chunk: int | None = None):  # type: ignore[no-untyped-def]
     """A slope × friction grid of about ``points`` points."""
     n = max(2, round(math.sqrt(points)))
     m = max(1, points // n)
     axes = [f"slope=6:14:{n}", f"mu=0.03:0.09:{m}" if m > 1 else "mu=0.05"]
     return study_from_options(axes, [], "asymptotic", chunk)
+
+
+def warm_process() -> None:
+    """Load in this process everything a chunk of the benchmark's sweeps may run: the
+    parallel and the serial batch kernels (a chunk of 16 points each way) and the
+    per-run analysis :func:`carving.analysis.cycle.asymptotic_turn` (the points a chunk
+    hands on), at the grid's steepest, most slippery corner."""
+    small = grid_study(16, chunk=16)
+    compute_chunk(small, 0, 1, True)
+    compute_chunk(small, 0, 1, False)
+    asymptotic_turn(build_run(small.spec(small.size - 1), shortest=False).setup)
 
 
 def timed_sweep(study, executor, where: Path, name: str) -> float:  # type: ignore[no-untyped-def]
@@ -128,64 +150,113 @@ def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the rates and their ratios."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=400, help="points of each sweep")
-    parser.add_argument("--chunk", type=int, default=256, help="points per chunk")
+    parser.add_argument("--chunk", type=int, default=None,
+                        help="points per chunk (default: the command's default)")  # fmt: skip
+    parser.add_argument("--ways", default="one,pool,dask",
+                        help="which to measure, of one (this process), pool, dask")  # fmt: skip
     parser.add_argument("--quick", action="store_true", help="16 points (smoke test)")
     args = parser.parse_args(argv)
+    ways = [w.strip() for w in args.ways.split(",") if w.strip()]
+    if not ways or any(w not in WAYS for w in ways):
+        parser.error(f"--ways: a comma-separated list of {', '.join(WAYS)}, got {args.ways!r}")
     points = 16 if args.quick else args.points
-    study = grid_study(points, chunk=max(1, min(args.chunk, points // 4)))
-    warm = grid_study(4, chunk=2)
+    if not 4 <= points <= 10**7:
+        parser.error(f"--points: must be in [4, 10000000], got {points}")
+    chunk = max(1, points // 4) if args.quick else args.chunk
+    study = grid_study(points, chunk)
+    # the same grid, thinned (its corners and a spread of its inside): warms the writing
+    warm = grid_study(64, chunk=8)
     where = Path(tempfile.mkdtemp(prefix="carving-bench-sweep-"))
     result: dict[str, float | int | str] = {
         "points": study.size,
         "chunk_points": study.chunk_points,
+        "chunks": study.n_chunks,
         "machine_cores": _cores(),
         "machine_processor": _processor(),
         "numba_threads": numba.get_num_threads(),
         "load_average_before": " ".join(f"{x:.2f}" for x in os.getloadavg()),
     }
     try:
-        timed_sweep(warm, InProcess(), where, "warm.zarr")
+        warm_process()
         result.update(reference(study, 32 if args.quick else 256))
-        result["local_1_s"] = timed_sweep(study, InProcess(), where, "one.zarr")
-
-        class WarmPool(LocalPool):
-            """A pool kept open across two sweeps (the first warms it)."""
-
-            def close(self) -> None:
-                """Keep the processes."""
-
-        pool = WarmPool(2)
-        timed_sweep(warm, pool, where, "warm-pool.zarr")
-        result["local_pool_2_s"] = timed_sweep(study, pool, where, "pool.zarr")
-        LocalPool.close(pool)
-        from distributed import LocalCluster
-
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster:  # fmt: skip
-            timed_sweep(warm, DaskCluster(cluster.scheduler_address), where, "warm-dask.zarr")
-            result["dask_2_s"] = timed_sweep(
-                study, DaskCluster(cluster.scheduler_address), where, "dask.zarr"
-            )
+        if "one" in ways:
+            timed_sweep(warm, InProcess(), where, "warm.zarr")
+            result["local_1_s"] = _report("local_1", timed_sweep(study, InProcess(), where,
+                                                                 "one.zarr"))  # fmt: skip
+        if "pool" in ways:
+            pool = _WarmPool(2)
+            timed_sweep(warm, pool, where, "warm-pool.zarr")
+            result["local_pool_2_s"] = _report("local_pool_2",
+                                               timed_sweep(study, pool, where, "pool.zarr"))
+            LocalPool.close(pool)
+        if "dask" in ways:
+            result["dask_2_s"] = _report("dask_2", _dask_sweep(study, warm, where))
     finally:
         shutil.rmtree(where, ignore_errors=True)
-    for key in ("local_1", "local_pool_2", "dask_2"):
+    measured = [WAYS[w] for w in WAYS if w in ways]
+    for key in measured:
         result[f"{key}_points_per_s"] = study.size / float(result[f"{key}_s"])
-    best = max(float(result[f"{k}_points_per_s"]) for k in ("local_1", "local_pool_2"))
-    result["dask_to_local_pool_ratio"] = float(result["dask_2_points_per_s"]) / float(
-        result["local_pool_2_points_per_s"]
-    )
-    result["pool_to_one_process_ratio"] = float(result["local_pool_2_points_per_s"]) / float(
-        result["local_1_points_per_s"]
-    )
-    result["seconds_for_100000_local"] = TARGET_POINTS / best
-    result["best_to_floor_ratio"] = best / float(result["floor_points_per_s_2_cores"])
+    local = [float(result[f"{k}_points_per_s"]) for k in ("local_1", "local_pool_2") if k in measured]
+    if "dask_2" in measured and "local_pool_2" in measured:
+        result["dask_to_local_pool_ratio"] = float(result["dask_2_points_per_s"]) / float(
+            result["local_pool_2_points_per_s"]
+        )
+    if "local_1" in measured and "local_pool_2" in measured:
+        result["pool_to_one_process_ratio"] = float(result["local_pool_2_points_per_s"]) / float(
+            result["local_1_points_per_s"]
+        )
     result["load_average_after"] = " ".join(f"{x:.2f}" for x in os.getloadavg())
     for k, v in result.items():
         print(f"{k:32} {v:.4g}" if isinstance(v, float) else f"{k:32} {v}")
-    verdict = "meets" if float(result["seconds_for_100000_local"]) < TARGET_SECONDS else "misses"
-    print(f"100,000 asymptotic turns locally: {verdict} the {TARGET_SECONDS:g} s target")
+    if local:
+        best = max(local)
+        result["seconds_for_100000_local"] = TARGET_POINTS / best
+        result["best_to_floor_ratio"] = best / float(result["floor_points_per_s_2_cores"])
+        seconds = float(result["seconds_for_100000_local"])
+        how = "measured" if study.size >= TARGET_POINTS else "extrapolated"
+        verdict = "meets" if seconds < TARGET_SECONDS else "misses"
+        print(f"100,000 asymptotic turns locally ({how}): {seconds:.3g} s, {verdict} the "
+              f"{TARGET_SECONDS:g} s target")  # fmt: skip
     print(json.dumps(result))
     return 0
+
+
+class _WarmPool(LocalPool):
+    """A local pool whose workers run :func:`warm_process` as they start, kept open
+    across two sweeps (the first warms the writing)."""
+
+    def run(self, study, chunks, turns):  # type: ignore[no-untyped-def]
+        """As the pool's, in warmed workers."""
+        if self._pool is None:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            ctx = multiprocessing.get_context("spawn")
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx,
+                                             initializer=warm_process)  # fmt: skip
+        return super().run(study, chunks, turns)
+
+    def close(self) -> None:
+        """Keep the processes."""
+
+
+def _dask_sweep(study, warm, where: Path) -> float:  # type: ignore[no-untyped-def]
+    """Seconds of ``study`` on a two-worker LocalCluster whose workers ran
+    :func:`warm_process` and a warm-up sweep first."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:  # fmt: skip
+        with Client(cluster.scheduler_address) as client:
+            client.run(warm_process)
+        timed_sweep(warm, DaskCluster(cluster.scheduler_address), where, "warm-dask.zarr")
+        return timed_sweep(study, DaskCluster(cluster.scheduler_address), where, "dask.zarr")
+
+
+def _report(name: str, seconds: float) -> float:
+    """``seconds``, also told on stderr as soon as they are known (a long run's progress)."""
+    print(f"{name}: {seconds:.3g} s", file=sys.stderr, flush=True)
+    return seconds
 
 
 def _cores() -> int:

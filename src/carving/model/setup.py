@@ -264,11 +264,23 @@ class RunSetup:
         self, right_turn: bool = True, balance: BalanceLaw | None = None
     ) -> np.ndarray:
         """The parameter vector of the compiled core for one turn (with the run's balance
-        law, or ``balance``)."""
+        law, or ``balance``).  A new array on every call (callers may change it)."""
+        law = self.balance if balance is None else balance
+        if law is not self.balance or self.terrain is not None:
+            return self._pack_core_parameters(right_turn, law)
+        # The run's own law on a plane: packed once per direction and copied.  The setup's
+        # own check of its initial state packs it, and so does every analysis of the run
+        # after it (the turn map of an asymptotic sweep's point: two packings a point).
+        cache: dict[bool, np.ndarray] = self.__dict__.setdefault("_core_parameters", {})
+        key = bool(right_turn)
+        if key not in cache:
+            cache[key] = self._pack_core_parameters(key, law)
+        return cache[key].copy()
+
+    def _pack_core_parameters(self, right_turn: bool, law: BalanceLaw) -> np.ndarray:
         from carving.core.system import pack_parameters  # the core loads numba: on use only
 
         p = self.parameters
-        law = self.balance if balance is None else balance
         t, g, r, c = self.limits.core_values()
         vector = pack_parameters(
             p.tan_alpha,

@@ -67,6 +67,13 @@ def prepare(study: Study, out: str, fmt: str | None, *, overwrite: bool) -> Targ
         if theirs == mine:
             continue
         if not overwrite:
+            chunks = _other_chunk_size(theirs, mine)
+            if chunks is not None:  # e.g. a store made before the default chunk size changed
+                raise OutputError(
+                    "--out",
+                    f"{str(p)!r} holds this study cut into chunks of {chunks} points; give "
+                    f"--chunk-size {chunks} to continue it, or --overwrite to start again",
+                )
             what = "another study" if theirs is not None else "something that is not a study"
             raise OutputError(
                 "--out",
@@ -75,6 +82,24 @@ def prepare(study: Study, out: str, fmt: str | None, *, overwrite: bool) -> Targ
         remove_store(target)
         break
     return target
+
+
+def _other_chunk_size(theirs: str | None, mine: str) -> int | None:
+    """The chunk size of the stored study ``theirs`` when it is ``mine`` cut differently
+    (the canonical TOML's ``chunk_size = N`` line is all that differs), else None."""
+
+    def split(text: str) -> tuple[list[str], list[str]]:
+        lines = text.splitlines()
+        size = [line for line in lines if line.startswith("chunk_size = ")]
+        return [line for line in lines if not line.startswith("chunk_size = ")], size
+
+    if theirs is None:
+        return None
+    (rest, size), (my_rest, _) = split(theirs), split(mine)
+    if rest != my_rest or len(size) != 1:
+        return None
+    text = size[0].removeprefix("chunk_size = ")
+    return int(text) if text.isdigit() else None
 
 
 def run_study(

@@ -24,7 +24,7 @@ import numpy as np
 
 from carving.model.spec import RunSpec
 from carving.studies.axes import Sample, StudyError, check_unique, option_of
-from carving.studies.study import DEFAULT_CHUNK_POINTS, Study
+from carving.studies.study import Study
 
 #: Range of the base sample size N (a power of two keeps Sobol's sequence balanced).
 BASE_SAMPLES_RANGE = (4, 2**20)
@@ -95,7 +95,7 @@ def sensitivity_study(
         Sample.from_mapping(columns),
         RunSpec.from_assignments(assignments),
         compute,
-        chunk_points or DEFAULT_CHUNK_POINTS,
+        chunk_points,
         (("sensitivity", json.dumps(extra, sort_keys=True)),),
     )
 

@@ -281,22 +281,60 @@ def chunks_done(target: Target) -> set[int]:
 
 def write_chunk(study: Study, target: Target, chunk: int, values: Mapping[str, np.ndarray]) -> None:
     """Write the arrays of a chunk into its region, then record the chunk as done."""
-    import zarr
-
-    group = zarr.open_group(str(target.work), mode="r+")
     region = study.chunk_region(chunk)
     block = tuple(s.stop - s.start for s in region)
+    writes: dict[str, tuple[tuple[slice, ...], np.ndarray]] = {}
     for v in variables(study.compute):
         arr = values[v.name]
-        store: Any = group[v.name]  # a zarr.Array (the group holds only arrays)
         if v.per_turn:
-            store[(*region, slice(None))] = arr.reshape((*block, study.turns))
+            writes[v.name] = ((*region, slice(None)), arr.reshape((*block, study.turns)))
         else:
-            store[region] = arr.reshape(block)
+            writes[v.name] = (region, arr.reshape(block))
+    _write_regions(target.work, writes)
     mark = target.record / str(chunk)
     tmp = target.record / f".{chunk}.tmp"
     tmp.touch()
     os.replace(tmp, mark)
+
+
+def _write_regions(work: Path, writes: Mapping[str, tuple[tuple[slice, ...], np.ndarray]]) -> None:
+    """Write each array of ``writes`` (name: (region, values)) into the Zarr store ``work``.
+
+    The arrays are written together, through Zarr's asynchronous interface: one at a
+    time, each of a chunk's 17-odd arrays waits on its own file, and the writes were
+    the largest cost of a chunk of a few hundred asymptotic points.  The bytes written
+    are the same either way.  Inside a running event loop (a notebook) asyncio cannot
+    start another, and the arrays are written one after another.
+    """
+    import asyncio
+
+    try:
+        asyncio.get_running_loop()
+    except RuntimeError:
+        asyncio.run(_write_regions_together(str(work), writes))
+        return
+    import zarr
+
+    group = zarr.open_group(str(work), mode="r+")
+    for name, (region, arr) in writes.items():
+        store: Any = group[name]  # a zarr.Array (the group holds only arrays)
+        store[region] = arr
+
+
+async def _write_regions_together(
+    work: str, writes: Mapping[str, tuple[tuple[slice, ...], np.ndarray]]
+) -> None:
+    import asyncio
+
+    from zarr.api.asynchronous import open_group
+
+    group = await open_group(work, mode="r+")
+
+    async def one(name: str, region: tuple[slice, ...], arr: np.ndarray) -> None:
+        store: Any = await group.getitem(name)  # a zarr.AsyncArray
+        await store.setitem(region, arr)
+
+    await asyncio.gather(*(one(name, region, arr) for name, (region, arr) in writes.items()))
 
 
 def open_results(path: str | os.PathLike[str]) -> Any:

@@ -3,7 +3,7 @@
 A :class:`Study` is written as TOML (``carving sweep study.toml``)::
 
     compute = "asymptotic"          # run, last-turn, asymptotic, critical, critical-steering
-    chunk_size = 64                 # points per chunk (optional)
+    chunk_size = 64                 # points per chunk (optional: default_chunk_points)
 
     [vary]
     slope = "5:15:11"               # start:stop:num, or a list
@@ -40,8 +40,24 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-#: Points per chunk when none is given.
+#: Fewest points per chunk when none is given (a small grid: a few chunks, as before).
 DEFAULT_CHUNK_POINTS = 64
+#: Chunks a grid is cut into when no chunk size is given: enough for the progress bar,
+#: for a pool's workers to share the work evenly to the end, and for a kill to lose
+#: little (at most the chunks in flight, two per worker).
+DEFAULT_CHUNKS = 16
+#: Most points per chunk when none is given, by computation: a chunk's fixed costs (its
+#: 17-odd region writes, the record, dispatching it to a worker: tens of ms) are small
+#: against the compute of this many points, and a chunk takes seconds, not minutes.
+#: A point of ``asymptotic`` (compiled, in batches) costs about a millisecond; one of
+#: ``run`` or ``last-turn`` tens of ms; one of the critical searches a second or more.
+MOST_DEFAULT_CHUNK_POINTS = {
+    "asymptotic": 4096,
+    "run": 256,
+    "last-turn": 256,
+    "critical": DEFAULT_CHUNK_POINTS,
+    "critical-steering": DEFAULT_CHUNK_POINTS,
+}
 #: Range of the points per chunk.
 CHUNK_POINTS_RANGE = (1, 1_000_000)
 #: Most chunks of a study (each leaves one small file in the chunk record).
@@ -64,8 +80,9 @@ class Study:
         The options every point shares (``--set``).
     compute : str
         What each point computes (:data:`carving.studies.points.COMPUTE_KINDS`).
-    chunk_points : int
-        Points per chunk (at most).
+    chunk_points : int or None
+        Points per chunk (at most); None: :func:`default_chunk_points` of the design's
+        size (the study keeps the number, so the same command resumes the same chunks).
     extra : tuple of (str, str)
         Further TOML tables the study's maker stores with it (e.g. the sensitivity
         problem), as (name, JSON text).
@@ -74,7 +91,7 @@ class Study:
     design: Design
     fixed: RunSpec
     compute: str
-    chunk_points: int = DEFAULT_CHUNK_POINTS
+    chunk_points: int = None  # type: ignore[assignment]  # None: chosen in __post_init__
     extra: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
@@ -82,6 +99,9 @@ class Study:
             raise StudyError(
                 "compute", f"must be one of {', '.join(COMPUTE_KINDS)}, got {self.compute!r}"
             )
+        if self.chunk_points is None:
+            chosen = default_chunk_points(self.design.size, self.compute)
+            object.__setattr__(self, "chunk_points", chosen)
         lo, hi = CHUNK_POINTS_RANGE
         n = self.chunk_points
         if isinstance(n, bool) or not isinstance(n, int) or not lo <= n <= hi:
@@ -200,6 +220,19 @@ class Study:
         return None
 
 
+def default_chunk_points(size: int, compute: str) -> int:
+    """Points per chunk when none is given: the grid in about :data:`DEFAULT_CHUNKS`
+    chunks, at least :data:`DEFAULT_CHUNK_POINTS` points and at most
+    :data:`MOST_DEFAULT_CHUNK_POINTS` of ``compute``.
+
+    It depends on the study alone, not on the workers, so that the same command resumes
+    the same chunks wherever it runs (``--workers 1``, a pool, a cluster).  A 10,000-point
+    asymptotic grid gets 625 points a chunk (16 chunks); 100,000 get 4096 (25 chunks).
+    """
+    most = MOST_DEFAULT_CHUNK_POINTS[compute]
+    return max(DEFAULT_CHUNK_POINTS, min(most, -(-size // DEFAULT_CHUNKS)))
+
+
 def _product(ends: Sequence[Sequence[int]], most: int) -> list[tuple[int, ...]]:
     out: list[tuple[int, ...]] = [()]
     for e in ends:
@@ -233,7 +266,7 @@ def study_from_options(
     axes = tuple(parse_vary(v) for v in vary)
     check_unique([a.name for a in axes])
     fixed = RunSpec.from_assignments(assignments)
-    return Study(Grid(axes), fixed, compute, chunk_points or DEFAULT_CHUNK_POINTS)
+    return Study(Grid(axes), fixed, compute, chunk_points)
 
 
 def study_from_toml(text: str, source: str = "<text>") -> Study:
@@ -255,7 +288,7 @@ def study_from_mapping(table: Mapping[str, Any]) -> Study:
         )
     fixed = RunSpec.from_mapping(_table(table, "set"))
     compute = table.get("compute", "asymptotic")
-    chunk = table.get("chunk_size", DEFAULT_CHUNK_POINTS)
+    chunk = table.get("chunk_size")
     extra = tuple(
         (name, json.dumps(_table(table, name), sort_keys=True))
         for name in ("sensitivity",)
