@@ -251,9 +251,11 @@ class RunSetup:
     def has_finite_transition(self) -> bool:
         """True when the run's transition, or one after a turn (per-turn steering with a
         skidded phase), is finite: a crossover or a skidded phase (docs/transitions.md)."""
-        return not self.transition.is_instantaneous or not all(
-            self.transition_after(i).is_instantaneous for i in range(self.turns - 1)
-        )
+        if not self.transition.is_instantaneous:
+            return True
+        if not self.controls:  # every transition is the run's: no loop over the turns
+            return False
+        return not all(self.transition_after(i).is_instantaneous for i in range(self.turns - 1))
 
     def balance_of(self, i: int) -> BalanceLaw:
         """The balance law of turn i (from 0)."""

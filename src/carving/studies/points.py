@@ -185,6 +185,14 @@ def _scales(built: BuiltRun) -> Scales | None:
     return None if skier is None else skier.scales(built.setup.parameters.slope_deg)
 
 
+def _cached_scales(built: BuiltRun, cache: dict[tuple[Any, float], Scales | None]) -> Scales | None:
+    """:func:`_scales` of ``built``, kept in ``cache`` by skier and slope."""
+    key = (built.setup.skier, built.setup.parameters.slope_deg)
+    if key not in cache:
+        cache[key] = _scales(built)
+    return cache[key]
+
+
 def _last_turn(built: BuiltRun, turns: int) -> Values:
     from carving.model.simulate import simulate_run
 
@@ -301,6 +309,7 @@ def asymptotic_points(specs: Sequence[RunSpec], *, parallel: bool = True) -> lis
         with contextlib.suppress(ParameterError):  # an invalid point keeps its reason
             built.append((i, build_run(spec, shortest=False)))
     table = asymptotic_table([b.setup for _i, b in built], parallel=parallel)
+    scales: dict[tuple[Any, float], Scales | None] = {}  # a grid repeats skier and slope
     for k, (i, b) in enumerate(built):
         if not table.accepted[k]:
             continue  # the analysis refuses the run (e.g. beta_end >= 180)
@@ -313,7 +322,7 @@ def asymptotic_points(specs: Sequence[RunSpec], *, parallel: bool = True) -> lis
         out[i] = {
             "exists": True,
             "reason": Termination.COMPLETED.code,
-            **_summary_values(row, _scales(b)),
+            **_summary_values(row, _cached_scales(b, scales)),
             "multiplier": float(table.multiplier[k]),
             "turns_to_converge": n,
         }
