@@ -169,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     where = Path(tempfile.mkdtemp(prefix="carving-bench-sweep-"))
     result: dict[str, float | int | str] = {
         "points": study.size,
-        "chunk_points": study.chunk_points,
+        "chunk_points": study.points_per_chunk,
         "chunks": study.n_chunks,
         "machine_cores": _cores(),
         "machine_processor": _processor(),
@@ -186,8 +186,9 @@ def main(argv: list[str] | None = None) -> int:
         if "pool" in ways:
             pool = _WarmPool(2)
             timed_sweep(warm, pool, where, "warm-pool.zarr")
-            result["local_pool_2_s"] = _report("local_pool_2",
-                                               timed_sweep(study, pool, where, "pool.zarr"))
+            result["local_pool_2_s"] = _report(
+                "local_pool_2", timed_sweep(study, pool, where, "pool.zarr")
+            )
             LocalPool.close(pool)
         if "dask" in ways:
             result["dask_2_s"] = _report("dask_2", _dask_sweep(study, warm, where))
@@ -196,7 +197,9 @@ def main(argv: list[str] | None = None) -> int:
     measured = [WAYS[w] for w in WAYS if w in ways]
     for key in measured:
         result[f"{key}_points_per_s"] = study.size / float(result[f"{key}_s"])
-    local = [float(result[f"{k}_points_per_s"]) for k in ("local_1", "local_pool_2") if k in measured]
+    local = [
+        float(result[f"{k}_points_per_s"]) for k in ("local_1", "local_pool_2") if k in measured
+    ]
     if "dask_2" in measured and "local_pool_2" in measured:
         result["dask_to_local_pool_ratio"] = float(result["dask_2_points_per_s"]) / float(
             result["local_pool_2_points_per_s"]

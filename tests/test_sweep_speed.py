@@ -38,7 +38,9 @@ from carving.studies.study import (
 def test_the_default_chunk_size_cuts_a_grid_into_about_16_chunks_within_its_bounds(compute):
     most = MOST_DEFAULT_CHUNK_POINTS[compute]
     assert default_chunk_points(1, compute) == DEFAULT_CHUNK_POINTS  # a small grid: the floor
-    assert default_chunk_points(DEFAULT_CHUNKS * DEFAULT_CHUNK_POINTS, compute) == DEFAULT_CHUNK_POINTS
+    assert (
+        default_chunk_points(DEFAULT_CHUNKS * DEFAULT_CHUNK_POINTS, compute) == DEFAULT_CHUNK_POINTS
+    )
     middle = DEFAULT_CHUNKS * (DEFAULT_CHUNK_POINTS + most) // 2
     if most > DEFAULT_CHUNK_POINTS:  # between the bounds: the grid in DEFAULT_CHUNKS chunks
         assert DEFAULT_CHUNK_POINTS < default_chunk_points(middle, compute) < most
@@ -75,7 +77,9 @@ def test_a_store_cut_into_other_chunks_names_the_chunk_size_that_continues_it(tm
 
 
 def _store_files(root: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()
+    }
 
 
 def test_chunks_written_together_give_the_bytes_of_chunks_written_one_array_at_a_time(tmp_path):

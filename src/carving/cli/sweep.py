@@ -68,8 +68,9 @@ def add_run_place_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="replace an output that holds another study")  # fmt: skip
     p.add_argument("--chunk-size", metavar="N",
-                   help="points per chunk (default: the grid in about 16 chunks of 64 to 4096 "
-                        "points for asymptotic, 256 for run and last-turn, 64 for critical)")  # fmt: skip
+                   help="points per chunk (default: the grid in about 16 chunks, of 64 to "
+                        "4096 points for asymptotic, 256 for run and last-turn, 64 for "
+                        "critical)")  # fmt: skip
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="a running dask.distributed scheduler (e.g. tcp://host:8786)")  # fmt: skip
     p.add_argument("--workers", metavar="N",

@@ -91,7 +91,7 @@ class Study:
     design: Design
     fixed: RunSpec
     compute: str
-    chunk_points: int = None  # type: ignore[assignment]  # None: chosen in __post_init__
+    chunk_points: int | None = None
     extra: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
@@ -158,12 +158,18 @@ class Study:
 
     # --- chunks -----------------------------------------------------------------------------
     @property
+    def points_per_chunk(self) -> int:
+        """Points per chunk (at most): ``chunk_points``, given or chosen."""
+        assert self.chunk_points is not None  # __post_init__ chose it
+        return self.chunk_points
+
+    @property
     def chunk_shape(self) -> tuple[int, ...]:
         """The shape of a chunk: the last axes whole while the chunk stays within
         ``chunk_points`` points."""
         shape = self.design.shape
         out = [1] * len(shape)
-        room = self.chunk_points
+        room = self.points_per_chunk
         for d in range(len(shape) - 1, -1, -1):
             out[d] = max(1, min(shape[d], room))
             room = max(1, room // out[d])
@@ -198,7 +204,7 @@ class Study:
     # --- text -------------------------------------------------------------------------------
     def to_toml(self) -> str:
         """The canonical TOML of the study (every swept value listed exactly)."""
-        lines = [f"compute = {json.dumps(self.compute)}", f"chunk_size = {self.chunk_points}"]
+        lines = [f"compute = {json.dumps(self.compute)}", f"chunk_size = {self.points_per_chunk}"]
         if isinstance(self.design, Grid):
             lines += ["", "[vary]"]
             lines += [f"{a.name} = {_toml_list(a.values)}" for a in self.design.axes]
