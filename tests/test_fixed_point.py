@@ -21,6 +21,7 @@ from carving.analysis.cycle import (
 from carving.analysis.roots import BISECT_MAXITER
 from carving.analysis.spec_build import build_run
 from carving.core import fixed_point as fp
+from carving.core.batch import run_one
 from carving.model.reasons import Termination
 from carving.model.setup import MAX_TURNS
 from carving.model.spec import RunSpec
@@ -30,14 +31,14 @@ def _setup(**options: object):  # type: ignore[no-untyped-def]
     return build_run(RunSpec.from_mapping(options), shortest=False).setup
 
 
-def _kernel(setup, tm, parallel=False):  # type: ignore[no-untyped-def]
+def _kernel(setup, tm, parallel=False, tolerance=CONVERGENCE_TOLERANCE):  # type: ignore[no-untyped-def]
     s = tm.solver
     runs = np.array(
         [[math.radians(setup.initial_traverse_deg), setup.initial_speed**2, tm.beta_start,
           tm.u_factor, tm.beta_end, math.radians(math.degrees(tm.beta_start))]]
     )  # fmt: skip
     return fp.asymptotic_kernel(
-        np.array([tm.core_parameters]), runs, tolerance=CONVERGENCE_TOLERANCE,
+        np.array([tm.core_parameters]), runs, tolerance=tolerance,
         v_cap=MAX_MAP_SPEED, xtol=1e-14, xrtol=4 * 2.220446049250313e-16, max_turns=MAX_TURNS,
         rtol=s.rtol, atol=s.atol, h_max=s.max_step, max_steps=s.max_steps, parallel=parallel,
     )  # fmt: skip
@@ -61,6 +62,42 @@ def test_the_kernel_finds_the_fixed_point_of_the_turn_map():
     assert row[fp.K_BETA_END] == pytest.approx(tm.beta_end, abs=1e-12)
     r_min, tphi_max, g_max = extrema[0, 0, 1], extrema[0, 1, 1], extrema[0, 2, 1]
     assert 0.0 < r_min < 1.0 and tphi_max > 0.0 and g_max > 1.0
+
+
+def _orbit(setup, tm, turns, rtol, atol, h_max):  # type: ignore[no-untyped-def]
+    """The run's end speeds, one turn at a time through the map, at the options given."""
+    u, _code, _b, _n = run_one(tm.core_parameters, math.radians(setup.initial_traverse_deg),
+                               setup.initial_speed**2, tm.beta_end, 0.0, 1, rtol, atol, h_max,
+                               tm.solver.max_steps)  # fmt: skip
+    v = [math.sqrt(u)]
+    for _ in range(turns - 1):
+        u, _code, _b, _n = run_one(tm.core_parameters, tm.beta_start, v[-1] ** 2 * tm.u_factor,
+                                   tm.beta_end, 0.0, 1, rtol, atol, h_max,
+                                   tm.solver.max_steps)  # fmt: skip
+        v.append(math.sqrt(u))
+    return np.array(v)
+
+
+def test_the_count_is_the_tight_orbits_where_the_loose_orbit_is_on_the_margin():
+    """The orbit is integrated at the loose options, but ``turns_to_converge`` is the
+    tight orbit's: with the tolerance put between a tight and a loose orbit point, the
+    two orbits count differently, and the kernel counts on the tight orbit."""
+    setup = _setup(slope=10.0)
+    tm = TurnMap.from_setup(setup)
+    row = _kernel(setup, tm)[0][0]
+    v, n = row[fp.K_V_STAR], int(row[fp.K_TURNS])
+    assert row[fp.K_TIGHT] == 3  # the pair and the asymptotic turn: the count was loose
+    s = tm.solver
+    tight = _orbit(setup, tm, n, s.rtol, s.atol, s.max_step)
+    loose = _orbit(setup, tm, n, *fp.LOOSE[fp.L_ORBIT])
+    d_tight, d_loose = abs(tight[-1] - v), abs(loose[-1] - v)
+    assert 0.0 < abs(d_tight - d_loose) < 1e-7 * v
+    tolerance = 0.5 * (d_tight + d_loose) / v
+    reference = turns_to_converge(setup, v, tolerance, s)
+    assert reference == (n if d_tight < d_loose else n + 1)
+    row = _kernel(setup, tm, tolerance=tolerance)[0][0]
+    assert row[fp.K_OUTCOME] == fp.FOUND and row[fp.K_TURNS] == reference
+    assert row[fp.K_TIGHT] >= 3 + n  # the tight orbit was integrated for the count
 
 
 def test_a_run_whose_speed_keeps_growing_is_left_undecided_and_its_scan_has_one_sign():

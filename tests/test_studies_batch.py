@@ -115,6 +115,7 @@ def test_the_table_holds_the_point_by_point_values(grid_setups, grid_reference):
     bits on one thread as on all cores, and for a run alone as in a chunk."""
     table = asymptotic_table(grid_setups)
     assert table.accepted.all() and table.handed_on == ()
+    tight_only: list[bool] = []
     for i, r in enumerate(grid_reference):
         assert bool(table.exists[i]) == r.exists
         if not r.exists:
@@ -126,12 +127,17 @@ def test_the_table_holds_the_point_by_point_values(grid_setups, grid_reference):
         assert _close(table.v_end[i], r.v_end, 1e-12)
         assert _close(table.multiplier[i], r.multiplier, 1e-6)
         assert table.turns_to_converge[i] == r.turns_to_converge
-        # At least the orbit up to the count, the turn itself and the multiplier's two
-        # turns; the secant steps (3-5 from the orbit) and the orbit's overshoot are few.
+        # The orbit up to the count, the estimate's secant steps (2-4) and the orbit's
+        # overshoot at the loose options; at the tight ones the multiplier's pair and the
+        # turn itself, and the tight orbit where the loose one lies on the count's margin.
         n = r.turns_to_converge
-        assert n + 3 <= table.turns_integrated[i] <= n + 3 + 8
+        tight = table.tight_turns_integrated[i]
+        assert n <= table.turns_integrated[i] - tight <= n + 8
+        assert tight == 3 or 3 + n <= tight <= 3 + n + 1
+        tight_only.append(tight == 3)
         for name in SUMMARY:
             assert _close(getattr(table, name)[i], getattr(r.turn.summary, name), 1e-9), name
+    assert sum(tight_only) >= len(tight_only) - 1
     serial = asymptotic_table(grid_setups, parallel=False)
     alone = [asymptotic_table([s], parallel=False) for s in grid_setups[:3]]
     for name in ("exists", "reason", "v_end", "multiplier", "turns_to_converge", *SUMMARY):

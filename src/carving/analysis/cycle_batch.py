@@ -90,6 +90,9 @@ class AsymptoticTable:
     turns_integrated : ndarray
         Turns integrated for each run by the compiled iteration (its cost; 0 where the run
         was handed to the per-run analysis).
+    tight_turns_integrated : ndarray
+        Of those, the turns at the tight tolerances (the others are the orbit's and the
+        estimate's, :data:`carving.core.fixed_point.LOOSE`).
     handed_on : tuple of int
         The runs handed to :func:`carving.analysis.cycle.asymptotic_turn`.
     """
@@ -109,6 +112,7 @@ class AsymptoticTable:
     friction_term: np.ndarray
     drag_term: np.ndarray
     turns_integrated: np.ndarray
+    tight_turns_integrated: np.ndarray
     handed_on: tuple[int, ...] = field(default=())
 
     #: The summary quantities, in :class:`carving.model.results.TurnSummary`'s names.
@@ -349,6 +353,7 @@ def asymptotic_table(
     table.multiplier[at] = sc[found, fp.K_MULTIPLIER]
     table.turns_to_converge[at] = sc[found, fp.K_TURNS]
     table.turns_integrated[rows] = sc[:, fp.K_INTEGRATED]
+    table.tight_turns_integrated[rows] = sc[:, fp.K_TIGHT]
     b0, b1 = sc[found, fp.K_BETA_START], sc[found, fp.K_BETA_END]
     span = b1 - b0
     end = solved.ends[found]
@@ -367,6 +372,7 @@ def asymptotic_table(
     for k in solved.handed_on:
         i = int(rows[k])
         table.turns_integrated[i] = 0
+        table.tight_turns_integrated[i] = 0
         _fill(table, i, asymptotic_turn(setups[i], tolerance=solved.tolerance))
     return _with_handed_on(table, tuple(int(rows[k]) for k in solved.handed_on))
 
@@ -391,6 +397,7 @@ def _empty_table(n: int) -> AsymptoticTable:
         friction_term=nan(),
         drag_term=nan(),
         turns_integrated=np.zeros(n),
+        tight_turns_integrated=np.zeros(n),
     )
 
 

@@ -4,27 +4,40 @@ The turn map of a run, ``F: v_fin ↦ v_fin'``, is one turn from ``β_start`` wi
 ``u = v_fin² cos² Δβ`` to ``β_fin`` (eqs. str1, str2; :func:`carving.core.batch.run_one`
 with one turn, exactly as ``carving.analysis.cycle.TurnMap.evaluate`` calls it).  For
 each run, :func:`asymptotic_kernel` does in compiled code what
-``carving.analysis.cycle_batch`` needs of it, with no Python between the turns:
+``carving.analysis.cycle_batch`` needs of it, with no Python between the turns.  Only
+the turns that fix v* and F'(v*) are integrated at the analysis' tight tolerances (the
+``rtol``, ``atol``, ``h_max`` given); the turns that only need to tell whether a speed is
+within the convergence tolerance (1e-3) of v*, or bring the iteration near v*, are
+integrated at the looser :data:`LOOSE` options (about a third of the cost of a tight turn):
 
-1. the run's own orbit ``v₁, v₂ = F(v₁), …`` from its initial state, until Aitken's
-   extrapolation of its last three points says it is within the convergence tolerance
-   (at most :data:`ORBIT_CAP` points; the turns counted by ``turns_to_converge`` are
-   integrated anyway);
-2. a secant iteration on ``F(v) − v`` from the orbit's last two steps, to a step
-   ``|Δv| ≤ xtol + rtol |v|`` (that last step is not evaluated);
-3. the asymptotic turn itself, from ``v* cos Δβ`` with the quadratures of the summary
-   and its stored steps, and the extrema of R, tan Φ and the g-force on them
-   (:func:`carving.core.sampling.extremum`, as a sampled run computes them);
-4. the multiplier ``F'(v*)`` by a central difference of step ``1e-6 max(v*, 1e-3)``
-   (one-sided where a neighbour's turn does not complete);
-5. ``turns_to_converge``: the first orbit point within ``tolerance`` of v* (the orbit is
-   continued if needed, to at most ``max_turns`` turns).
+1. the run's own orbit ``v₁, v₂ = F(v₁), …`` from its initial state, at the orbit's
+   options, until Aitken's extrapolation of its last three points says it is within the
+   convergence tolerance (at most :data:`ORBIT_CAP` points);
+2. an estimate of v* by a secant iteration on ``F(v) − v`` from the orbit's last two
+   steps, at the estimate's options, to a step of :data:`ESTIMATE_STEP` (relative);
+3. the tight pair ``F(v_e ± h)`` about the estimate v_e, ``h = PAIR_STEP v_e``: their
+   central difference is the multiplier ``F'`` (about v_e, which is within
+   :data:`CENTER` of v*; else it is taken about v* itself, as the per-run analysis takes
+   it, with step ``1e-6 max(v*, 1e-3)``), and their mean is ``F(v_e)`` to ``O(h²)``;
+4. Newton's iteration on ``F(v) − v`` with that slope, from v_e, each step one tight turn
+   from ``v cos Δβ`` with the quadratures of the summary and its stored steps, to a step
+   ``|Δv| ≤ xtol + xrtol |v|`` (that last step is not evaluated: v* is where it lands,
+   and the last turn integrated, within that step of v*, is the asymptotic turn); the
+   extrema of R, tan Φ and the g-force on its steps (:func:`carving.core.sampling.extremum`,
+   as a sampled run computes them);
+5. ``turns_to_converge``: the first point of the orbit (continued if needed, to at most
+   ``max_turns`` turns) within ``tolerance`` of v*.  The count is the per-run analysis'
+   count on the tight orbit: a loose orbit point differs from the tight one by far less
+   than the margin of :data:`COUNT_MARGIN`, so only where a point up to the count lies
+   within that margin of the tolerance, or the loose orbit fails, is the orbit integrated
+   again at the tight options and counted as the per-run analysis counts it.
 
 :func:`scan_kernel` is the scan of the map over a grid of end speeds, with the edges of
 the runs of completed turns located by bisection (the midpoints of
 :func:`scipy.optimize.bisect`, so the edges are those of
 ``carving.analysis.roots.bisect_boundary``), and the signs of ``F(v) − v`` there: what
-decides cheaply that a run has no fixed point at all.
+decides cheaply that a run has no fixed point at all.  It is integrated at the options
+given (the tight ones: its codes and end angles are the per-run analysis' own).
 
 Every run is independent of the others, so the results do not depend on how the runs
 are split over threads, processes or chunks.
@@ -55,11 +68,41 @@ UNDECIDED = 1
 #: slowly is counted by continuing its orbit afterwards; one that never settles is
 #: given up early, for the scan).
 ORBIT_CAP = 16
-#: Most secant steps on F(v) − v (from the orbit it settles in 3–5; a run that does not
+#: Most secant steps on F(v) − v (from the orbit it settles in 2–4; a run that does not
 #: settle in these is scanned).
 MAX_SECANT_STEPS = 12
-#: Relative step of the central difference of F'(v*) (that of the per-run analysis).
+#: Most Newton steps from the estimate (one or two: the estimate is within about 1e-9).
+MAX_NEWTON_STEPS = 4
+#: Relative step of the central difference of F'(v*) about v* (that of the per-run analysis).
 DIFFERENCE_STEP = 1e-6
+#: Relative step at which the estimating secant (step 2) stops.
+ESTIMATE_STEP = 1e-8
+#: Relative half-width h / v_e of the tight pair (step 3): small enough that their mean
+#: is F(v_e) to well below the final step (|F''| h² / 2), large enough that their
+#: difference quotient is F' to about 1e-9 (the tight turns agree to about 1e-16).
+PAIR_STEP = 3e-8
+#: Largest |v_e − v*| / v* at which the pair's difference quotient is the multiplier
+#: (it is F' at v_e: it differs from F'(v*) by about |F''| |v_e − v*|).
+CENTER = 1e-8
+#: The loose orbit's points differ from the tight orbit's by the errors of its turns
+#: (about 1e-8 each, relative), which the map carries on shrunk by |F'| each turn: by
+#: about 1e-8 / (1 − |F'(v*)|) in all.  Where a loose point up to the count lies within
+#: ``COUNT_MARGIN / (1 − |F'(v*)|)`` (relative to v*) of the count's tolerance, the count
+#: is made on the tight orbit.  Over the 390 runs with an asymptotic turn of the sweep
+#: benchmark's grid (benchmarks/sweep.py, 400 points) the largest difference was 3.6e-8
+#: at |F'| ≤ 0.81, 1/150 of the margin there.
+COUNT_MARGIN = 1e-6
+
+# Rows of :data:`LOOSE` (the ``loose`` argument of :func:`asymptotic_kernel`) and the
+# columns of every row of solver options.
+L_ORBIT = 0  #: the orbit (steps 1 and 5)
+L_ESTIMATE = 1  #: the estimating secant (step 2)
+O_RTOL, O_ATOL, O_H_MAX = 0, 1, 2
+#: The loose solver options: rtol, atol and the largest step [rad].  The orbit's turns
+#: differ from the tight ones by at most about 3e-8 (relative) and cost a third as much
+#: (the largest step, 45°, not the tolerance, bounds their steps); the estimate's are
+#: accurate to about 1e-10, so that v_e is within about 1e-9 of v*.
+LOOSE = np.array([[1e-6, 1e-8, math.radians(45.0)], [1e-8, 1e-10, math.radians(45.0)]])
 
 # Columns of the per-run scalars returned by :func:`asymptotic_kernel`.
 K_OUTCOME = 0  #: FOUND or UNDECIDED
@@ -70,13 +113,23 @@ K_BETA_START = 4  #: where the asymptotic turn starts [rad]
 K_BETA_END = 5  #: where it ends [rad]
 K_STATUS = 6  #: its termination code
 K_INTEGRATED = 7  #: turns integrated for the run (the cost)
-N_SCALARS = 8
+K_TIGHT = 8  #: of which at the tight options
+N_SCALARS = 9
 
 # Columns of the per-run results of :func:`scan_kernel`.
 S_SIGN_MIN = 0  #: smallest sign of F(v) − v over the candidates (grid and edges)
 S_SIGN_MAX = 1  #: largest sign (both 0 when no turn completes)
 S_CONVERGED = 2  #: 1 when every edge bisection converged
 N_SCAN = 3
+
+# Columns of the ``runs`` argument of :func:`asymptotic_kernel`.
+R_BETA_INI = 0  #: where the run's first turn starts [rad]
+R_U_INI = 1  #: its squared initial speed [V_sc²]
+R_BETA_START = 2  #: where every later turn starts, π − β_fin + Δβ [rad]
+R_U_FACTOR = 3  #: u_start / u_fin = cos² Δβ
+R_BETA_END = 4  #: β_fin [rad]
+R_BETA_TURN = 5  #: where the asymptotic turn is integrated from [rad] (β_start)
+N_RUN_COLUMNS = 6
 
 
 @internal
@@ -104,6 +157,22 @@ def map_value(
 
 
 @internal
+def _next(
+    p: np.ndarray, r: np.ndarray, v: float, v_cap: float, o: np.ndarray, max_steps: int
+) -> float:
+    """F(v) of the run ``r`` (a row of ``runs``) at the solver options ``o``."""
+    return map_value(p, r[R_BETA_START], r[R_U_FACTOR], r[R_BETA_END], v, v_cap, o[O_RTOL],
+                     o[O_ATOL], o[O_H_MAX], max_steps)  # fmt: skip
+
+
+@internal
+def _spent(scalars: np.ndarray, turns: int, tight: int) -> None:
+    """Count ``turns`` more turns integrated for a run, ``tight`` of them tight."""
+    scalars[K_INTEGRATED] += turns
+    scalars[K_TIGHT] += tight
+
+
+@internal
 def _aitken_close(x0: float, x1: float, x2: float, tolerance: float) -> bool:
     """True when Aitken's extrapolation of three orbit points puts the last within
     tolerance of the limit (or the orbit has stopped moving)."""
@@ -118,118 +187,231 @@ def _aitken_close(x0: float, x1: float, x2: float, tolerance: float) -> bool:
 
 
 @internal
+def _orbit(
+    p: np.ndarray,
+    r: np.ndarray,
+    tolerance: float,
+    v_cap: float,
+    o: np.ndarray,
+    max_steps: int,
+    orbit: np.ndarray,
+    scalars: np.ndarray,
+) -> int:
+    """Step 1 at the options ``o``: the orbit into ``orbit`` until Aitken's extrapolation
+    puts it within ``tolerance``; its number of points (0 when a turn fails)."""
+    u, code, _b, _n = run_one(p, r[R_BETA_INI], r[R_U_INI], r[R_BETA_END], 0.0, 1, o[O_RTOL],
+                              o[O_ATOL], o[O_H_MAX], max_steps)  # fmt: skip
+    _spent(scalars, 1, 0)
+    if code != COMPLETED:
+        return 0
+    orbit[0] = math.sqrt(max(u, 0.0))
+    n = 1
+    while n < ORBIT_CAP:
+        nxt = _next(p, r, min(orbit[n - 1], v_cap), v_cap, o, max_steps)
+        _spent(scalars, 1, 0)
+        if math.isnan(nxt):
+            return 0
+        orbit[n] = nxt
+        n += 1
+        if n >= 3 and _aitken_close(orbit[n - 3], orbit[n - 2], orbit[n - 1], tolerance):
+            break
+    return n
+
+
+@internal
+def _estimate(
+    p: np.ndarray,
+    r: np.ndarray,
+    orbit: np.ndarray,
+    n: int,
+    v_cap: float,
+    o: np.ndarray,
+    max_steps: int,
+    scalars: np.ndarray,
+) -> float:
+    """Step 2 at the options ``o``: the secant on g(v) = F(v) − v from the orbit's last
+    two steps to a step of :data:`ESTIMATE_STEP` (NaN when it does not settle)."""
+    x0, x1 = orbit[n - 3], orbit[n - 2]
+    g0, g1 = orbit[n - 2] - orbit[n - 3], orbit[n - 1] - orbit[n - 2]
+    for _ in range(MAX_SECANT_STEPS):
+        if g1 == 0.0:
+            return x1
+        x2 = x1 - g1 * (x1 - x0) / (g1 - g0)
+        if abs(x2 - x1) <= ESTIMATE_STEP * abs(x2):
+            return x2
+        g2 = _next(p, r, x2, v_cap, o, max_steps) - x2
+        _spent(scalars, 1, 0)
+        if not math.isfinite(g2):
+            break
+        x0, g0 = x1, g1
+        x1, g1 = x2, g2
+    return math.nan
+
+
+@internal
+def _multiplier_at(
+    p: np.ndarray,
+    r: np.ndarray,
+    star: float,
+    f_star: float,
+    v_cap: float,
+    tight: np.ndarray,
+    max_steps: int,
+    scalars: np.ndarray,
+) -> float:
+    """F'(v*) by the per-run analysis' central difference about v* (one-sided where a
+    neighbour's turn does not complete; NaN where neither does)."""
+    h = DIFFERENCE_STEP * max(star, 1e-3)
+    fp = _next(p, r, star + h, v_cap, tight, max_steps)
+    fm = _next(p, r, max(star - h, 0.0), v_cap, tight, max_steps)
+    _spent(scalars, 2, 2)
+    if not math.isnan(fp) and not math.isnan(fm):
+        return (fp - fm) / (2.0 * h)
+    if not math.isnan(fp):
+        return (fp - f_star) / h
+    if not math.isnan(fm):
+        return (f_star - fm) / h
+    return math.nan
+
+
+@internal
+def _tight_count(
+    p: np.ndarray,
+    r: np.ndarray,
+    star: float,
+    tolerance: float,
+    v_cap: float,
+    max_turns: int,
+    tight: np.ndarray,
+    max_steps: int,
+    scalars: np.ndarray,
+) -> int:
+    """``turns_to_converge`` on the tight orbit, as the per-run analysis counts it (0: the
+    run fails first or needs more than ``max_turns``)."""
+    u, code, _b, _n = run_one(p, r[R_BETA_INI], r[R_U_INI], r[R_BETA_END], 0.0, 1,
+                              tight[O_RTOL], tight[O_ATOL], tight[O_H_MAX], max_steps)  # fmt: skip
+    _spent(scalars, 1, 1)
+    if code != COMPLETED:
+        return 0
+    v = math.sqrt(u)
+    for k in range(1, max_turns + 1):
+        if abs(v - star) <= tolerance * star:
+            return k
+        v = _next(p, r, min(v, v_cap), v_cap, tight, max_steps)
+        _spent(scalars, 1, 1)
+        if math.isnan(v):
+            return 0
+    return 0
+
+
+@internal
+def _count(
+    p: np.ndarray,
+    r: np.ndarray,
+    orbit: np.ndarray,
+    n: int,
+    star: float,
+    tolerance: float,
+    margin: float,
+    v_cap: float,
+    max_turns: int,
+    o: np.ndarray,
+    tight: np.ndarray,
+    max_steps: int,
+    scalars: np.ndarray,
+) -> int:
+    """Step 5: ``turns_to_converge`` on the loose orbit (continued at the options ``o``),
+    or on the tight one where a point up to the count is within ``margin`` (relative) of
+    the tolerance or the loose orbit fails (0: the run does not converge)."""
+    v = orbit[0]
+    for k in range(max_turns):
+        if k >= n:
+            v = _next(p, r, min(v, v_cap), v_cap, o, max_steps)
+            _spent(scalars, 1, 0)
+            if math.isnan(v):
+                return _tight_count(p, r, star, tolerance, v_cap, max_turns, tight,
+                                    max_steps, scalars)  # fmt: skip
+        else:
+            v = orbit[k]
+        d = abs(v - star)
+        if abs(d - tolerance * star) <= margin * star:
+            return _tight_count(p, r, star, tolerance, v_cap, max_turns, tight, max_steps,
+                                scalars)  # fmt: skip
+        if d <= tolerance * star:
+            return k + 1
+    return 0
+
+
+@internal
 def _one_run(
     p: np.ndarray,
-    beta_ini: float,
-    u_ini: float,
-    beta_start: float,
-    u_factor: float,
-    beta_end: float,
-    beta_turn: float,
+    r: np.ndarray,
     tolerance: float,
     v_cap: float,
     xtol: float,
     xrtol: float,
     max_turns: int,
-    rtol: float,
-    atol: float,
-    h_max: float,
+    tight: np.ndarray,
+    loose: np.ndarray,
     max_steps: int,
     scalars: np.ndarray,
     end_state: np.ndarray,
     extrema: np.ndarray,
 ) -> None:
-    """The asymptotic turn of one run (module docstring, steps 1–5), into the outputs."""
+    """The asymptotic turn of the run ``r`` (module docstring, steps 1–5), into the outputs."""
     scalars[K_OUTCOME] = UNDECIDED
+    scalars[K_INTEGRATED] = 0.0
+    scalars[K_TIGHT] = 0.0
     orbit = np.empty(ORBIT_CAP)
-    u, code, _b, _n = run_one(p, beta_ini, u_ini, beta_end, 0.0, 1, rtol, atol, h_max, max_steps)
-    integrated = 1
-    if code != COMPLETED:
-        scalars[K_INTEGRATED] = integrated
+    n = _orbit(p, r, tolerance, v_cap, loose[L_ORBIT], max_steps, orbit, scalars)
+    if n == 0:
         return
-    orbit[0] = math.sqrt(max(u, 0.0))
-    n = 1
-    # 1. The orbit, until it is (by extrapolation) within the tolerance.
-    while n < ORBIT_CAP:
-        nxt = map_value(p, beta_start, u_factor, beta_end, min(orbit[n - 1], v_cap), v_cap,
-                        rtol, atol, h_max, max_steps)  # fmt: skip
-        integrated += 1
-        if math.isnan(nxt):
-            scalars[K_INTEGRATED] = integrated
-            return
-        orbit[n] = nxt
-        n += 1
-        if n >= 3 and _aitken_close(orbit[n - 3], orbit[n - 2], orbit[n - 1], tolerance):
-            break
-    # 2. Secant on g(v) = F(v) − v from the orbit's last two steps.  A step below the
-    # tolerance is taken without evaluating F there: the turn from v* (step 3) does.
-    x0, x1 = orbit[n - 3], orbit[n - 2]
-    g0, g1 = orbit[n - 2] - orbit[n - 3], orbit[n - 1] - orbit[n - 2]
-    star = math.nan
-    for _ in range(MAX_SECANT_STEPS):
-        if g1 == 0.0:
-            star = x1
-            break
-        x2 = x1 - g1 * (x1 - x0) / (g1 - g0)
-        if abs(x2 - x1) <= xtol + xrtol * abs(x2):
-            star = x2
-            break
-        f2 = map_value(p, beta_start, u_factor, beta_end, x2, v_cap, rtol, atol, h_max, max_steps)
-        integrated += 1
-        g2 = f2 - x2
-        if not math.isfinite(g2):
-            break
-        x0, g0 = x1, g1
-        x1, g1 = x2, g2
-    scalars[K_INTEGRATED] = integrated
-    if not (star > 0.0 and star <= v_cap):  # also NaN: not settled
+    est = _estimate(p, r, orbit, n, v_cap, loose[L_ESTIMATE], max_steps, scalars)
+    if not (est > 0.0 and est <= v_cap):  # also NaN: not settled
         return
-    # 3. The asymptotic turn, from v* cos Δβ, with the quadratures and its stored steps.
-    start = star * math.sqrt(u_factor)
-    y = np.zeros(N_FULL)
-    y[S_U] = start * start
-    out = integrate_turn_compiled(p, beta_turn, y, beta_end, rtol, atol, h_max, max_steps, True)
-    integrated += 1
-    scalars[K_INTEGRATED] = integrated
-    if out.status != COMPLETED:
+    # 3. The tight pair about the estimate: the slope and F(v_e) to O(h²).
+    h = PAIR_STEP * est
+    fa = _next(p, r, est - h, v_cap, tight, max_steps)
+    fb = _next(p, r, est + h, v_cap, tight, max_steps)
+    _spent(scalars, 2, 2)
+    if math.isnan(fa) or math.isnan(fb):
         return
-    f_star = math.sqrt(max(out.y[S_U], 0.0))
-    # 4. The multiplier.
-    h = DIFFERENCE_STEP * max(star, 1e-3)
-    fp = map_value(p, beta_start, u_factor, beta_end, star + h, v_cap, rtol, atol, h_max,
-                   max_steps)  # fmt: skip
-    fm = map_value(p, beta_start, u_factor, beta_end, max(star - h, 0.0), v_cap, rtol, atol,
-                   h_max, max_steps)  # fmt: skip
-    integrated += 2
-    scalars[K_INTEGRATED] = integrated
-    if not math.isnan(fp) and not math.isnan(fm):
-        mult = (fp - fm) / (2.0 * h)
-    elif not math.isnan(fp):
-        mult = (fp - f_star) / h
-    elif not math.isnan(fm):
-        mult = (f_star - fm) / h
-    else:
-        return
+    mult = (fb - fa) / (2.0 * h)
     if not abs(mult) < 1.0:
         return
-    # 5. Turns to converge: the first orbit point within the tolerance of v*.
-    count = 0
-    for k in range(n):
-        if abs(orbit[k] - star) <= tolerance * star:
-            count = k + 1
+    # 4. Newton with that slope; each step the turn from v cos Δβ with its quadratures.
+    x = est - (0.5 * (fa + fb) - est) / (mult - 1.0)
+    star = math.nan
+    f_x = math.nan
+    c = math.sqrt(r[R_U_FACTOR])
+    y = np.zeros(N_FULL)
+    for _ in range(MAX_NEWTON_STEPS):
+        if not (x > 0.0 and x <= v_cap):
+            return
+        start = x * c
+        for j in range(N_FULL):
+            y[j] = 0.0
+        y[S_U] = start * start
+        out = integrate_turn_compiled(p, r[R_BETA_TURN], y, r[R_BETA_END], tight[O_RTOL],
+                                      tight[O_ATOL], tight[O_H_MAX], max_steps, True)  # fmt: skip
+        _spent(scalars, 1, 1)
+        if out.status != COMPLETED:
+            return
+        f_x = math.sqrt(max(out.y[S_U], 0.0))
+        x_new = x - (f_x - x) / (mult - 1.0)
+        if abs(x_new - x) <= xtol + xrtol * abs(x_new):
+            star = x_new
             break
-    v = orbit[n - 1]
-    k = n
-    while count == 0 and k < max_turns:
-        v = map_value(p, beta_start, u_factor, beta_end, min(v, v_cap), v_cap, rtol, atol,
-                      h_max, max_steps)  # fmt: skip
-        integrated += 1
-        k += 1
-        if math.isnan(v):
-            break
-        if abs(v - star) <= tolerance * star:
-            count = k
-    scalars[K_INTEGRATED] = integrated
+        x = x_new
+    if not (star > 0.0 and star <= v_cap):  # also NaN: not settled
+        return
+    if abs(est - star) > CENTER * star:
+        mult = _multiplier_at(p, r, star, f_x, v_cap, tight, max_steps, scalars)
+        if not abs(mult) < 1.0:
+            return
+    margin = COUNT_MARGIN / (1.0 - abs(mult))
+    count = _count(p, r, orbit, n, star, tolerance, margin, v_cap, max_turns, loose[L_ORBIT],
+                   tight, max_steps, scalars)  # fmt: skip
     if count == 0:
         return
     for j in range(N_FULL):
@@ -242,7 +424,7 @@ def _one_run(
     scalars[K_V_STAR] = star
     scalars[K_MULTIPLIER] = mult
     scalars[K_TURNS] = count
-    scalars[K_BETA_START] = beta_turn
+    scalars[K_BETA_START] = r[R_BETA_TURN]
     scalars[K_BETA_END] = out.beta
     scalars[K_STATUS] = out.status
 
@@ -251,33 +433,6 @@ def _one_run(
 def _outputs(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     scalars = np.full((m, N_SCALARS), np.nan)
     return scalars, np.full((m, N_FULL), np.nan), np.full((m, 3, 2), np.nan)
-
-
-@internal
-def _asymptotic_item(
-    i: int,
-    params: np.ndarray,
-    runs: np.ndarray,
-    tolerance: float,
-    v_cap: float,
-    xtol: float,
-    xrtol: float,
-    max_turns: int,
-    rtol: float,
-    atol: float,
-    h_max: float,
-    max_steps: int,
-    scalars: np.ndarray,
-    ends: np.ndarray,
-    extrema: np.ndarray,
-) -> None:
-    """Run i of :func:`asymptotic_kernel` into row i of the outputs (the body of both loops)."""
-    r = runs[i]
-    _one_run(
-        params[i], r[R_BETA_INI], r[R_U_INI], r[R_BETA_START], r[R_U_FACTOR], r[R_BETA_END],
-        r[R_BETA_TURN], tolerance, v_cap, xtol, xrtol, max_turns, rtol, atol, h_max,
-        max_steps, scalars[i], ends[i], extrema[i],
-    )  # fmt: skip
 
 
 @jit
@@ -289,16 +444,15 @@ def asymptotic_kernel_serial(
     xtol: float,
     xrtol: float,
     max_turns: int,
-    rtol: float,
-    atol: float,
-    h_max: float,
+    tight: np.ndarray,
+    loose: np.ndarray,
     max_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`asymptotic_kernel` on one thread (for one worker process of a pool)."""
     scalars, ends, extrema = _outputs(params.shape[0])
     for i in range(params.shape[0]):
-        _asymptotic_item(i, params, runs, tolerance, v_cap, xtol, xrtol, max_turns, rtol, atol,
-                         h_max, max_steps, scalars, ends, extrema)  # fmt: skip
+        _one_run(params[i], runs[i], tolerance, v_cap, xtol, xrtol, max_turns, tight, loose,
+                 max_steps, scalars[i], ends[i], extrema[i])  # fmt: skip
     return scalars, ends, extrema
 
 
@@ -311,27 +465,17 @@ def _asymptotic_kernel_parallel(
     xtol: float,
     xrtol: float,
     max_turns: int,
-    rtol: float,
-    atol: float,
-    h_max: float,
+    tight: np.ndarray,
+    loose: np.ndarray,
     max_steps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The parallel loop of :func:`asymptotic_kernel`."""
     scalars, ends, extrema = _outputs(params.shape[0])
     for i in numba.prange(params.shape[0]):
-        _asymptotic_item(i, params, runs, tolerance, v_cap, xtol, xrtol, max_turns, rtol, atol,
-                         h_max, max_steps, scalars, ends, extrema)  # fmt: skip
+        _one_run(params[i], runs[i], tolerance, v_cap, xtol, xrtol, max_turns, tight, loose,
+                 max_steps, scalars[i], ends[i], extrema[i])  # fmt: skip
     return scalars, ends, extrema
 
-
-# Columns of the ``runs`` argument of :func:`asymptotic_kernel`.
-R_BETA_INI = 0  #: where the run's first turn starts [rad]
-R_U_INI = 1  #: its squared initial speed [V_sc²]
-R_BETA_START = 2  #: where every later turn starts, π − β_fin + Δβ [rad]
-R_U_FACTOR = 3  #: u_start / u_fin = cos² Δβ
-R_BETA_END = 4  #: β_fin [rad]
-R_BETA_TURN = 5  #: where the asymptotic turn is integrated from [rad] (β_start)
-N_RUN_COLUMNS = 6
 
 #: Runs a thread takes at a time in the parallel loops (runs differ a lot in cost).
 CHUNK = 4
@@ -350,6 +494,7 @@ def asymptotic_kernel(
     atol: float,
     h_max: float,
     max_steps: int,
+    loose: np.ndarray | None = None,
     parallel: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The asymptotic turns of many runs (module docstring), in parallel over the cores.
@@ -365,11 +510,15 @@ def asymptotic_kernel(
     v_cap : float
         Largest end speed the map is evaluated at [V_sc].
     xtol, xrtol : float
-        Absolute and relative step at which the secant iteration has converged.
+        Absolute and relative step at which Newton's iteration has converged.
     max_turns : int
         Most turns of the orbit followed for ``turns_to_converge``.
     rtol, atol, h_max, max_steps
-        Solver options of every turn.
+        The tight solver options: of the turns that fix v* and F'(v*), of the asymptotic
+        turn and of a count on the tight orbit (``max_steps`` also of the loose turns).
+    loose : ndarray, shape (2, 3), optional
+        The loose solver options (rtol, atol, h_max [rad]) of the orbit and of the
+        estimate (:data:`LOOSE` by default).
     parallel : bool
         False: one thread (a worker process of a pool, where the cores are the pool's).
 
@@ -382,7 +531,9 @@ def asymptotic_kernel(
     extrema : ndarray, shape (m, 3, 2)
         β [rad] and value of the smallest R, the largest tan Φ and the largest g-force.
     """
-    args = (params, runs, tolerance, v_cap, xtol, xrtol, max_turns, rtol, atol, h_max, max_steps)
+    tight = np.array([rtol, atol, h_max], dtype=float)
+    options = LOOSE if loose is None else np.ascontiguousarray(loose, dtype=float)
+    args = (params, runs, tolerance, v_cap, xtol, xrtol, max_turns, tight, options, max_steps)
     if not parallel or params.shape[0] < 2:
         return asymptotic_kernel_serial(*args)
     previous = numba.set_parallel_chunksize(CHUNK)
