@@ -49,6 +49,7 @@ import numpy as np
 from carving.analysis.cycle import TIGHT, TurnMap
 from carving.analysis.cycle_batch import asymptotic_table
 from carving.analysis.spec_build import build_run
+from carving.core import fixed_point as fp
 from carving.core.batch import run_many_serial
 from carving.studies.executors import DaskCluster, InProcess, LocalPool
 from carving.studies.runner import prepare, run_study
@@ -105,6 +106,9 @@ def reference(study, sample: int) -> dict[str, float]:  # type: ignore[no-untype
     )
     run_many_serial(*args)
     turn = min(_timed(lambda: run_many_serial(*args)) for _ in range(5)) / m
+    # The same turns at the loose options of the kernel's orbit (core/fixed_point.py LOOSE).
+    loose = (*args[:6], *(float(x) for x in fp.LOOSE[fp.L_ORBIT]), TIGHT.max_steps)
+    loose_turn = min(_timed(lambda: run_many_serial(*loose)) for _ in range(5)) / m
     per_point = float(np.mean(table.turns_integrated[table.exists]))
     return {
         "reference_points": len(specs),
@@ -112,6 +116,8 @@ def reference(study, sample: int) -> dict[str, float]:  # type: ignore[no-untype
         "reference_handed_on": len(table.handed_on),
         "tight_turn_us": turn * 1e6,
         "turns_per_point": per_point,
+        "tight_turns_per_point": float(np.mean(table.tight_turns_integrated[table.exists])),
+        "loose_turn_us": loose_turn * 1e6,
         "build_ms_per_point": build * 1e3,
         "solve_ms_per_point_1thread": solve * 1e3,
         "floor_points_per_s_2_cores": 2.0 / (build + solve),

@@ -115,7 +115,12 @@ class TurnMap:
     @classmethod
     def from_setup(cls, setup: RunSetup, solver: SolverOptions | None = None) -> TurnMap:
         """The map of ``setup``'s linked turns (its initial state is not used)."""
-        _check_setup(setup)
+        return cls._of_checked(_check_setup(setup), solver)
+
+    @classmethod
+    def _of_checked(cls, setup: RunSetup, solver: SolverOptions | None) -> TurnMap:
+        """:meth:`from_setup` of a setup :func:`_check_setup` has passed (checking it
+        again costs as much as the rest of the map for a run of many turns)."""
         setup.check_plane("the asymptotic turn (the turn map of the batch core)")
         solver = _solver(solver)
         beta_start, u_factor = turn_link(
@@ -593,7 +598,7 @@ def _prepare(
     setup: RunSetup, tolerance: object, solver: SolverOptions | None
 ) -> tuple[TurnMap, float]:
     """Validate the inputs of :func:`asymptotic_turn`; the turn map and the tolerance."""
-    _check_setup(setup)
+    setup = _check_setup(setup)
     tolerance = _check_tolerance(tolerance)
     if setup.turn_end_deg >= 180.0:
         raise ParameterError(
@@ -602,7 +607,7 @@ def _prepare(
             f"linked turns, got {setup.turn_end_deg:g}",
         )
     setup.transition.check_turn_end(setup.turn_end_deg)
-    return TurnMap.from_setup(setup, solver), tolerance
+    return TurnMap._of_checked(setup, solver), tolerance
 
 
 def _the_turn(setup: RunSetup, tm: TurnMap, best: FixedPoint) -> Turn:

@@ -8,14 +8,21 @@ over the runs (:func:`carving.core.fixed_point.asymptotic_kernel`):
 
 1. the run's own orbit ``v₁, v₂ = F(v₁), …`` of the turn map F (eqs. str1, str2; the left
    turn is the mirror image of the right one, so one map serves both), until it is
-   within the convergence tolerance by Aitken's extrapolation;
-2. a secant iteration on ``F(v) − v`` from the orbit's last two steps, to the tolerance
-   ``|Δv| ≤ 1e-14 + 4 ε v`` of the per-run Brent refinement;
-3. the multiplier ``F'(v*)`` by the same central difference as the per-run analysis;
-4. ``turns_to_converge``, the same count as :func:`carving.analysis.cycle.turns_to_converge`;
-5. the asymptotic turn itself from v* cos Δβ, with the quadratures of its summary and the
-   extrema of R, Φ and the g-force on its stored steps: what
-   :func:`carving.model.simulate.simulate_run` computes for it.
+   within the convergence tolerance by Aitken's extrapolation, and a secant iteration on
+   ``F(v) − v`` from its last two steps to an estimate of v* within about 1e-9, both at
+   loose tolerances (:data:`carving.core.fixed_point.LOOSE`: they only bring the
+   iteration near v*);
+2. at the tight tolerances of the per-run analysis, a pair of turns about the estimate,
+   whose central difference is the multiplier ``F'(v*)`` (as the per-run analysis'
+   central difference, to about 1e-8), and Newton's iteration with that slope to the
+   tolerance ``|Δv| ≤ 1e-14 + 4 ε v`` of the per-run Brent refinement, whose last turn,
+   within that step of v*, is the asymptotic turn itself: with the quadratures of its
+   summary and the extrema of R, Φ and the g-force on its stored steps, what
+   :func:`carving.model.simulate.simulate_run` computes for it;
+3. ``turns_to_converge``, the same count as :func:`carving.analysis.cycle.turns_to_converge`:
+   made on the loose orbit where no point of it lies within a margin of the count's
+   tolerance (the margin is far wider than the loose turns' errors), else on the tight
+   orbit as that function makes it.
 
 A run whose orbit fails, whose iteration does not settle, whose fixed point is not stable
 (``|F'(v*)| ≥ 1``) or is not reached is scanned as :func:`carving.analysis.cycle.fixed_points`
