@@ -127,3 +127,17 @@ def test_a_run_whose_speed_keeps_growing_is_left_undecided_and_its_scan_has_one_
         1.0,
         1.0,
     )
+    # With the grid first at the loose options: the same outcomes and signs, and the tight
+    # values at the points next to the edge (where the diagnosis reads its reason and angle).
+    lf, lcodes, lbeta, lsigns = fp.scan_kernel(
+        np.array([tm.core_parameters]), np.array([[tm.beta_start, tm.u_factor, tm.beta_end]]),
+        v[None, :], v_cap=MAX_MAP_SPEED, max_iter=BISECT_MAXITER, rtol=s.rtol, atol=s.atol,
+        h_max=s.max_step, max_steps=s.max_steps, loose=fp.LOOSE[fp.L_ORBIT],
+    )  # fmt: skip
+    np.testing.assert_array_equal(lcodes, codes)
+    np.testing.assert_array_equal(lsigns, signs)
+    edge = np.nonzero(np.diff(done))[0]
+    for i in (*edge, *(edge + 1)):
+        assert (lf[0, i], lbeta[0, i]) == (f[0, i], beta_end[0, i])
+    assert (lf[0, done] != f[0, done]).any()  # the others are the loose turns'
+    np.testing.assert_allclose(lf[0, done], f[0, done], rtol=1e-7)

@@ -238,7 +238,7 @@ def _decide(
     f, codes, beta_end, signs = fp.scan_kernel(
         np.ascontiguousarray(params[ks]), links, v, v_cap=MAX_MAP_SPEED,
         max_iter=BISECT_MAXITER, parallel=parallel, rtol=solver.rtol, atol=solver.atol,
-        h_max=solver.h_max, max_steps=solver.max_steps,
+        h_max=solver.h_max, max_steps=solver.max_steps, loose=fp.LOOSE[fp.L_ORBIT],
     )  # fmt: skip
     for j, k in enumerate(ks):
         lo_sign, hi_sign = signs[j, fp.S_SIGN_MIN], signs[j, fp.S_SIGN_MAX]

@@ -36,8 +36,11 @@ integrated at the looser :data:`LOOSE` options (about a third of the cost of a t
 the runs of completed turns located by bisection (the midpoints of
 :func:`scipy.optimize.bisect`, so the edges are those of
 ``carving.analysis.roots.bisect_boundary``), and the signs of ``F(v) − v`` there: what
-decides cheaply that a run has no fixed point at all.  It is integrated at the options
-given (the tight ones: its codes and end angles are the per-run analysis' own).
+decides cheaply that a run has no fixed point at all.  Its grid is integrated at the
+loose options first, and again at the tight ones where a point decides the scan (next
+to an edge, or with ``F(v) − v`` near 0); the edges are bisected at the tight options.
+So the outcomes, the signs and the points the per-run diagnosis reads its reason and
+angle from are the per-run analysis' own.
 
 Every run is independent of the others, so the results do not depend on how the runs
 are split over threads, processes or chunks.
@@ -84,6 +87,9 @@ PAIR_STEP = 3e-8
 #: Largest |v_e − v*| / v* at which the pair's difference quotient is the multiplier
 #: (it is F' at v_e: it differs from F'(v*) by about |F''| |v_e − v*|).
 CENTER = 1e-8
+#: Relative |F(v) − v| / v below which the sign of a loose grid point of the scan is
+#: taken from a tight turn (the loose turns' end speeds differ by about 1e-8).
+SIGN_MARGIN = 1e-5
 #: The loose orbit's points differ from the tight orbit's by the errors of its turns
 #: (about 1e-8 each, relative), which the map carries on shrunk by |F'| each turn: by
 #: about 1e-8 / (1 − |F'(v*)|) in all.  Where a loose point up to the count lies within
@@ -595,6 +601,73 @@ def _sign(x: float) -> float:
 
 
 @internal
+def _scan_point(
+    p: np.ndarray,
+    beta_start: float,
+    u_factor: float,
+    beta_end: float,
+    v: np.ndarray,
+    i: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    f: np.ndarray,
+    codes: np.ndarray,
+    ends: np.ndarray,
+) -> None:
+    """The map at the grid speed ``v[i]`` into ``f``, ``codes`` and ``ends``."""
+    u, code, beta, _k = run_one(p, beta_start, v[i] * v[i] * u_factor, beta_end, 0.0, 1,
+                                rtol, atol, h_max, max_steps)  # fmt: skip
+    f[i] = math.sqrt(max(u, 0.0))
+    codes[i] = code
+    ends[i] = beta
+
+
+@internal
+def _settle_grid(
+    p: np.ndarray,
+    beta_start: float,
+    u_factor: float,
+    beta_end: float,
+    v: np.ndarray,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    f: np.ndarray,
+    codes: np.ndarray,
+    ends: np.ndarray,
+) -> None:
+    """Integrate again at the tight options the loose grid's points that decide the
+    scan: next to a change between completed and failed turns (where the edges are
+    bisected from and the diagnosis reads its reason and angle), completed ones where
+    ``|F(v) − v|`` is within :data:`SIGN_MARGIN` (relative) of 0, and every point when
+    none completed or a point integrated again changes between completed and failed.
+    Elsewhere a loose turn has the tight one's outcome and sign of ``F(v) − v``: its end
+    speed differs by about 1e-8 (relative), and a change of outcome needs an edge."""
+    n = v.shape[0]
+    done = codes == COMPLETED
+    none_done = not done.any()
+    again = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        near_edge = (i > 0 and done[i - 1] != done[i]) or (i < n - 1 and done[i + 1] != done[i])
+        unclear = done[i] and abs(f[i] - v[i]) <= SIGN_MARGIN * v[i]
+        again[i] = near_edge or unclear or none_done
+    changed = False
+    for i in range(n):
+        if again[i]:
+            _scan_point(p, beta_start, u_factor, beta_end, v, i, rtol, atol, h_max, max_steps,
+                        f, codes, ends)  # fmt: skip
+            changed = changed or (codes[i] == COMPLETED) != done[i]
+    if changed:
+        for i in range(n):
+            if not again[i]:
+                _scan_point(p, beta_start, u_factor, beta_end, v, i, rtol, atol, h_max,
+                            max_steps, f, codes, ends)  # fmt: skip
+
+
+@internal
 def _scan_one(
     p: np.ndarray,
     beta_start: float,
@@ -607,19 +680,25 @@ def _scan_one(
     atol: float,
     h_max: float,
     max_steps: int,
+    loose: np.ndarray,
     f: np.ndarray,
     codes: np.ndarray,
     ends: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """The scan of one run's map on the grid ``v`` and the signs at grid and edges."""
+    """The scan of one run's map on the grid ``v`` and the signs at grid and edges (the
+    grid first at the ``loose`` options when three are given: :func:`_settle_grid`)."""
     n = v.shape[0]
-    for i in range(n):
-        u, code, beta, _k = run_one(p, beta_start, v[i] * v[i] * u_factor, beta_end, 0.0, 1,
-                                    rtol, atol, h_max, max_steps)  # fmt: skip
-        f[i] = math.sqrt(max(u, 0.0))
-        codes[i] = code
-        ends[i] = beta
+    if loose.shape[0] == 3:
+        for i in range(n):
+            _scan_point(p, beta_start, u_factor, beta_end, v, i, loose[O_RTOL], loose[O_ATOL],
+                        loose[O_H_MAX], max_steps, f, codes, ends)  # fmt: skip
+        _settle_grid(p, beta_start, u_factor, beta_end, v, rtol, atol, h_max, max_steps, f,
+                     codes, ends)  # fmt: skip
+    else:
+        for i in range(n):
+            _scan_point(p, beta_start, u_factor, beta_end, v, i, rtol, atol, h_max, max_steps,
+                        f, codes, ends)  # fmt: skip
     lo, hi = math.inf, -math.inf
     converged = 1.0
     for i in range(n):
@@ -663,12 +742,13 @@ def _scan_kernel_parallel(
     atol: float,
     h_max: float,
     max_steps: int,
+    loose: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The parallel loop of :func:`scan_kernel`."""
     f, codes, ends, out = _scan_outputs(v.shape[0], v.shape[1])
     for i in numba.prange(v.shape[0]):
         _scan_one(params[i], links[i, 0], links[i, 1], links[i, 2], v[i], v_cap, max_iter,
-                  rtol, atol, h_max, max_steps, f[i], codes[i], ends[i], out[i])  # fmt: skip
+                  rtol, atol, h_max, max_steps, loose, f[i], codes[i], ends[i], out[i])  # fmt: skip
     return f, codes, ends, out
 
 
@@ -683,12 +763,13 @@ def scan_kernel_serial(
     atol: float,
     h_max: float,
     max_steps: int,
+    loose: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`scan_kernel` on one thread."""
     f, codes, ends, out = _scan_outputs(v.shape[0], v.shape[1])
     for i in range(v.shape[0]):
         _scan_one(params[i], links[i, 0], links[i, 1], links[i, 2], v[i], v_cap, max_iter,
-                  rtol, atol, h_max, max_steps, f[i], codes[i], ends[i], out[i])  # fmt: skip
+                  rtol, atol, h_max, max_steps, loose, f[i], codes[i], ends[i], out[i])  # fmt: skip
     return f, codes, ends, out
 
 
@@ -703,6 +784,7 @@ def scan_kernel(
     atol: float,
     h_max: float,
     max_steps: int,
+    loose: np.ndarray | None = None,
     parallel: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The turn maps of m runs scanned on grids of end speeds, with their edges.
@@ -719,6 +801,11 @@ def scan_kernel(
         Largest speed the map is evaluated at; most bisection steps of an edge.
     rtol, atol, h_max, max_steps
         Solver options.
+    loose : ndarray, shape (3,), optional
+        Loose solver options (rtol, atol, h_max [rad]) at which the grid is scanned first:
+        then only the points that decide the scan are integrated at ``rtol``, ``atol``,
+        ``h_max`` (:func:`_settle_grid`), the others keep their loose values.  By default
+        every turn is integrated at ``rtol``, ``atol``, ``h_max``.
     parallel : bool
         False: one thread.
 
@@ -730,7 +817,8 @@ def scan_kernel(
         The ``S_*`` columns: the smallest and largest sign of ``F(v) − v`` over the grid's
         completed turns and the edges of their runs, and whether every edge converged.
     """
-    args = (params, links, v, v_cap, max_iter, rtol, atol, h_max, max_steps)
+    grid = np.empty(0) if loose is None else np.ascontiguousarray(loose, dtype=float)
+    args = (params, links, v, v_cap, max_iter, rtol, atol, h_max, max_steps, grid)
     if not parallel or params.shape[0] < 2:
         return scan_kernel_serial(*args)
     previous = numba.set_parallel_chunksize(1)
