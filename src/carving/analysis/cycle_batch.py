@@ -8,14 +8,21 @@ over the runs (:func:`carving.core.fixed_point.asymptotic_kernel`):
 
 1. the run's own orbit ``v₁, v₂ = F(v₁), …`` of the turn map F (eqs. str1, str2; the left
    turn is the mirror image of the right one, so one map serves both), until it is
-   within the convergence tolerance by Aitken's extrapolation;
-2. a secant iteration on ``F(v) − v`` from the orbit's last two steps, to the tolerance
-   ``|Δv| ≤ 1e-14 + 4 ε v`` of the per-run Brent refinement;
-3. the multiplier ``F'(v*)`` by the same central difference as the per-run analysis;
-4. ``turns_to_converge``, the same count as :func:`carving.analysis.cycle.turns_to_converge`;
-5. the asymptotic turn itself from v* cos Δβ, with the quadratures of its summary and the
-   extrema of R, Φ and the g-force on its stored steps: what
-   :func:`carving.model.simulate.simulate_run` computes for it.
+   within the convergence tolerance by Aitken's extrapolation, and a secant iteration on
+   ``F(v) − v`` from its last two steps to an estimate of v* within about 1e-9, both at
+   loose tolerances (:data:`carving.core.fixed_point.LOOSE`: they only bring the
+   iteration near v*);
+2. at the tight tolerances of the per-run analysis, a pair of turns about the estimate,
+   whose central difference is the multiplier ``F'(v*)`` (as the per-run analysis'
+   central difference, to about 1e-8), and Newton's iteration with that slope to the
+   tolerance ``|Δv| ≤ 1e-14 + 4 ε v`` of the per-run Brent refinement, whose last turn,
+   within that step of v*, is the asymptotic turn itself: with the quadratures of its
+   summary and the extrema of R, Φ and the g-force on its stored steps, what
+   :func:`carving.model.simulate.simulate_run` computes for it;
+3. ``turns_to_converge``, the same count as :func:`carving.analysis.cycle.turns_to_converge`:
+   made on the loose orbit where no point of it lies within a margin of the count's
+   tolerance (the margin is far wider than the loose turns' errors), else on the tight
+   orbit as that function makes it.
 
 A run whose orbit fails, whose iteration does not settle, whose fixed point is not stable
 (``|F'(v*)| ≥ 1``) or is not reached is scanned as :func:`carving.analysis.cycle.fixed_points`
@@ -90,6 +97,9 @@ class AsymptoticTable:
     turns_integrated : ndarray
         Turns integrated for each run by the compiled iteration (its cost; 0 where the run
         was handed to the per-run analysis).
+    tight_turns_integrated : ndarray
+        Of those, the turns at the tight tolerances (the others are the orbit's and the
+        estimate's, :data:`carving.core.fixed_point.LOOSE`).
     handed_on : tuple of int
         The runs handed to :func:`carving.analysis.cycle.asymptotic_turn`.
     """
@@ -109,6 +119,7 @@ class AsymptoticTable:
     friction_term: np.ndarray
     drag_term: np.ndarray
     turns_integrated: np.ndarray
+    tight_turns_integrated: np.ndarray
     handed_on: tuple[int, ...] = field(default=())
 
     #: The summary quantities, in :class:`carving.model.results.TurnSummary`'s names.
@@ -227,7 +238,7 @@ def _decide(
     f, codes, beta_end, signs = fp.scan_kernel(
         np.ascontiguousarray(params[ks]), links, v, v_cap=MAX_MAP_SPEED,
         max_iter=BISECT_MAXITER, parallel=parallel, rtol=solver.rtol, atol=solver.atol,
-        h_max=solver.h_max, max_steps=solver.max_steps,
+        h_max=solver.h_max, max_steps=solver.max_steps, loose=fp.LOOSE[fp.L_ORBIT],
     )  # fmt: skip
     for j, k in enumerate(ks):
         lo_sign, hi_sign = signs[j, fp.S_SIGN_MIN], signs[j, fp.S_SIGN_MAX]
@@ -349,6 +360,7 @@ def asymptotic_table(
     table.multiplier[at] = sc[found, fp.K_MULTIPLIER]
     table.turns_to_converge[at] = sc[found, fp.K_TURNS]
     table.turns_integrated[rows] = sc[:, fp.K_INTEGRATED]
+    table.tight_turns_integrated[rows] = sc[:, fp.K_TIGHT]
     b0, b1 = sc[found, fp.K_BETA_START], sc[found, fp.K_BETA_END]
     span = b1 - b0
     end = solved.ends[found]
@@ -367,6 +379,7 @@ def asymptotic_table(
     for k in solved.handed_on:
         i = int(rows[k])
         table.turns_integrated[i] = 0
+        table.tight_turns_integrated[i] = 0
         _fill(table, i, asymptotic_turn(setups[i], tolerance=solved.tolerance))
     return _with_handed_on(table, tuple(int(rows[k]) for k in solved.handed_on))
 
@@ -391,6 +404,7 @@ def _empty_table(n: int) -> AsymptoticTable:
         friction_term=nan(),
         drag_term=nan(),
         turns_integrated=np.zeros(n),
+        tight_turns_integrated=np.zeros(n),
     )
 
 
