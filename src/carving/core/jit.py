@@ -333,6 +333,22 @@ def internal(func: F) -> F:
     return _compile_later(func, {**_OPTIONS, **_INTERNAL})
 
 
+#: Options of the few small functions that the hot loops call many times per step: LLVM
+#: inlines them at every call site (``forceinline``: the ``alwaysinline`` attribute), so a
+#: call passes no array by its seven fields and the caller's loads and checks of the
+#: parameters are shared.  numba compiles what they call with the same flag (it inherits
+#: the caller's flags), so the formulas they call are inlined too.
+_INLINED: dict[str, Any] = {**_OPTIONS, **_INTERNAL, "forceinline": True}
+
+
+def inlined(func: F) -> F:
+    """Like :func:`internal`, for a small function of the hot loops: inlined by LLVM into
+    every compiled caller (see :data:`_INLINED`)."""
+    if not _JIT_ENABLED:
+        return func
+    return _compile_later(func, _INLINED)
+
+
 def jit_parallel(func: F) -> F:
     """Like :func:`jit`, with ``parallel=True`` for ``prange`` loops over the cores."""
     if not _JIT_ENABLED:

@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from carving.core.closure import effective_coefficients, radius
-from carving.core.jit import formula, internal, jit
+from carving.core.jit import formula, inlined, jit
 from carving.core.schedule import scheduled_balance
 from carving.core.terrain import terrain_point
 
@@ -257,7 +257,7 @@ def rhs(beta: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     rhs_trig(math.cos(beta), math.sin(beta), y, p, dy)
 
 
-@internal
+@inlined
 def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     """:func:`rhs` given ``cos β`` and ``sin β`` (the integrator reuses them across stages)."""
     u = y[S_U]
