@@ -264,9 +264,11 @@ def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray)
     R, _rtphi, r_over_cos, drive, normal = local_closure(cb, sb, u, y[S_Y], p)
     mu = p[P_MU]
     K = p[P_K]
-    # The friction term is μ N / (m g cos α cos Φ) times R; on a plane N = m g cos α and
-    # the ratio normal / cos α is 1.0 exactly.
-    friction = mu * r_over_cos * (normal / p[P_COS_ALPHA])
+    # The friction term is μ N / (m g cos α cos Φ) times R; on a plane N = m g cos α, the
+    # ratio normal / cos α is 1.0 exactly and its division is left out (the same bits).
+    friction = mu * r_over_cos
+    if p[P_TERRAIN] != 0.0:
+        friction = friction * (normal / p[P_COS_ALPHA])
     dy[S_U] = 2.0 * (R * sb * drive - friction - K * u * R)
     dy[S_X] = -p[P_SIGN] * R * cb
     dy[S_Y] = R * sb

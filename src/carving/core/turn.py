@@ -182,7 +182,12 @@ def _dips(m_prev: float, m0: float, m1: float, h_prev: float, h: float) -> bool:
     β + h) has its minimum inside the current step, below half the smaller end value."""
     if m_prev == m0 and m0 == m1:
         return False  # constant, as is every disabled limit: no divisions needed
-    c2 = ((m1 - m0) / h + (m_prev - m0) / h_prev) / (h + h_prev)
+    # The sign of the curvature c2 is that of its numerator (h + h_prev > 0): a parabola
+    # that is not convex is ruled out before the third division (the same decisions).
+    curvature = (m1 - m0) / h + (m_prev - m0) / h_prev
+    if curvature <= 0.0:
+        return False
+    c2 = curvature / (h + h_prev)
     if c2 <= 0.0:
         return False
     c1 = (m1 - m0) / h - c2 * h
