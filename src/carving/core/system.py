@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from carving.core.closure import effective_coefficients, radius
-from carving.core.jit import formula, internal, jit
+from carving.core.jit import formula, inlined, jit
 from carving.core.schedule import scheduled_balance
 from carving.core.terrain import terrain_point
 
@@ -257,16 +257,18 @@ def rhs(beta: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     rhs_trig(math.cos(beta), math.sin(beta), y, p, dy)
 
 
-@internal
+@inlined
 def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     """:func:`rhs` given ``cos β`` and ``sin β`` (the integrator reuses them across stages)."""
     u = y[S_U]
     R, _rtphi, r_over_cos, drive, normal = local_closure(cb, sb, u, y[S_Y], p)
     mu = p[P_MU]
     K = p[P_K]
-    # The friction term is μ N / (m g cos α cos Φ) times R; on a plane N = m g cos α and
-    # the ratio normal / cos α is 1.0 exactly.
-    friction = mu * r_over_cos * (normal / p[P_COS_ALPHA])
+    # The friction term is μ N / (m g cos α cos Φ) times R; on a plane N = m g cos α, the
+    # ratio normal / cos α is 1.0 exactly and its division is left out (the same bits).
+    friction = mu * r_over_cos
+    if p[P_TERRAIN] != 0.0:
+        friction = friction * (normal / p[P_COS_ALPHA])
     dy[S_U] = 2.0 * (R * sb * drive - friction - K * u * R)
     dy[S_X] = -p[P_SIGN] * R * cb
     dy[S_Y] = R * sb
