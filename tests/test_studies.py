@@ -331,6 +331,12 @@ def test_sweep_plot_draws_a_line_and_a_heat_map(tmp_path, capsys):
     assert main(["sweep-plot", out, "g_max", "--x", "slope", "--out", str(line)]) == 2
     assert "must fix mu" in capsys.readouterr().err
     assert main(["sweep-plot", out, "nosuch", "--out", str(line)]) == 2
+    capsys.readouterr()
+    # An axis named twice, or an axis also fixed: the option that is wrong, by its flag.
+    for words, flag in ((["--x", "slope", "--y", "slope"], "--y"),
+                        (["--x", "slope", "--sel", "slope=10"], "--x")):  # fmt: skip
+        assert main(["sweep-plot", out, "g_max", *words, "--out", str(line)]) == 2
+        assert capsys.readouterr().err.startswith(f"carving sweep-plot: error: {flag} must")
 
 
 def test_sweep_plot_labels_name_the_option_by_its_words_symbol_and_unit():

@@ -65,6 +65,11 @@ def main(args: argparse.Namespace) -> int:
             raise UsageError(
                 flag, f"must be a coordinate of {args.var} ({', '.join(coords)}), got {name!r}"
             )
+    if args.y is not None and args.y == x:
+        raise UsageError("--y", f"must differ from --x, got {x!r} twice")
+    for flag, name in (("--x", x), ("--y", args.y)):
+        if name in sel:
+            raise UsageError(flag, f"must not also be fixed by --sel, got {name!r}")
     try:
         fig = plot_sweep(ds, args.var, x, args.y, sel)
     except ParameterError as err:  # a --sel value the store does not hold
