@@ -233,7 +233,9 @@ def default_chunk_points(size: int, compute: str) -> int:
 
     It depends on the study alone, not on the workers, so that the same command resumes
     the same chunks wherever it runs (``--workers 1``, a pool, a cluster).  A 10,000-point
-    asymptotic grid gets 625 points a chunk (16 chunks); 100,000 get 4096 (25 chunks).
+    asymptotic grid gets at most 625 points a chunk, 100,000 at most 4096; a chunk holds
+    whole rows of the last axes (:attr:`Study.chunk_shape`), so a 100 × 100 grid is cut
+    into 17 chunks of 600.
     """
     most = MOST_DEFAULT_CHUNK_POINTS[compute]
     return max(DEFAULT_CHUNK_POINTS, min(most, -(-size // DEFAULT_CHUNKS)))
