@@ -691,6 +691,30 @@ def test_a_signal_swallowed_by_extension_code_still_ends_the_command(
         cli_main(["presets"])
 
 
+def test_a_second_sigterm_while_the_first_is_handled_still_exits_143(monkeypatch, capsys):
+    """SIGTERM, then another while its handler writes the message: the first signal
+    decides the exit code (143, not Ctrl-C's 130)."""
+    import carving.cli.main as cli
+    import carving.cli.presets as presets
+
+    def terminated(args):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(1.0)
+        return 0
+
+    calls: list[int] = []
+
+    def second_signal() -> None:  # the second signal arrives once, in the first handler
+        calls.append(1)
+        if len(calls) == 1:
+            raise cli.Terminated
+
+    monkeypatch.setattr(presets, "main", terminated)
+    monkeypatch.setattr(cli, "_remove_temporaries", second_signal)
+    assert cli_main(["presets"]) == 143
+    capsys.readouterr()
+
+
 def test_help_imports_no_numerical_code():
     """`carving --help` lists the commands without importing a subcommand module or
     numba (the package's own __init__ must be light as well: see wip-core)."""

@@ -296,7 +296,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return EXIT_TERMINATED
     except (KeyboardInterrupt, Terminated):  # in the handlers above: stop quietly
         _remove_temporaries()
-        return EXIT_INTERRUPTED
+        # the first signal decides the exit code, as in the handlers
+        return EXIT_TERMINATED if RECEIVED[:1] == ["terminated"] else EXIT_INTERRUPTED
 
 
 def console_main() -> NoReturn:  # pragma: no cover - the installed script
