@@ -16,7 +16,7 @@ from typing import Any, NoReturn
 from carving.cli.setup_args import add_options
 from carving.io.files import OutputError, check_output_path
 from carving.model.errors import ParameterError, check_range
-from carving.model.option_names import COMMAND_LINE_FLAG_OF, SPEC_OPTION_OF
+from carving.model.option_names import SPEC_OPTION_OF
 from carving.model.parameters import MAX_ETA, ModelParameters, SkierSki
 from carving.model.presets import SKIER_PRESETS, preset_names
 from carving.model.schedules import is_schedule_text
@@ -30,6 +30,22 @@ from carving.model.spec_skier import (
 
 #: Exit code for bad input.
 EXIT_USAGE = 2
+
+#: API parameter names set by command-line options that are not run options (those of
+#: ``carving limits``, ``carving critical`` and the solver's budget), by their flags.
+COMMAND_LINE_FLAG_OF: dict[str, str] = {
+    "snow_shear": "--snow-shear",
+    "atol": "--atol",
+    "max_evaluations": "--max-evaluations",
+    "time_limit_s": "--time-limit",
+    "speed": "--speed",
+    "a": "--a",
+    "b": "--b",
+    "traverse_deg": "--beta",
+    "critical_inclination_deg": "--phi-c",
+    "tolerance": "--tolerance",
+    "spec": "--spec",
+}
 
 #: API parameter names and the options that set them (the table's home is
 #: :mod:`carving.model.option_names`, which the web page uses too).

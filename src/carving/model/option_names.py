@@ -3,7 +3,8 @@
 The model's errors (:class:`carving.model.errors.ParameterError`) name the parameter as
 the Python API does (``initial_speed``).  A front end names it as its user set it: the
 web page and run specifications by the option's name (``v0``,
-:data:`carving.model.spec_options.OPTIONS`), the command line by its flag (``--v0``).
+:data:`carving.model.spec_options.OPTIONS`), the command line by its flag (``--v0``,
+the option's own flag; the command line adds the flags of its other commands' options).
 This module is the one table of the names, so that every front end renames the same.
 """
 
@@ -53,22 +54,6 @@ SPEC_OPTION_OF: Mapping[str, str] = {
     "samples_per_turn": "samples",
 }
 
-#: API parameter names set by command-line options that are not run options (those of
-#: ``carving limits``, ``carving critical`` and the solver's budget), by their flags.
-COMMAND_LINE_FLAG_OF: Mapping[str, str] = {
-    "snow_shear": "--snow-shear",
-    "atol": "--atol",
-    "max_evaluations": "--max-evaluations",
-    "time_limit_s": "--time-limit",
-    "speed": "--speed",
-    "a": "--a",
-    "b": "--b",
-    "traverse_deg": "--beta",
-    "critical_inclination_deg": "--phi-c",
-    "tolerance": "--tolerance",
-    "spec": "--spec",
-}
-
 
 def spec_option_of(parameter: str) -> str:
     """The run option that sets the API ``parameter`` (``initial_speed`` -> ``v0``); the
@@ -76,4 +61,4 @@ def spec_option_of(parameter: str) -> str:
     return SPEC_OPTION_OF.get(parameter, parameter)
 
 
-__all__ = ["COMMAND_LINE_FLAG_OF", "SPEC_OPTION_OF", "spec_option_of"]
+__all__ = ["SPEC_OPTION_OF", "spec_option_of"]
