@@ -531,15 +531,12 @@ def test_model_errors_name_the_option_the_user_set_not_the_python_name():
 def test_one_table_names_the_options_for_the_page_and_the_command_line():
     """Every API name maps to a run option of the table, and the command line's flag of
     it is the option's flag (``initial_speed`` -> ``v0`` -> ``--v0``)."""
-    from carving.analysis.spec_build import _OPTION_OF
     from carving.cli.common import OPTION_NAMES
 
     for api, option in SPEC_OPTION_OF.items():
         assert option in OPTION_BY_NAME, api
         assert OPTION_NAMES[api] == OPTION_BY_NAME[option].flag
     assert OPTION_NAMES["initial_speed"] == "--v0" and OPTION_NAMES["traverse_deg"] == "--beta"
-    # the specification builder renames the model's errors the same way
-    assert _OPTION_OF.items() <= SPEC_OPTION_OF.items()
 
 
 def test_thinned_views_keep_every_turns_extrema_and_the_files_every_sample():

@@ -30,6 +30,7 @@ from carving.model.balance import BalanceLaw, RootPolicy, angulation_offset_from
 from carving.model.balance import inside_ski_loading as inside_ski_law
 from carving.model.errors import ParameterError
 from carving.model.limits import Limits
+from carving.model.option_names import SPEC_OPTION_OF
 from carving.model.parameters import KMH_PER_MS, ModelParameters, SkierSki
 from carving.model.presets import (
     DEFAULT_RUN,
@@ -386,44 +387,6 @@ def _snow(v: Mapping[str, Any]) -> Snow | None:
     return snow_preset(v["snow"]) if "snow" in v else None
 
 
-#: The model's parameter names and the options that set them.
-_OPTION_OF = {
-    "slope_deg": "slope",
-    "friction": "mu",
-    "sidecut_parameter": "K",
-    "sidecut_radius": "sidecut_radius",
-    "drag_length": "drag_length",
-    "mass": "mass",
-    "drag_area": "drag_area",
-    "air_density": "air_density",
-    "ski_length": "ski_length",
-    "gravity": "g",
-    "initial_traverse_deg": "beta0",
-    "turn_end_deg": "beta_end",
-    "turns": "turns",
-    "steering_deg": "steering",
-    "lateral_resistance": "lateral_resistance",
-    "terrain": "terrain",
-    "flight": "flight",
-    "eta": "eta",
-    "angulation_offset": "angulation_offset",
-    "angulation_offset_deg": "angulation_offset",
-    "fraction": "inside_load",
-    "inside_ski_load": "inside_load",
-    "stance_width": "stance_width",
-    "edge_to_cm": "edge_to_cm",
-    "root_policy": "root",
-    "max_inclination_deg": "max_inclination",
-    "max_g_force": "max_g",
-    "min_radius": "min_radius",
-    "critical_shear_stress": "critical_shear",
-    "hardness": "hardness",
-    "snow": "snow",
-    "rtol": "rtol",
-    "samples_per_turn": "samples",
-}
-
-
 @contextlib.contextmanager
 def _named_by_options(v: Mapping[str, Any]) -> Iterator[None]:
     """Re-raise the model's errors as :class:`OptionError` naming the option."""
@@ -453,6 +416,6 @@ def _renamed(err: ParameterError, v: Mapping[str, Any]) -> ParameterError:
             f"gives a snow-shear constant C (eq. Phi-cond) that {req}",
             ("hardness",),
         )
-    if name in _OPTION_OF:
-        return OptionError(_OPTION_OF[name], req)
+    if name in SPEC_OPTION_OF:
+        return OptionError(SPEC_OPTION_OF[name], req)
     return err
