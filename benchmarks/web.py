@@ -37,6 +37,7 @@ Run: ``.venv/bin/python benchmarks/web.py`` (``--quick``: fewer repeats).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -46,6 +47,7 @@ import sys
 import threading
 import time
 import urllib.request
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -222,22 +224,37 @@ def redraw_times(page: Any, slider: str, changes: int) -> Redraws:
     return Redraws(times, browser, (own1 - own0) / changes)
 
 
-def browser_times(url: str, repeats: int, screenshot: str | None) -> Redraws | None:
-    """Slider key presses to the redrawn views, after one warm-up change; None without a
-    browser."""
+@contextlib.contextmanager
+def drawn_page(url: str) -> Iterator[Any]:
+    """The explorer at ``url`` in Debian's chromium, both views drawn; None without
+    Playwright or the browser."""
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        return None
+        yield None
+        return
     executable = shutil.which("chromium")
     if executable is None:
-        return None
+        yield None
+        return
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=executable, args=["--no-sandbox"])
         page = browser.new_page(viewport={"width": 1400, "height": 1000})
         page.goto(url + "?slope=5")
         for view in VIEWS:
             page.wait_for_function(DRAWN, arg=[f"#{view}", "?"], timeout=120_000)
+        try:
+            yield page
+        finally:
+            browser.close()
+
+
+def browser_times(url: str, repeats: int, screenshot: str | None) -> Redraws | None:
+    """Slider key presses to the redrawn views, after one warm-up change; None without a
+    browser."""
+    with drawn_page(url) as page:
+        if page is None:
+            return None
         redraw_times(page, "slope", 1)  # the warm-up
         changes = redraw_times(page, "slope", repeats)
         if screenshot:
@@ -248,7 +265,6 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> Redraws | N
                 timeout=120_000,
             )
             page.screenshot(path=screenshot, clip={"x": 0, "y": 0, "width": 1400, "height": 1000})
-        browser.close()
     return changes
 
 
@@ -334,25 +350,14 @@ LEVERS = ("react", "fixed_ranges", "quarter_points", "restyle")
 def plotly_levers(url: str, repeats: int) -> dict[str, list[float]] | None:
     """ms per change of both views for each of :data:`LEVERS`, three rounds alternating
     (None without a browser)."""
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        return None
-    executable = shutil.which("chromium")
-    if executable is None:
-        return None
     found: dict[str, list[float]] = {v: [] for v in LEVERS}
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=executable, args=["--no-sandbox"])
-        page = browser.new_page(viewport={"width": 1400, "height": 1000})
-        page.goto(url + "?slope=5")
-        for view in VIEWS:
-            page.wait_for_function(DRAWN, arg=[f"#{view}", "?"], timeout=120_000)
+    with drawn_page(url) as page:
+        if page is None:
+            return None
         page.evaluate(LEVER, ["react", 2])  # the warm-up
         for _ in range(3):
             for variant in LEVERS:
                 found[variant].append(float(page.evaluate(LEVER, [variant, repeats])))
-        browser.close()
     return found
 
 
