@@ -141,3 +141,94 @@ def test_a_run_whose_speed_keeps_growing_is_left_undecided_and_its_scan_has_one_
         assert (lf[0, i], lbeta[0, i]) == (f[0, i], beta_end[0, i])
     assert (lf[0, done] != f[0, done]).any()  # the others are the loose turns'
     np.testing.assert_allclose(lf[0, done], f[0, done], rtol=1e-7)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{"slope": 10.0}, {"slope": 14.0, "mu": 0.09}, {"slope": 14.0, "mu": 0.03},
+     {"steering": 10.0, "root": "squared"}, {"eta": 1.3, "slope": 8.0}],
+    ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()),
+)  # fmt: skip
+def test_the_loose_turns_are_as_accurate_as_the_kernels_margins_assume(options):
+    """What the count's margin and the estimate rely on (fixed_point.COUNT_MARGIN, CENTER):
+    a loose orbit turn ends within a tenth of the margin (relative) of the tight turn, an
+    estimate's turn within 1e-9, over the speeds an orbit passes near v* (±20 %, where
+    the tight turns complete)."""
+    setup = _setup(**options)
+    tm = TurnMap.from_setup(setup)
+    row = _kernel(setup, tm)[0][0]
+    assert row[fp.K_OUTCOME] == fp.FOUND
+    v_star = row[fp.K_V_STAR]
+    s = tm.solver
+    v = v_star * np.linspace(0.8, 1.2, 17)
+    tight = _orbit_step(tm, v, s.rtol, s.atol, s.max_step)
+    done = ~np.isnan(tight)
+    assert done.sum() >= 5
+    for which, bound in ((fp.L_ORBIT, 0.1 * fp.COUNT_MARGIN), (fp.L_ESTIMATE, 1e-9)):
+        loose = _orbit_step(tm, v[done], *fp.LOOSE[which])
+        assert np.all(np.abs(loose - tight[done]) <= bound * v_star), which
+        assert np.any(loose != tight[done])  # they are other turns
+
+
+def _orbit_step(tm, v, rtol, atol, h_max):  # type: ignore[no-untyped-def]
+    """F(v) of each speed of ``v`` through the map, at the options given (NaN: the turn
+    does not complete)."""
+    out = []
+    for x in v:
+        u, code, _b, _n = run_one(tm.core_parameters, tm.beta_start, x**2 * tm.u_factor,
+                                  tm.beta_end, 0.0, 1, rtol, atol, h_max,
+                                  tm.solver.max_steps)  # fmt: skip
+        out.append(math.sqrt(u) if code == Termination.COMPLETED.code else math.nan)
+    return np.array(out)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{"slope": 20.0, "mu": 0.03}, {"slope": 6.0, "mu": 0.09},
+     {"slope": 40.0, "steering": 10.0, "root": "squared"}],
+    ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()),
+)  # fmt: skip
+def test_the_edges_bracketed_loose_give_the_tight_bisections_signs(options):
+    """The scan's edges are bracketed at the loose options and confirmed by tight turns
+    (fixed_point._edge_sign): the signs of F(v) − v at the edges, with the grid's, are
+    those of the edges bisected at the tight options, run by run."""
+    setup = _setup(**options)
+    tm = TurnMap.from_setup(setup)
+    lo, hi = tm.end_speed_range
+    hi = min(hi, MAX_MAP_SPEED)
+    v = np.linspace(lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo), 12)
+    s = tm.solver
+    args = (np.array([tm.core_parameters]), np.array([[tm.beta_start, tm.u_factor,
+            tm.beta_end]]), v[None, :])  # fmt: skip
+    options_ = dict(v_cap=MAX_MAP_SPEED, max_iter=BISECT_MAXITER, rtol=s.rtol, atol=s.atol,
+                    h_max=s.max_step, max_steps=s.max_steps)  # fmt: skip
+    _f, codes, _b, signs = fp.scan_kernel(*args, **options_)
+    done = codes[0] == Termination.COMPLETED.code
+    assert done.any() and not done.all()  # there is an edge
+    _lf, lcodes, _lb, lsigns = fp.scan_kernel(*args, loose=fp.LOOSE[fp.L_ORBIT], **options_)
+    np.testing.assert_array_equal(lcodes, codes)
+    np.testing.assert_array_equal(lsigns, signs)
+
+
+def test_an_edge_whose_sign_differs_from_its_grid_neighbours_keeps_it():
+    """A bracket from a speed just on one side of v* to a failing speed on the other: the
+    sign of F(v) − v at the edge is not that of the speed it is bisected from, and the
+    loosely bracketed edge gives the tight bisection's sign (a shortcut that took the
+    neighbour's sign, or a loose turn's, would not)."""
+    setup = _setup(slope=14.0, mu=0.03)  # v* ≈ 0.979, turns from 0.997 up fail
+    tm = TurnMap.from_setup(setup)
+    v_star = _kernel(setup, tm)[0][0, fp.K_V_STAR]
+    lo, hi = tm.end_speed_range
+    grid = np.linspace(lo + 1e-9 * (hi - lo), min(hi, MAX_MAP_SPEED) - 1e-9 * (hi - lo), 64)
+    failed = grid[tm.many(grid).codes != Termination.COMPLETED.code]
+    bad = failed[np.argmin(np.abs(failed - v_star))]
+    good = v_star * (1.0 - 1e-3 if bad > v_star else 1.0 + 1e-3)
+    s = tm.solver
+    args = (np.array([tm.core_parameters]), np.array([[tm.beta_start, tm.u_factor,
+            tm.beta_end]]), np.array([[min(good, bad), max(good, bad)]]))  # fmt: skip
+    options = dict(v_cap=MAX_MAP_SPEED, max_iter=BISECT_MAXITER, rtol=s.rtol, atol=s.atol,
+                   h_max=s.max_step, max_steps=s.max_steps)  # fmt: skip
+    signs = fp.scan_kernel(*args, **options)[3]
+    loose = fp.scan_kernel(*args, loose=fp.LOOSE[fp.L_ORBIT], **options)[3]
+    assert tuple(signs[0]) == (-1.0, 1.0, 1.0)  # the grid's sign and the edge's differ
+    np.testing.assert_array_equal(loose, signs)

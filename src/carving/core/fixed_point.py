@@ -38,7 +38,10 @@ the runs of completed turns located by bisection (the midpoints of
 ``carving.analysis.roots.bisect_boundary``), and the signs of ``F(v) − v`` there: what
 decides cheaply that a run has no fixed point at all.  Its grid is integrated at the
 loose options first, and again at the tight ones where a point decides the scan (next
-to an edge, or with ``F(v) − v`` near 0); the edges are bisected at the tight options.
+to an edge, or with ``F(v) − v`` near 0).  An edge is bracketed at the loose options
+to a relative width of :data:`EDGE_WIDTH`; where tight turns confirm the bracket and
+``F(v) − v`` keeps its sign across it by a wide margin, that is the sign at the edge,
+else the edge is bisected at the tight options as the per-run analysis bisects it.
 So the outcomes, the signs and the points the per-run diagnosis reads its reason and
 angle from are the per-run analysis' own.
 
@@ -53,12 +56,13 @@ import math
 import numba
 import numpy as np
 
-from carving.core.batch import run_one
+from carving.core.batch import run_in
+from carving.core.borrowed import borrowed
 from carving.core.events import COMPLETED
 from carving.core.jit import internal, jit, jit_parallel
 from carving.core.sampling import MAX_G_FORCE, MAX_TAN_PHI, MIN_RADIUS, extremum
-from carving.core.system import N_FULL, S_U
-from carving.core.turn import integrate_turn_compiled
+from carving.core.system import N_FULL, N_STATE, S_U
+from carving.core.turn import integrate_turn_in, turn_work
 
 #: Outcome of a run in :func:`asymptotic_kernel`: a stable fixed point that its orbit
 #: reaches was found.
@@ -90,6 +94,14 @@ CENTER = 1e-8
 #: Relative |F(v) − v| / v below which the sign of a loose grid point of the scan is
 #: taken from a tight turn (the loose turns' end speeds differ by about 1e-8).
 SIGN_MARGIN = 1e-5
+#: Relative width of the bracket of an edge of the scan bisected at the loose options,
+#: before the tight turns check it (:func:`_edge_sign`): far wider than the distance of
+#: the loose edge from the tight one (the loose turns' events are located to about 1e-8),
+#: so that the tight turns at its ends almost always confirm it.
+EDGE_WIDTH = 1e-6
+#: How much larger than its change over one bracket's width ``|F(v) − v|`` must be at the
+#: inner end of a confirmed bracket for its sign to be the edge's (:func:`_edge_sign`).
+EDGE_SIGN_MARGIN = 100.0
 #: The loose orbit's points differ from the tight orbit's by the errors of its turns
 #: (about 1e-8 each, relative), which the map carries on shrunk by |F'| each turn: by
 #: about 1e-8 / (1 − |F'(v*)|) in all.  Where a loose point up to the count lies within
@@ -105,10 +117,15 @@ L_ORBIT = 0  #: the orbit (steps 1 and 5)
 L_ESTIMATE = 1  #: the estimating secant (step 2)
 O_RTOL, O_ATOL, O_H_MAX = 0, 1, 2
 #: The loose solver options: rtol, atol and the largest step [rad].  The orbit's turns
-#: differ from the tight ones by at most about 3e-8 (relative) and cost a third as much
-#: (the largest step, 45°, not the tolerance, bounds their steps); the estimate's are
-#: accurate to about 1e-10, so that v_e is within about 1e-9 of v*.
-LOOSE = np.array([[1e-6, 1e-8, math.radians(45.0)], [1e-8, 1e-10, math.radians(45.0)]])
+#: differ from the tight ones by at most about 4e-8 (relative) and cost about 0.3 of one;
+#: the estimate's are accurate to about 4e-10, so that v_e is within about 1e-9 of v*.
+#: Each atol is a tenth of its rtol: the speed's error is the rtol's (u = v² is of order
+#: 0.1–1 V_sc²), and a smaller atol only makes the controller resolve x, y and t (which
+#: start at 0 and do not enter the map) more finely: with atol = rtol / 100 the turns took
+#: 15 % (orbit) and 11 % (estimate) more right-hand sides for the same end speeds
+#: (benchmarks/fixed_point.py's grid, the largest differences from the tight turns 2.6e-8
+#: and 3.6e-10; tests/test_fixed_point.py bounds them).
+LOOSE = np.array([[1e-6, 1e-7, math.radians(45.0)], [1e-8, 1e-9, math.radians(45.0)]])
 
 # Columns of the per-run scalars returned by :func:`asymptotic_kernel`.
 K_OUTCOME = 0  #: FOUND or UNDECIDED
@@ -139,6 +156,36 @@ N_RUN_COLUMNS = 6
 
 
 @internal
+def work_set() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The arrays one turn of the map is integrated in: its state (``N_STATE``) and the
+    work arrays of :func:`carving.core.turn.turn_work`.  A run allocates them once and
+    integrates every turn of its map in them (:func:`carving.core.batch.run_in`), instead
+    of allocating them anew for each turn (:func:`carving.core.batch.run_one`): the same
+    turns, to the last bit, without the allocations."""
+    work, marg = turn_work(N_STATE)
+    return np.empty(N_STATE), work, marg
+
+
+@internal
+def _turn(
+    p: np.ndarray,
+    beta_ini: float,
+    u_ini: float,
+    beta_end: float,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[float, int, float, int]:
+    """One turn from (β_ini, u_ini) to ``beta_end`` in the work set ``ws``: what
+    :func:`carving.core.batch.run_one` returns for one turn."""
+    y, work, marg = ws
+    return run_in(p, beta_ini, u_ini, beta_end, 0.0, 1, rtol, atol, h_max, max_steps, y, work,
+                  marg)  # fmt: skip
+
+
+@internal
 def map_value(
     p: np.ndarray,
     beta_start: float,
@@ -150,13 +197,13 @@ def map_value(
     atol: float,
     h_max: float,
     max_steps: int,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> float:
     """F(v) [V_sc]: NaN when the next turn does not complete or v is outside [0, v_cap]."""
     if not (v >= 0.0 and v <= v_cap):
         return math.nan
-    u, code, _beta, _n = run_one(
-        p, beta_start, v * v * u_factor, beta_end, 0.0, 1, rtol, atol, h_max, max_steps
-    )
+    u, code, _beta, _n = _turn(p, beta_start, v * v * u_factor, beta_end, rtol, atol, h_max,
+                               max_steps, ws)  # fmt: skip
     if code != COMPLETED:
         return math.nan
     return math.sqrt(max(u, 0.0))
@@ -164,11 +211,17 @@ def map_value(
 
 @internal
 def _next(
-    p: np.ndarray, r: np.ndarray, v: float, v_cap: float, o: np.ndarray, max_steps: int
+    p: np.ndarray,
+    r: np.ndarray,
+    v: float,
+    v_cap: float,
+    o: np.ndarray,
+    max_steps: int,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> float:
     """F(v) of the run ``r`` (a row of ``runs``) at the solver options ``o``."""
     return map_value(p, r[R_BETA_START], r[R_U_FACTOR], r[R_BETA_END], v, v_cap, o[O_RTOL],
-                     o[O_ATOL], o[O_H_MAX], max_steps)  # fmt: skip
+                     o[O_ATOL], o[O_H_MAX], max_steps, ws)  # fmt: skip
 
 
 @internal
@@ -202,18 +255,19 @@ def _orbit(
     max_steps: int,
     orbit: np.ndarray,
     scalars: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> int:
     """Step 1 at the options ``o``: the orbit into ``orbit`` until Aitken's extrapolation
     puts it within ``tolerance``; its number of points (0 when a turn fails)."""
-    u, code, _b, _n = run_one(p, r[R_BETA_INI], r[R_U_INI], r[R_BETA_END], 0.0, 1, o[O_RTOL],
-                              o[O_ATOL], o[O_H_MAX], max_steps)  # fmt: skip
+    u, code, _b, _n = _turn(p, r[R_BETA_INI], r[R_U_INI], r[R_BETA_END], o[O_RTOL], o[O_ATOL],
+                            o[O_H_MAX], max_steps, ws)  # fmt: skip
     _spent(scalars, 1, 0)
     if code != COMPLETED:
         return 0
     orbit[0] = math.sqrt(max(u, 0.0))
     n = 1
     while n < ORBIT_CAP:
-        nxt = _next(p, r, min(orbit[n - 1], v_cap), v_cap, o, max_steps)
+        nxt = _next(p, r, min(orbit[n - 1], v_cap), v_cap, o, max_steps, ws)
         _spent(scalars, 1, 0)
         if math.isnan(nxt):
             return 0
@@ -234,6 +288,7 @@ def _estimate(
     o: np.ndarray,
     max_steps: int,
     scalars: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> float:
     """Step 2 at the options ``o``: the secant on g(v) = F(v) − v from the orbit's last
     two steps to a step of :data:`ESTIMATE_STEP` (NaN when it does not settle)."""
@@ -245,7 +300,7 @@ def _estimate(
         x2 = x1 - g1 * (x1 - x0) / (g1 - g0)
         if abs(x2 - x1) <= ESTIMATE_STEP * abs(x2):
             return x2
-        g2 = _next(p, r, x2, v_cap, o, max_steps) - x2
+        g2 = _next(p, r, x2, v_cap, o, max_steps, ws) - x2
         _spent(scalars, 1, 0)
         if not math.isfinite(g2):
             break
@@ -264,12 +319,13 @@ def _multiplier_at(
     tight: np.ndarray,
     max_steps: int,
     scalars: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> float:
     """F'(v*) by the per-run analysis' central difference about v* (one-sided where a
     neighbour's turn does not complete; NaN where neither does)."""
     h = DIFFERENCE_STEP * max(star, 1e-3)
-    fp = _next(p, r, star + h, v_cap, tight, max_steps)
-    fm = _next(p, r, max(star - h, 0.0), v_cap, tight, max_steps)
+    fp = _next(p, r, star + h, v_cap, tight, max_steps, ws)
+    fm = _next(p, r, max(star - h, 0.0), v_cap, tight, max_steps, ws)
     _spent(scalars, 2, 2)
     if not math.isnan(fp) and not math.isnan(fm):
         return (fp - fm) / (2.0 * h)
@@ -291,11 +347,12 @@ def _tight_count(
     tight: np.ndarray,
     max_steps: int,
     scalars: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> int:
     """``turns_to_converge`` on the tight orbit, as the per-run analysis counts it (0: the
     run fails first or needs more than ``max_turns``)."""
-    u, code, _b, _n = run_one(p, r[R_BETA_INI], r[R_U_INI], r[R_BETA_END], 0.0, 1,
-                              tight[O_RTOL], tight[O_ATOL], tight[O_H_MAX], max_steps)  # fmt: skip
+    u, code, _b, _n = _turn(p, r[R_BETA_INI], r[R_U_INI], r[R_BETA_END], tight[O_RTOL],
+                            tight[O_ATOL], tight[O_H_MAX], max_steps, ws)  # fmt: skip
     _spent(scalars, 1, 1)
     if code != COMPLETED:
         return 0
@@ -303,7 +360,7 @@ def _tight_count(
     for k in range(1, max_turns + 1):
         if abs(v - star) <= tolerance * star:
             return k
-        v = _next(p, r, min(v, v_cap), v_cap, tight, max_steps)
+        v = _next(p, r, min(v, v_cap), v_cap, tight, max_steps, ws)
         _spent(scalars, 1, 1)
         if math.isnan(v):
             return 0
@@ -325,6 +382,7 @@ def _count(
     tight: np.ndarray,
     max_steps: int,
     scalars: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> int:
     """Step 5: ``turns_to_converge`` on the loose orbit (continued at the options ``o``),
     or on the tight one where a point up to the count is within ``margin`` (relative) of
@@ -332,17 +390,17 @@ def _count(
     v = orbit[0]
     for k in range(max_turns):
         if k >= n:
-            v = _next(p, r, min(v, v_cap), v_cap, o, max_steps)
+            v = _next(p, r, min(v, v_cap), v_cap, o, max_steps, ws)
             _spent(scalars, 1, 0)
             if math.isnan(v):
                 return _tight_count(p, r, star, tolerance, v_cap, max_turns, tight,
-                                    max_steps, scalars)  # fmt: skip
+                                    max_steps, scalars, ws)  # fmt: skip
         else:
             v = orbit[k]
         d = abs(v - star)
         if abs(d - tolerance * star) <= margin * star:
             return _tight_count(p, r, star, tolerance, v_cap, max_turns, tight, max_steps,
-                                scalars)  # fmt: skip
+                                scalars, ws)  # fmt: skip
         if d <= tolerance * star:
             return k + 1
     return 0
@@ -368,17 +426,22 @@ def _one_run(
     scalars[K_OUTCOME] = UNDECIDED
     scalars[K_INTEGRATED] = 0.0
     scalars[K_TIGHT] = 0.0
+    # The caller holds p and r for the call: views without reference counts (the threads
+    # of the parallel loop would otherwise contend for the counts of the shared arrays).
+    p = borrowed(p)
+    r = borrowed(r)
+    ws = work_set()
     orbit = np.empty(ORBIT_CAP)
-    n = _orbit(p, r, tolerance, v_cap, loose[L_ORBIT], max_steps, orbit, scalars)
+    n = _orbit(p, r, tolerance, v_cap, loose[L_ORBIT], max_steps, orbit, scalars, ws)
     if n == 0:
         return
-    est = _estimate(p, r, orbit, n, v_cap, loose[L_ESTIMATE], max_steps, scalars)
+    est = _estimate(p, r, orbit, n, v_cap, loose[L_ESTIMATE], max_steps, scalars, ws)
     if not (est > 0.0 and est <= v_cap):  # also NaN: not settled
         return
     # 3. The tight pair about the estimate: the slope and F(v_e) to O(h²).
     h = PAIR_STEP * est
-    fa = _next(p, r, est - h, v_cap, tight, max_steps)
-    fb = _next(p, r, est + h, v_cap, tight, max_steps)
+    fa = _next(p, r, est - h, v_cap, tight, max_steps, ws)
+    fb = _next(p, r, est + h, v_cap, tight, max_steps, ws)
     _spent(scalars, 2, 2)
     if math.isnan(fa) or math.isnan(fb):
         return
@@ -391,6 +454,7 @@ def _one_run(
     f_x = math.nan
     c = math.sqrt(r[R_U_FACTOR])
     y = np.zeros(N_FULL)
+    work, marg = turn_work(N_FULL)
     for _ in range(MAX_NEWTON_STEPS):
         if not (x > 0.0 and x <= v_cap):
             return
@@ -398,8 +462,9 @@ def _one_run(
         for j in range(N_FULL):
             y[j] = 0.0
         y[S_U] = start * start
-        out = integrate_turn_compiled(p, r[R_BETA_TURN], y, r[R_BETA_END], tight[O_RTOL],
-                                      tight[O_ATOL], tight[O_H_MAX], max_steps, True)  # fmt: skip
+        out = integrate_turn_in(p, r[R_BETA_TURN], y, r[R_BETA_END], tight[O_RTOL],
+                                tight[O_ATOL], tight[O_H_MAX], max_steps, True, work,
+                                marg)  # fmt: skip
         _spent(scalars, 1, 1)
         if out.status != COMPLETED:
             return
@@ -412,12 +477,12 @@ def _one_run(
     if not (star > 0.0 and star <= v_cap):  # also NaN: not settled
         return
     if abs(est - star) > CENTER * star:
-        mult = _multiplier_at(p, r, star, f_x, v_cap, tight, max_steps, scalars)
+        mult = _multiplier_at(p, r, star, f_x, v_cap, tight, max_steps, scalars, ws)
         if not abs(mult) < 1.0:
             return
     margin = COUNT_MARGIN / (1.0 - abs(mult))
     count = _count(p, r, orbit, n, star, tolerance, margin, v_cap, max_turns, loose[L_ORBIT],
-                   tight, max_steps, scalars)  # fmt: skip
+                   tight, max_steps, scalars, ws)  # fmt: skip
     if count == 0:
         return
     for j in range(N_FULL):
@@ -563,6 +628,7 @@ def _bisect_edge(
     atol: float,
     h_max: float,
     max_steps: int,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> tuple[float, bool]:
     """The last end speed whose next turn completes, between ``good`` (completes) and
     ``bad`` (fails), and whether the bisection converged: the midpoints and stopping
@@ -583,7 +649,7 @@ def _bisect_edge(
             ok = False
         else:
             f = map_value(p, beta_start, u_factor, beta_end, xm, v_cap, rtol, atol, h_max,
-                          max_steps)  # fmt: skip
+                          max_steps, ws)  # fmt: skip
             ok = not math.isnan(f)
         if ok and abs(xm - bad) < abs(best - bad):
             best = xm
@@ -601,6 +667,86 @@ def _sign(x: float) -> float:
 
 
 @internal
+def _edge_sign_tight(
+    p: np.ndarray,
+    beta_start: float,
+    u_factor: float,
+    beta_end: float,
+    good: float,
+    bad: float,
+    v_cap: float,
+    max_iter: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[float, bool]:
+    """The sign of F(x) − x at the edge x between ``good`` and ``bad`` as the per-run
+    analysis finds it: the edge bisected at the options given (:func:`_bisect_edge`)."""
+    x, ok = _bisect_edge(p, beta_start, u_factor, beta_end, good, bad, v_cap, max_iter, rtol,
+                         atol, h_max, max_steps, ws)  # fmt: skip
+    fx = map_value(p, beta_start, u_factor, beta_end, x, v_cap, rtol, atol, h_max, max_steps, ws)
+    return _sign(fx - x), ok
+
+
+@internal
+def _edge_sign(
+    p: np.ndarray,
+    beta_start: float,
+    u_factor: float,
+    beta_end: float,
+    good: float,
+    bad: float,
+    v_cap: float,
+    max_iter: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    loose: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[float, bool]:
+    """:func:`_edge_sign_tight` with the edge first bracketed at the ``loose`` options.
+
+    The edge is bisected at the loose options to a bracket ``[a, b]`` of relative width
+    :data:`EDGE_WIDTH` (``a`` on the side of ``good``).  Where the tight turn from ``a``
+    completes and the one from ``b`` fails, the tight edge is inside the bracket, and so
+    is the point the tight bisection ends at (it follows the one edge between two
+    neighbouring grid speeds, where the turns from one side complete and the others
+    fail); the sign of ``F − v`` there is that at ``a`` when the line through
+    ``F − v`` at ``a`` and at the point ``a − (b − a)`` further inside keeps that sign
+    with a wide margin (:data:`EDGE_SIGN_MARGIN`) across the bracket.  In every other case
+    the edge is bisected at the tight options as the per-run analysis bisects it."""
+    lo, hi = good, bad
+    for _ in range(max_iter):
+        if abs(hi - lo) <= EDGE_WIDTH * max(abs(lo), abs(hi)):
+            break
+        mid = 0.5 * (lo + hi)
+        f = map_value(p, beta_start, u_factor, beta_end, mid, v_cap, loose[O_RTOL], loose[O_ATOL],
+                      loose[O_H_MAX], max_steps, ws)  # fmt: skip
+        if math.isnan(f):
+            hi = mid
+        else:
+            lo = mid
+    inner = lo - (hi - lo)
+    if (inner - good) * (lo - good) > 0.0:  # inside the grid's interval
+        f_hi = map_value(p, beta_start, u_factor, beta_end, hi, v_cap, rtol, atol, h_max,
+                         max_steps, ws)  # fmt: skip
+        if math.isnan(f_hi):
+            f_lo = map_value(p, beta_start, u_factor, beta_end, lo, v_cap, rtol, atol, h_max,
+                             max_steps, ws)  # fmt: skip
+            f_in = map_value(p, beta_start, u_factor, beta_end, inner, v_cap, rtol, atol, h_max,
+                             max_steps, ws)  # fmt: skip
+            g_lo, g_in = f_lo - lo, f_in - inner
+            reach = abs(g_lo - g_in)  # the change of F − v over one bracket's width
+            if abs(g_lo) > EDGE_SIGN_MARGIN * reach and _sign(g_lo) == _sign(g_in):
+                return _sign(g_lo), True
+    return _edge_sign_tight(p, beta_start, u_factor, beta_end, good, bad, v_cap, max_iter,
+                            rtol, atol, h_max, max_steps, ws)  # fmt: skip
+
+
+@internal
 def _scan_point(
     p: np.ndarray,
     beta_start: float,
@@ -615,10 +761,11 @@ def _scan_point(
     f: np.ndarray,
     codes: np.ndarray,
     ends: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> None:
     """The map at the grid speed ``v[i]`` into ``f``, ``codes`` and ``ends``."""
-    u, code, beta, _k = run_one(p, beta_start, v[i] * v[i] * u_factor, beta_end, 0.0, 1,
-                                rtol, atol, h_max, max_steps)  # fmt: skip
+    u, code, beta, _k = _turn(p, beta_start, v[i] * v[i] * u_factor, beta_end, rtol, atol,
+                              h_max, max_steps, ws)  # fmt: skip
     f[i] = math.sqrt(max(u, 0.0))
     codes[i] = code
     ends[i] = beta
@@ -638,6 +785,7 @@ def _settle_grid(
     f: np.ndarray,
     codes: np.ndarray,
     ends: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> None:
     """Integrate again at the tight options the loose grid's points that decide the
     scan: next to a change between completed and failed turns (where the edges are
@@ -658,13 +806,13 @@ def _settle_grid(
     for i in range(n):
         if again[i]:
             _scan_point(p, beta_start, u_factor, beta_end, v, i, rtol, atol, h_max, max_steps,
-                        f, codes, ends)  # fmt: skip
+                        f, codes, ends, ws)  # fmt: skip
             changed = changed or (codes[i] == COMPLETED) != done[i]
     if changed:
         for i in range(n):
             if not again[i]:
                 _scan_point(p, beta_start, u_factor, beta_end, v, i, rtol, atol, h_max,
-                            max_steps, f, codes, ends)  # fmt: skip
+                            max_steps, f, codes, ends, ws)  # fmt: skip
 
 
 @internal
@@ -689,16 +837,18 @@ def _scan_one(
     """The scan of one run's map on the grid ``v`` and the signs at grid and edges (the
     grid first at the ``loose`` options when three are given: :func:`_settle_grid`)."""
     n = v.shape[0]
+    p = borrowed(p)  # the caller holds it (see _one_run)
+    ws = work_set()
     if loose.shape[0] == 3:
         for i in range(n):
             _scan_point(p, beta_start, u_factor, beta_end, v, i, loose[O_RTOL], loose[O_ATOL],
-                        loose[O_H_MAX], max_steps, f, codes, ends)  # fmt: skip
+                        loose[O_H_MAX], max_steps, f, codes, ends, ws)  # fmt: skip
         _settle_grid(p, beta_start, u_factor, beta_end, v, rtol, atol, h_max, max_steps, f,
-                     codes, ends)  # fmt: skip
+                     codes, ends, ws)  # fmt: skip
     else:
         for i in range(n):
             _scan_point(p, beta_start, u_factor, beta_end, v, i, rtol, atol, h_max, max_steps,
-                        f, codes, ends)  # fmt: skip
+                        f, codes, ends, ws)  # fmt: skip
     lo, hi = math.inf, -math.inf
     converged = 1.0
     for i in range(n):
@@ -708,13 +858,16 @@ def _scan_one(
         lo, hi = min(lo, s), max(hi, s)
         for j in (i - 1, i + 1):
             if 0 <= j < n and codes[j] != COMPLETED:
-                x, ok = _bisect_edge(p, beta_start, u_factor, beta_end, v[i], v[j], v_cap,
-                                     max_iter, rtol, atol, h_max, max_steps)  # fmt: skip
+                if loose.shape[0] == 3:
+                    s, ok = _edge_sign(p, beta_start, u_factor, beta_end, v[i], v[j], v_cap,
+                                       max_iter, rtol, atol, h_max, max_steps, loose,
+                                       ws)  # fmt: skip
+                else:
+                    s, ok = _edge_sign_tight(p, beta_start, u_factor, beta_end, v[i], v[j],
+                                             v_cap, max_iter, rtol, atol, h_max, max_steps,
+                                             ws)  # fmt: skip
                 if not ok:
                     converged = 0.0
-                fx = map_value(p, beta_start, u_factor, beta_end, x, v_cap, rtol, atol, h_max,
-                               max_steps)  # fmt: skip
-                s = _sign(fx - x)
                 lo, hi = min(lo, s), max(hi, s)
     if lo > hi:  # nothing completed
         lo, hi = 0.0, 0.0
@@ -804,8 +957,9 @@ def scan_kernel(
     loose : ndarray, shape (3,), optional
         Loose solver options (rtol, atol, h_max [rad]) at which the grid is scanned first:
         then only the points that decide the scan are integrated at ``rtol``, ``atol``,
-        ``h_max`` (:func:`_settle_grid`), the others keep their loose values.  By default
-        every turn is integrated at ``rtol``, ``atol``, ``h_max``.
+        ``h_max`` (:func:`_settle_grid`), the others keep their loose values; and the
+        edges are bracketed at them first (:func:`_edge_sign`).  By default every turn is
+        integrated at ``rtol``, ``atol``, ``h_max``.
     parallel : bool
         False: one thread.
 
