@@ -188,10 +188,10 @@ def _orbit_step(tm, v, rtol, atol, h_max):  # type: ignore[no-untyped-def]
      {"slope": 40.0, "steering": 10.0, "root": "squared"}],
     ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()),
 )  # fmt: skip
-def test_the_edges_bracketed_loose_give_the_tight_bisections_signs(options):
-    """The scan's edges are bracketed at the loose options and confirmed by tight turns
-    (fixed_point._edge_sign): the signs of F(v) − v at the edges, with the grid's, are
-    those of the edges bisected at the tight options, run by run."""
+def test_the_edges_bisected_coarsely_give_the_full_bisections_signs(options):
+    """With the loose grid the scan decides the sign of F(v) − v at an edge from a bracket
+    of relative width 1e-6 (fixed_point._edge_sign): the signs at the edges, with the
+    grid's, are those of the edges bisected to the last bit, run by run."""
     setup = _setup(**options)
     tm = TurnMap.from_setup(setup)
     lo, hi = tm.end_speed_range
@@ -213,8 +213,8 @@ def test_the_edges_bracketed_loose_give_the_tight_bisections_signs(options):
 def test_an_edge_whose_sign_differs_from_its_grid_neighbours_keeps_it():
     """A bracket from a speed just on one side of v* to a failing speed on the other: the
     sign of F(v) − v at the edge is not that of the speed it is bisected from, and the
-    loosely bracketed edge gives the tight bisection's sign (a shortcut that took the
-    neighbour's sign, or a loose turn's, would not)."""
+    coarse bracket gives the full bisection's sign (a shortcut that took the neighbour's
+    sign would not)."""
     setup = _setup(slope=14.0, mu=0.03)  # v* ≈ 0.979, turns from 0.997 up fail
     tm = TurnMap.from_setup(setup)
     v_star = _kernel(setup, tm)[0][0, fp.K_V_STAR]

@@ -38,10 +38,10 @@ the runs of completed turns located by bisection (the midpoints of
 ``carving.analysis.roots.bisect_boundary``), and the signs of ``F(v) − v`` there: what
 decides cheaply that a run has no fixed point at all.  Its grid is integrated at the
 loose options first, and again at the tight ones where a point decides the scan (next
-to an edge, or with ``F(v) − v`` near 0).  An edge is bracketed at the loose options
-to a relative width of :data:`EDGE_WIDTH`; where tight turns confirm the bracket and
-``F(v) − v`` keeps its sign across it by a wide margin, that is the sign at the edge,
-else the edge is bisected at the tight options as the per-run analysis bisects it.
+to an edge, or with ``F(v) − v`` near 0).  An edge is bisected at the tight options to
+a bracket of relative width :data:`EDGE_WIDTH` first; where ``F(v) − v`` keeps its sign
+across it by a wide margin, that is the sign at the edge, else the edge is bisected on
+to the last bit as the per-run analysis bisects it.
 So the outcomes, the signs and the points the per-run diagnosis reads its reason and
 angle from are the per-run analysis' own.
 
@@ -94,13 +94,12 @@ CENTER = 1e-8
 #: Relative |F(v) − v| / v below which the sign of a loose grid point of the scan is
 #: taken from a tight turn (the loose turns' end speeds differ by about 1e-8).
 SIGN_MARGIN = 1e-5
-#: Relative width of the bracket of an edge of the scan bisected at the loose options,
-#: before the tight turns check it (:func:`_edge_sign`): far wider than the distance of
-#: the loose edge from the tight one (the loose turns' events are located to about 1e-8),
-#: so that the tight turns at its ends almost always confirm it.
+#: Relative width of the bracket to which an edge of the scan is bisected before the sign
+#: of F(v) − v at it is decided (:func:`_edge_sign`; about 14 turns from neighbouring grid
+#: speeds, where bisecting to the last bit takes about 46).
 EDGE_WIDTH = 1e-6
 #: How much larger than its change over one bracket's width ``|F(v) − v|`` must be at the
-#: inner end of a confirmed bracket for its sign to be the edge's (:func:`_edge_sign`).
+#: inner end of the bracket for its sign to be the edge's (:func:`_edge_sign`).
 EDGE_SIGN_MARGIN = 100.0
 #: The loose orbit's points differ from the tight orbit's by the errors of its turns
 #: (about 1e-8 each, relative), which the map carries on shrunk by |F'| each turn: by
@@ -704,44 +703,40 @@ def _edge_sign(
     atol: float,
     h_max: float,
     max_steps: int,
-    loose: np.ndarray,
     ws: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> tuple[float, bool]:
-    """:func:`_edge_sign_tight` with the edge first bracketed at the ``loose`` options.
+    """:func:`_edge_sign_tight` from a coarser bisection where that decides the sign.
 
-    The edge is bisected at the loose options to a bracket ``[a, b]`` of relative width
-    :data:`EDGE_WIDTH` (``a`` on the side of ``good``).  Where the tight turn from ``a``
-    completes and the one from ``b`` fails, the tight edge is inside the bracket, and so
-    is the point the tight bisection ends at (it follows the one edge between two
-    neighbouring grid speeds, where the turns from one side complete and the others
-    fail); the sign of ``F − v`` there is that at ``a`` when the line through
-    ``F − v`` at ``a`` and at the point ``a − (b − a)`` further inside keeps that sign
-    with a wide margin (:data:`EDGE_SIGN_MARGIN`) across the bracket.  In every other case
-    the edge is bisected at the tight options as the per-run analysis bisects it."""
+    The edge is bisected (at the tight options) only to a bracket ``[a, b]`` of relative
+    width :data:`EDGE_WIDTH`, ``a`` on the side of ``good``: the turn from ``a``
+    completes, the one from ``b`` fails.  The point the full bisection ends at is inside
+    that bracket (it follows the one edge between two neighbouring grid speeds, where the
+    turns from one side complete and the others fail), so the sign of ``F − v`` there is
+    that at ``a`` when the line through ``F − v`` at ``a`` and at ``a − (b − a)``, one
+    width further inside, keeps that sign with a wide margin (:data:`EDGE_SIGN_MARGIN`)
+    across the bracket.  Otherwise the edge is bisected on as the per-run analysis
+    bisects it (:func:`_edge_sign_tight`).  (The loose turns do not serve here: next to
+    some edges their outcomes differ from the tight ones far from the tight edge.)"""
     lo, hi = good, bad
+    f_lo = math.nan
     for _ in range(max_iter):
         if abs(hi - lo) <= EDGE_WIDTH * max(abs(lo), abs(hi)):
             break
         mid = 0.5 * (lo + hi)
-        f = map_value(p, beta_start, u_factor, beta_end, mid, v_cap, loose[O_RTOL], loose[O_ATOL],
-                      loose[O_H_MAX], max_steps, ws)  # fmt: skip
+        f = map_value(p, beta_start, u_factor, beta_end, mid, v_cap, rtol, atol, h_max,
+                      max_steps, ws)  # fmt: skip
         if math.isnan(f):
             hi = mid
         else:
-            lo = mid
+            lo, f_lo = mid, f
     inner = lo - (hi - lo)
-    if (inner - good) * (lo - good) > 0.0:  # inside the grid's interval
-        f_hi = map_value(p, beta_start, u_factor, beta_end, hi, v_cap, rtol, atol, h_max,
+    if not math.isnan(f_lo) and (inner - good) * (lo - good) > 0.0:  # inside the interval
+        f_in = map_value(p, beta_start, u_factor, beta_end, inner, v_cap, rtol, atol, h_max,
                          max_steps, ws)  # fmt: skip
-        if math.isnan(f_hi):
-            f_lo = map_value(p, beta_start, u_factor, beta_end, lo, v_cap, rtol, atol, h_max,
-                             max_steps, ws)  # fmt: skip
-            f_in = map_value(p, beta_start, u_factor, beta_end, inner, v_cap, rtol, atol, h_max,
-                             max_steps, ws)  # fmt: skip
-            g_lo, g_in = f_lo - lo, f_in - inner
-            reach = abs(g_lo - g_in)  # the change of F − v over one bracket's width
-            if abs(g_lo) > EDGE_SIGN_MARGIN * reach and _sign(g_lo) == _sign(g_in):
-                return _sign(g_lo), True
+        g_lo, g_in = f_lo - lo, f_in - inner
+        reach = abs(g_lo - g_in)  # the change of F − v over one bracket's width
+        if abs(g_lo) > EDGE_SIGN_MARGIN * reach and _sign(g_lo) == _sign(g_in):
+            return _sign(g_lo), True
     return _edge_sign_tight(p, beta_start, u_factor, beta_end, good, bad, v_cap, max_iter,
                             rtol, atol, h_max, max_steps, ws)  # fmt: skip
 
@@ -860,8 +855,7 @@ def _scan_one(
             if 0 <= j < n and codes[j] != COMPLETED:
                 if loose.shape[0] == 3:
                     s, ok = _edge_sign(p, beta_start, u_factor, beta_end, v[i], v[j], v_cap,
-                                       max_iter, rtol, atol, h_max, max_steps, loose,
-                                       ws)  # fmt: skip
+                                       max_iter, rtol, atol, h_max, max_steps, ws)  # fmt: skip
                 else:
                     s, ok = _edge_sign_tight(p, beta_start, u_factor, beta_end, v[i], v[j],
                                              v_cap, max_iter, rtol, atol, h_max, max_steps,
@@ -958,8 +952,9 @@ def scan_kernel(
         Loose solver options (rtol, atol, h_max [rad]) at which the grid is scanned first:
         then only the points that decide the scan are integrated at ``rtol``, ``atol``,
         ``h_max`` (:func:`_settle_grid`), the others keep their loose values; and the
-        edges are bracketed at them first (:func:`_edge_sign`).  By default every turn is
-        integrated at ``rtol``, ``atol``, ``h_max``.
+        sign at an edge is decided from a coarser bracket where it can be
+        (:func:`_edge_sign`).  By default every turn is integrated at ``rtol``, ``atol``,
+        ``h_max`` and every edge bisected to the last bit.
     parallel : bool
         False: one thread.
 
