@@ -142,10 +142,10 @@ def main(argv: list[str] | None = None) -> int:
     cycle_batch.asymptotic_table(setups[:2], parallel=False)
     n = len(setups)
     kernel_wall, kernel_cpu = _best(lambda: _kernel(params, runs), repeats)
-    scan_wall, scan_cpu = (
+    _scan_wall, scan_cpu = (
         _best(lambda: _scan(maps, params, undecided), repeats) if undecided.size else (0.0, 0.0)
     )
-    table_wall, table_cpu = _best(lambda: cycle_batch.asymptotic_table(setups, parallel=False),
+    _table_wall, table_cpu = _best(lambda: cycle_batch.asymptotic_table(setups, parallel=False),
                                   repeats)  # fmt: skip
     fmaps = [m for m, ok in zip(maps, found, strict=True) if ok]
     v = scalars[found, fp.K_V_STAR]
