@@ -26,7 +26,7 @@ over the runs (:func:`carving.core.fixed_point.asymptotic_kernel`):
 
 A run whose orbit fails, whose iteration does not settle, whose fixed point is not stable
 (``|F'(v*)| ≥ 1``) or is not reached is scanned as :func:`carving.analysis.cycle.fixed_points`
-scans it (the same grid, the same edges, in compiled code,
+scans it (the same grid and the signs at the same edges, in compiled code,
 :func:`carving.core.fixed_point.scan_kernel`): when ``F(v) − v`` has one sign over the
 scan, or no turn completes, the map has no fixed point and the reason is
 :func:`carving.analysis.cycle`'s own diagnosis of that scan.  Only a run whose scan changes
