@@ -829,8 +829,9 @@ def _scan_one(
     ends: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """The scan of one run's map on the grid ``v`` and the signs at grid and edges (the
-    grid first at the ``loose`` options when three are given: :func:`_settle_grid`)."""
+    """The scan of one run's map on the grid ``v`` and the signs at grid and edges (when
+    the three ``loose`` options are given: the grid first at them, :func:`_settle_grid`,
+    and the edges' signs from coarse brackets where they decide, :func:`_edge_sign`)."""
     n = v.shape[0]
     p = borrowed(p)  # the caller holds it (see _one_run)
     ws = work_set()
