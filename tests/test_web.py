@@ -474,8 +474,9 @@ def test_the_terrain_menu_writes_its_shape_into_the_url(server):
 
 
 def test_finite_transitions_are_drawn_and_instantaneous_ones_are_not():
-    """The dotted transition trace is the API's transition paths (float32), one piece per
-    transition; its skidded phases are a trace of their own; the plain run has neither."""
+    """The dotted transition trace is the API's transition paths (float32, thinned as the
+    turns are, each keeping its ends), one piece per transition; its skidded phases are a
+    trace of their own; the plain run has neither."""
     result = _api_run(TRANSITION_QUERY)
     trajectory, panels, summary, *_ = draw_state(TRANSITION_QUERY, [])
     by_name = {t["name"]: t for t in trajectory["data"]}
@@ -483,8 +484,15 @@ def test_finite_transitions_are_drawn_and_instantaneous_ones_are_not():
     scale = result.scales.sidecut_radius
     paths = [t.transition_after.path for t in result.turns if t.transition_after is not None]
     assert len(paths) == result.setup.turns - 1
-    expected = np.concatenate([np.append(p.y * scale, np.nan) for p in paths])
-    np.testing.assert_allclose(_decoded(line["x"]), expected, rtol=1e-6)
+    drawn = _decoded(line["x"])
+    pieces = np.split(drawn, np.flatnonzero(np.isnan(drawn)) + 1)[: len(paths)]
+    assert len(pieces) == len(paths) and np.isnan(drawn[-1])
+    for piece, path in zip(pieces, paths, strict=True):
+        exact = (path.y * scale).astype("<f4")
+        piece = piece[np.isfinite(piece)]
+        assert 2 <= len(piece) <= len(exact)
+        assert piece[0] == exact[0] and piece[-1] == exact[-1]  # its ends
+        assert np.isin(piece, exact).all()  # the path's own points
     assert by_name[SKID_NAME]["line"]["color"] == SKID_PHASE_COLOUR
     assert [t["name"] for t in panels["data"]].count(TRANSITION_NAME) == 1
     assert "Transitions and flight" in json.dumps([s.children for s in summary])

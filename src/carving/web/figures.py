@@ -31,9 +31,10 @@ from carving.plotting.palette import (
 )
 
 #: Most points drawn per run in a view: a run with more is thinned for drawing (the files
-#: keep every sample).  A view is about 1000 px wide, so a 20-turn run still has about one
-#: point per pixel, and fewer points is less for the browser to decode and draw.
-MAX_POINTS = 1000
+#: keep every sample).  A 20-turn run keeps about 30 points a turn, its extrema among them
+#: (:func:`display_index`): smooth at a view's 1000 px, and every point fewer is less for
+#: plotly.js to compute and draw on each change (a third of the points drawn with 1000).
+MAX_POINTS = 600
 #: The columns whose least and greatest sample of each turn are always drawn, so that
 #: thinning never hides an extremum (the least R, the greatest g-force, the widest
 #: point across the slope): the panels' quantities and the trajectory's coordinates.
@@ -378,18 +379,23 @@ PANELS = (
     ("phi_deg", "Φ [deg]"),
     ("g_force", "g-force [g]"),
 )
-#: Where each panel sits: (x domain, y domain), left to right and top to bottom.
-_DOMAINS = (
-    ((0.0, 0.44), (0.56, 1.0)),
-    ((0.56, 1.0), (0.56, 1.0)),
-    ((0.0, 0.44), (0.0, 0.44)),
-    ((0.56, 1.0), (0.0, 0.44)),
-)
+#: Where each panel sits, top to bottom: its y domain.  The four panels share one β axis
+#: at the bottom: five axes to draw on every change instead of eight (and no axes to
+#: keep matched), which is most of what plotly.js spends on a redraw.
+_ROWS = ((0.79, 1.0), (0.53, 0.74), (0.26, 0.47), (0.0, 0.21))
+#: Height of the panels' figure [px]: four rows of about 110 px.
+PANELS_HEIGHT = 640
+
+
+def panel_axes(k: int) -> dict[str, str]:
+    """The axes of panel ``k`` (0 to 3, :data:`PANELS`' order): the shared β axis and
+    the panel's own y axis."""
+    return {"xaxis": "x", "yaxis": f"y{k + 1}"}
 
 
 def panels_figure(runs: Sequence[RunView]) -> dict[str, Any]:
-    """R, v, Φ and the g-force against β, every turn of every run (the turn where a run
-    ends drawn bold)."""
+    """R, v, Φ and the g-force against β, stacked on one β axis, every turn of every run
+    (the turn where a run ends drawn bold)."""
     traces: list[dict[str, Any]] = []
     for run in runs:
         res = run.result
@@ -400,7 +406,7 @@ def panels_figure(runs: Sequence[RunView]) -> dict[str, Any]:
         every = _kept(last, 1)
         lbeta = typed(_joined(last, "beta_deg", every))
         for k, (column, title) in enumerate(PANELS):
-            on = {"xaxis": f"x{k + 1}", "yaxis": f"y{k + 1}"}
+            on = panel_axes(k)
             quantity = title.split(" [")[0]
             hover = f"β = %{{x:.1f}}°<br>{quantity} = %{{y:.4g}}<extra>%{{fullData.name}}</extra>"
             traces.append({
@@ -425,16 +431,13 @@ def panels_figure(runs: Sequence[RunView]) -> dict[str, Any]:
                 "hovertemplate": f"{TRANSITION_NAME}<br>β = %{{x:.1f}}°<br>v = %{{y:.4g}} V_sc"
                                  f"<extra>{run.label}</extra>",
                 "legendgroup": f"{run.key}:{TRANSITION_NAME}", "showlegend": False,
-                "xaxis": "x2", "yaxis": "y2",
+                **panel_axes(1),
             })  # fmt: skip
-    axes: dict[str, Any] = {}
-    for k, ((xd, yd), (_column, title)) in enumerate(zip(_DOMAINS, PANELS, strict=True)):
-        n = k + 1
-        xtitle = "β [deg]" if k >= 2 else ""
-        axes[f"xaxis{n}"] = _axis(xtitle, domain=list(xd), anchor=f"y{n}",
-                                  **({"matches": "x"} if k else {}))  # fmt: skip
-        axes[f"yaxis{n}"] = _axis(title, domain=list(yd), anchor=f"x{n}")
-    return fit_legend({"data": traces, "layout": _layout([r.key for r in runs], 560, **axes)})
+    axes: dict[str, Any] = {"xaxis": _axis("β [deg]", anchor="y4")}
+    for k, (domain, (_column, title)) in enumerate(zip(_ROWS, PANELS, strict=True)):
+        axes[f"yaxis{k + 1}"] = _axis(title, domain=list(domain), anchor="x")
+    layout = _layout([r.key for r in runs], PANELS_HEIGHT, **axes)
+    return fit_legend({"data": traces, "layout": layout})
 
 
 def message_figure(text: str, height: int = 420) -> dict[str, Any]:

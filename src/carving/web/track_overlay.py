@@ -30,6 +30,7 @@ import numpy as np
 from carving.model.errors import ParameterError
 from carving.model.parameters import KMH_PER_MS
 from carving.plotting.palette import TRACK_OVERLAY_COLOUR
+from carving.web.figures import panel_axes
 
 #: Largest track file accepted [bytes] (a GPX of a day's skiing at 1 Hz is a few MB).
 MAX_UPLOAD_BYTES = 8 * 1024 * 1024
@@ -179,7 +180,7 @@ def panel_traces(overlay: dict[str, Any], scales: Any) -> list[dict[str, Any]]:
         "type": "scatter", "x": beta, "y": y, "mode": "lines",
         "name": f"{LABEL}: {overlay['name']}", "legendgroup": "track",
         "line": {"color": TRACK_OVERLAY_COLOUR, "width": 1.2},
-        "xaxis": f"x{k + 1}", "yaxis": f"y{k + 1}", "showlegend": n == 0,
+        **panel_axes(k), "showlegend": n == 0,
         "hovertemplate": "β = %{x:.1f}°<br>%{y:.4g}<extra>%{fullData.name}</extra>",
         "meta": {"track": overlay["key"]},
     } for n, (k, y) in enumerate(columns)]  # fmt: skip
