@@ -435,7 +435,8 @@ def panels_figure(runs: Sequence[RunView]) -> dict[str, Any]:
             })  # fmt: skip
     axes: dict[str, Any] = {"xaxis": _axis("β [deg]", anchor="y4")}
     for k, (domain, (_column, title)) in enumerate(zip(_ROWS, PANELS, strict=True)):
-        axes[f"yaxis{k + 1}"] = _axis(title, domain=list(domain), anchor="x")
+        # at most 4 ticks on a row 110 px high: plotly.js redraws every tick on a change
+        axes[f"yaxis{k + 1}"] = _axis(title, domain=list(domain), anchor="x", nticks=4)
     layout = _layout([r.key for r in runs], PANELS_HEIGHT, **axes)
     return fit_legend({"data": traces, "layout": layout})
 
