@@ -258,9 +258,9 @@ def _flight_traces(res: RunResult, first: bool) -> list[dict[str, Any]]:
 
 
 #: Characters of legend text that fit one legend row (a view is about 1000 px wide).
-LEGEND_ROW_CHARS = 120
+LEGEND_ROW_CHARS = 110
 #: Height of a legend row [px].
-LEGEND_ROW_PX = 20
+LEGEND_ROW_PX = 25
 
 
 def legend_margin(names: Sequence[str]) -> int:
@@ -269,8 +269,13 @@ def legend_margin(names: Sequence[str]) -> int:
     The margins are fixed (``margin.autoexpand`` off): a legend that pushed the margin
     would make plotly.js draw the whole figure twice on every change.
     """
-    chars = sum(len(n) + 8 for n in names)  # the line sample and spacing of each entry
-    rows = max(1, math.ceil(chars / LEGEND_ROW_CHARS))
+    # plotly.js starts a new row when the next entry does not fit whole: pack them so
+    rows, used = 1, 0
+    for name in names:
+        width = len(name) + 8  # the line sample and spacing of each entry
+        if used and used + width > LEGEND_ROW_CHARS:
+            rows, used = rows + 1, 0
+        used += width
     return 16 + LEGEND_ROW_PX * rows
 
 
