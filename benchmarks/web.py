@@ -10,8 +10,9 @@ What is measured, on a server of ``carving.web.app.create_app()`` in this proces
    ArrowRight key on the slope slider to both views (the trajectory and the four panels)
    drawn with the new run and the frame after painted, in headless chromium, timed in
    the page's own clock.  Median over ``--repeats`` changes after one warm-up change.
-3. **CPU per change** (with psutil): the CPU seconds chromium's processes and this
-   process (the server) spend on those changes, divided by their number.  Unlike the
+3. **CPU per change** (with psutil): the CPU seconds chromium's processes (in all and
+   by kind: renderer, browser, GPU process, ...) and this process (the server) spend on
+   those changes, divided by their number.  Unlike the
    wall time, it does not grow when other jobs share the machine.
 
 With ``--levers``, also what each way of making a change cheaper would save, measured in
@@ -177,19 +178,22 @@ ELAPSED = """() => { const T = window.carvingTiming;
     return T.end ? (T.end - T.key) / 1000 : null; }"""
 
 
-def browser_cpu_seconds() -> float | None:
+def browser_cpu_by_process() -> dict[str, float] | None:
     """CPU seconds (user + system) used so far by the chromium processes this process
-    started (renderer, GPU and browser processes); None without psutil."""
+    started, by kind (``renderer``, ``gpu-process``, ``browser``, ``utility`` ...); None
+    without psutil."""
     try:
         import psutil
     except ImportError:
         return None
-    total = 0.0
+    total: dict[str, float] = {}
     for proc in psutil.Process().children(recursive=True):
         try:
             if "chrom" in proc.name().lower():
+                kinds = [a[len("--type=") :] for a in proc.cmdline() if a.startswith("--type=")]
+                kind = kinds[0] if kinds else "browser"
                 cpu = proc.cpu_times()
-                total += cpu.user + cpu.system
+                total[kind] = total.get(kind, 0.0) + cpu.user + cpu.system
         except psutil.Error:
             continue  # ended meanwhile
     return total
@@ -200,6 +204,7 @@ class Redraws(NamedTuple):
 
     seconds: list[float]  # wall time of each change, key press to painted
     browser_cpu: float | None  # CPU seconds of chromium per change (all its processes)
+    by_process: dict[str, float] | None  # the same by kind of process
     server_cpu: float  # CPU seconds of this process (the server's threads) per change
 
 
@@ -213,15 +218,17 @@ def redraw_times(page: Any, slider: str, changes: int) -> Redraws:
     page.evaluate(TIMING, list(VIEWS))
     handle = page.locator(f"#control-{slider} [role=slider]").first
     times = []
-    cpu0, own0 = browser_cpu_seconds(), time.process_time()
+    cpu0, own0 = browser_cpu_by_process(), time.process_time()
     for _ in range(changes):
         handle.focus()
         page.keyboard.press("ArrowRight")
         page.wait_for_function(ELAPSED, timeout=120_000)
         times.append(float(page.evaluate(ELAPSED)))
-    cpu1, own1 = browser_cpu_seconds(), time.process_time()
-    browser = None if cpu0 is None or cpu1 is None else (cpu1 - cpu0) / changes
-    return Redraws(times, browser, (own1 - own0) / changes)
+    cpu1, own1 = browser_cpu_by_process(), time.process_time()
+    if cpu0 is None or cpu1 is None:
+        return Redraws(times, None, None, (own1 - own0) / changes)
+    by_process = {k: (v - cpu0.get(k, 0.0)) / changes for k, v in cpu1.items()}
+    return Redraws(times, sum(by_process.values()), by_process, (own1 - own0) / changes)
 
 
 @contextlib.contextmanager
@@ -384,6 +391,7 @@ def main(argv: list[str] | None = None) -> int:
         "server_callback_median_s": statistics.median(srv),
         "browser_redraw_median_s": None if web is None else statistics.median(web.seconds),
         "browser_cpu_per_change_s": None if web is None else web.browser_cpu,
+        "browser_cpu_by_process_s": None if web is None else web.by_process,
         "server_cpu_per_change_s": None if web is None else web.server_cpu,
         "server_parts_median_s": None if parts is None else parts._asdict(),
         "plotly_levers_ms": levers,
@@ -407,6 +415,10 @@ def main(argv: list[str] | None = None) -> int:
             print("CPU per change: chromium "
                   + ("not measured (needs psutil)" if cpu is None else f"{cpu * 1e3:.0f} ms")
                   + f", server {web.server_cpu * 1e3:.0f} ms")  # fmt: skip
+            if web.by_process:
+                busiest = sorted(web.by_process.items(), key=lambda kv: -kv[1])
+                print("chromium's CPU per change by process: "
+                      + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in busiest))  # fmt: skip
         if parts is not None:
             print("server parts (median): " + ", ".join(
                 f"{k} {v * 1e3:.1f} ms" for k, v in parts._asdict().items()))  # fmt: skip
