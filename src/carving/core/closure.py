@@ -73,7 +73,10 @@ def effective_coefficients(
         Inside-ski loading term λ (appendix LIS) [-], 0 when only the outside ski is loaded.
     """
     b = -cos_beta * tan_alpha
-    return eta * u + load, eta * b + offset
+    # η = 1 (a stacked skier, the usual case) multiplies exactly, so leaving the product
+    # out changes no bit; it shortens the chain from u to R in every stage of a step.
+    a_eta = u if eta == 1.0 else eta * u
+    return a_eta + load, eta * b + offset
 
 
 @formula

@@ -48,7 +48,7 @@ from carving.core.events import (
     STEP_UNDERFLOW,
     margins_local,
 )
-from carving.core.jit import formula, internal, jit
+from carving.core.jit import formula, inlined, internal, jit
 from carving.core.schedule import (
     first_segment,
     lands_on_breakpoints,
@@ -297,6 +297,14 @@ def _copy_1d(dst: np.ndarray, src: np.ndarray) -> None:
 
 
 @internal
+def _copy_row(a: np.ndarray, dst: int, src: int) -> None:
+    """Row ``src`` of the 2-D ``a`` into its row ``dst``, cutting no views: compiled code
+    counts the references to each view it cuts (a call each way), once a step here."""
+    for i in range(a.shape[1]):
+        a[dst, i] = a[src, i]
+
+
+@internal
 def _copy_2d(dst: np.ndarray, src: np.ndarray) -> None:
     for i in range(src.shape[0]):
         for j in range(src.shape[1]):
@@ -428,6 +436,42 @@ def _step_factor(err: float, previous_rejected: bool) -> float:
     return factor
 
 
+#: Relative margin of the short cuts of :func:`_next_step`: an error norm this much below
+#: a threshold moves ``SAFETY · err^(−1/8)`` 0.13 % past the clamp it is compared with,
+#: far more than the few units in the last place by which ``pow`` and the products round.
+SHORT_CUT_MARGIN = 0.99
+#: Error norm below which ``SAFETY · err^(−1/8) > 1`` for certain (after a rejected step
+#: the factor is then 1).
+ERR_FACTOR_ONE = SHORT_CUT_MARGIN * SAFETY ** (ERROR_ORDER + 1)
+
+
+@inlined
+def _next_step(h: float, err: float, previous_rejected: bool, h_max: float) -> float:
+    """The next step size after an accepted step of size h with error norm ``err``:
+    ``min(h · _step_factor(err, previous_rejected), h_max)``, bit for bit.
+
+    Most steps of a turn run at the largest step, and there the factor's power (a call
+    of ``pow``, on the path from one step to the next) decides nothing: where the
+    factor surely exceeds ``h_max / h`` (``err ≤ (SAFETY h / h_max)⁸`` with a margin,
+    :data:`SHORT_CUT_MARGIN`) the step is ``h_max``, and after a rejected step where it
+    surely exceeds 1 (then clamped to 1) the step stays h.  Only the other steps
+    compute the power.  Both tests are one comparison, so that the next step's stages
+    need not wait for the error norm where the branch is predicted.
+    """
+    if previous_rejected:
+        if err <= ERR_FACTOR_ONE:
+            return min(h * 1.0, h_max)
+    elif h * MAX_FACTOR >= h_max:
+        # SAFETY · err^(−1/8) ≥ h_max / h  ⟺  err ≤ (SAFETY h / h_max)⁸; and the clamp
+        # at MAX_FACTOR still gives at least h_max (h · MAX_FACTOR ≥ h_max).
+        q = SAFETY * h / h_max
+        q2 = q * q
+        q4 = q2 * q2
+        if err <= SHORT_CUT_MARGIN * (q4 * q4):
+            return h_max
+    return min(h * _step_factor(err, previous_rejected), h_max)
+
+
 #: Rows of the work array of a turn (:func:`turn_work`): the stages, the continuous
 #: extension, and two states.
 N_WORK = N_EXTENDED + N_DENSE + 2
@@ -527,13 +571,20 @@ def integrate_turn_in(
     m_prev = marg[4]
     h_prev = 0.0  # no previous step yet: the first step is always screened
 
-    cap = 64 if store else 0
-    nodes_beta = np.empty(cap + 1)
-    nodes_y = np.empty((cap + 1, n))
-    dense = np.empty((cap, N_DENSE, n))
     if store:
+        cap = 64
+        nodes_beta = np.empty(cap + 1)
+        nodes_y = np.empty((cap + 1, n))
+        dense = np.empty((cap, N_DENSE, n))
         nodes_beta[0] = beta0
         _copy_1d(nodes_y[0], y)
+    else:
+        # Nothing is stored: views of the work array, of the shapes the outcome slices
+        # (one node, no step: contents undefined, as they were), stand in for the three
+        # arrays, so that a turn of a batch allocates nothing.
+        nodes_beta = work[0, :1]
+        nodes_y = work[:1]
+        dense = work[:0].reshape((0, N_DENSE, n))
 
     n_steps = 0
     n_rhs = 0
@@ -646,12 +697,12 @@ def integrate_turn_in(
         beta = beta_new
         if code != COMPLETED or last:
             break
-        _copy_1d(k[0], k[N_STAGES])
+        _copy_row(k, 0, N_STAGES)
         cb, sb = cos_end, sin_end
         _copy_1d(m_prev, m_start)
         _copy_1d(m_start, m_end)
         h_prev = h
-        h = min(h * _step_factor(err, previous_rejected), h_max)
+        h = _next_step(h, err, previous_rejected, h_max)
         previous_rejected = False
         if at_break:
             # On a breakpoint: step on with the next segment's law.  Where the law jumps
