@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pytest
 
 import carving
 from carving.core import events
+from carving.core import turn as turn_core
 from carving.core.closure import upper_margin
 from carving.core.sampling import state_at
 from carving.core.system import N_FULL, N_STATE, STOP_SPEED, closure_at, pack_parameters
@@ -402,3 +404,47 @@ def test_quadratures_do_not_change_trajectory(slope, v0, kwargs):
     assert short[7] == full[7]  # counter-inclined β-length
     assert short[8:] == full[8:]  # rhs evaluations and rejected steps
     assert np.all(np.isfinite(full[2]))
+
+
+# Not cached: numba keys a cache on this file alone, and a cached copy would keep the
+# helpers of an older core.
+@numba.njit(cache=False)
+def _next_steps(
+    h: np.ndarray, err: np.ndarray, rejected: np.ndarray, h_max: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The integrator's next step sizes, by its short cuts and by the factor in full (the
+    helpers through their module: compiled code finds them there once numba is loaded)."""
+    fast = np.empty(h.shape[0])
+    full = np.empty(h.shape[0])
+    for i in range(h.shape[0]):
+        fast[i] = turn_core._next_step(h[i], err[i], rejected[i], h_max)
+        full[i] = min(h[i] * turn_core._step_factor(err[i], rejected[i]), h_max)
+    return fast, full
+
+
+def test_the_step_size_short_cuts_give_the_full_controller_bit_for_bit() -> None:
+    """``_next_step`` leaves out ``pow`` where the clamps or h_max decide; the step sizes must
+    be those of ``min(h · factor, h_max)`` exactly, on both sides of each short cut's
+    threshold (error norms from 2 % below to 1 % above where the factor reaches h_max / h, 1
+    and the clamp at 10: the short cuts start 1 % below) and at random."""
+    rng = np.random.default_rng(11)
+    h_max = math.radians(10.0)
+    m = 20_000
+    h = h_max * np.concatenate(
+        (rng.uniform(0.0, 1.0, m), np.ones(m // 4), np.full(m // 4, 1.0 / turn_core.MAX_FACTOR))
+    )
+    n = h.shape[0]
+    edges = np.stack(
+        (
+            (turn_core.SAFETY * h / h_max) ** 8,
+            np.full(n, turn_core.SAFETY**8),
+            np.full(n, (turn_core.SAFETY / turn_core.MAX_FACTOR) ** 8),
+        )
+    )
+    near = edges[rng.integers(0, 3, n), np.arange(n)] * rng.uniform(0.98, 1.01, n)
+    err = np.where(rng.random(n) < 0.5, near, 10.0 ** rng.uniform(-20.0, 0.0, n))
+    err[:8] = 0.0  # a step with no error at all
+    rejected = rng.random(n) < 0.3
+    fast, full = _next_steps(h, err, rejected, h_max)
+    assert np.array_equal(fast, full)
+    assert (fast == h_max).any() and (fast < h_max).any()  # both outcomes were exercised
