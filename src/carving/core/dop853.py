@@ -282,44 +282,36 @@ def step(
     with row 12 = f(β + h, ynew) (FSAL).  ``ynew`` receives the eighth-order solution.
     """
     n = y.shape[0]
-    # cos and sin of every stage first: they depend on nothing the stages compute, so
-    # that the processor evaluates them while the stages wait on one another (each stage
-    # needs the one before), instead of one stage's worth of series on every stage's path.
-    c1, s1 = offset_trig(cb, sb, beta, C1 * h)
-    c2, s2 = offset_trig(cb, sb, beta, C2 * h)
-    c3, s3 = offset_trig(cb, sb, beta, C3 * h)
-    c4, s4 = offset_trig(cb, sb, beta, C4 * h)
-    c5, s5 = offset_trig(cb, sb, beta, C5 * h)
-    c6, s6 = offset_trig(cb, sb, beta, C6 * h)
-    c7, s7 = offset_trig(cb, sb, beta, C7 * h)
-    c8, s8 = offset_trig(cb, sb, beta, C8 * h)
-    c9, s9 = offset_trig(cb, sb, beta, C9 * h)
-    c10, s10 = offset_trig(cb, sb, beta, C10 * h)
-    c_end = math.cos(beta + h)
-    s_end = math.sin(beta + h)
     for i in range(n):
         ytmp[i] = y[i] + h * (A1_0 * k[0, i])
-    rhs_trig(c1, s1, ytmp, p, k[1])
+    c, s_ = offset_trig(cb, sb, beta, C1 * h)
+    rhs_trig(c, s_, ytmp, p, k[1])
     for i in range(n):
         ytmp[i] = y[i] + h * (A2_0 * k[0, i] + A2_1 * k[1, i])
-    rhs_trig(c2, s2, ytmp, p, k[2])
+    c, s_ = offset_trig(cb, sb, beta, C2 * h)
+    rhs_trig(c, s_, ytmp, p, k[2])
     for i in range(n):
         ytmp[i] = y[i] + h * (A3_0 * k[0, i] + A3_2 * k[2, i])
-    rhs_trig(c3, s3, ytmp, p, k[3])
+    c, s_ = offset_trig(cb, sb, beta, C3 * h)
+    rhs_trig(c, s_, ytmp, p, k[3])
     for i in range(n):
         ytmp[i] = y[i] + h * (A4_0 * k[0, i] + A4_2 * k[2, i] + A4_3 * k[3, i])
-    rhs_trig(c4, s4, ytmp, p, k[4])
+    c, s_ = offset_trig(cb, sb, beta, C4 * h)
+    rhs_trig(c, s_, ytmp, p, k[4])
     for i in range(n):
         ytmp[i] = y[i] + h * (A5_0 * k[0, i] + A5_3 * k[3, i] + A5_4 * k[4, i])
-    rhs_trig(c5, s5, ytmp, p, k[5])
+    c, s_ = offset_trig(cb, sb, beta, C5 * h)
+    rhs_trig(c, s_, ytmp, p, k[5])
     for i in range(n):
         ytmp[i] = y[i] + h * (A6_0 * k[0, i] + A6_3 * k[3, i] + A6_4 * k[4, i] + A6_5 * k[5, i])
-    rhs_trig(c6, s6, ytmp, p, k[6])
+    c, s_ = offset_trig(cb, sb, beta, C6 * h)
+    rhs_trig(c, s_, ytmp, p, k[6])
     for i in range(n):
         ytmp[i] = y[i] + h * (
             A7_0 * k[0, i] + A7_3 * k[3, i] + A7_4 * k[4, i] + A7_5 * k[5, i] + A7_6 * k[6, i]
         )
-    rhs_trig(c7, s7, ytmp, p, k[7])
+    c, s_ = offset_trig(cb, sb, beta, C7 * h)
+    rhs_trig(c, s_, ytmp, p, k[7])
     for i in range(n):
         ytmp[i] = y[i] + h * (
             A8_0 * k[0, i]
@@ -329,7 +321,8 @@ def step(
             + A8_6 * k[6, i]
             + A8_7 * k[7, i]
         )
-    rhs_trig(c8, s8, ytmp, p, k[8])
+    c, s_ = offset_trig(cb, sb, beta, C8 * h)
+    rhs_trig(c, s_, ytmp, p, k[8])
     for i in range(n):
         ytmp[i] = y[i] + h * (
             A9_0 * k[0, i]
@@ -340,7 +333,8 @@ def step(
             + A9_7 * k[7, i]
             + A9_8 * k[8, i]
         )
-    rhs_trig(c9, s9, ytmp, p, k[9])
+    c, s_ = offset_trig(cb, sb, beta, C9 * h)
+    rhs_trig(c, s_, ytmp, p, k[9])
     for i in range(n):
         ytmp[i] = y[i] + h * (
             A10_0 * k[0, i]
@@ -352,7 +346,8 @@ def step(
             + A10_8 * k[8, i]
             + A10_9 * k[9, i]
         )
-    rhs_trig(c10, s10, ytmp, p, k[10])
+    c, s_ = offset_trig(cb, sb, beta, C10 * h)
+    rhs_trig(c, s_, ytmp, p, k[10])
     # The last stage and the FSAL stage are both at β + h (c = 1): one cos/sin for the two.
     for i in range(n):
         ytmp[i] = y[i] + h * (
@@ -366,6 +361,8 @@ def step(
             + A11_9 * k[9, i]
             + A11_10 * k[10, i]
         )
+    c_end = math.cos(beta + h)
+    s_end = math.sin(beta + h)
     rhs_trig(c_end, s_end, ytmp, p, k[11])
     for i in range(n):
         ynew[i] = y[i] + h * (
