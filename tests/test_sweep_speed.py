@@ -8,6 +8,7 @@ one (or checks both sides of a bound), so that it fails if they differ.
 from __future__ import annotations
 
 import asyncio
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import pytest
 from carving.analysis.spec_build import build_run
 from carving.cli.main import main
 from carving.model.balance import BalanceLaw
+from carving.model.errors import ParameterError
 from carving.model.spec import RunSpec
 from carving.model.transitions import Transition
 from carving.studies.chunks import compute_chunk
@@ -137,3 +139,145 @@ def test_a_finite_transition_is_found_with_and_without_per_turn_controls(steerin
     by_turn = all(run.transition_after(i).is_instantaneous for i in range(run.turns - 1))
     expected = not run.transition.is_instantaneous or not by_turn
     assert run.has_finite_transition is expected is (lateral is not None and steering > 0)
+
+
+# --- a chunk's points built from the axes ---------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("vary", "fixed"),
+    [
+        (["slope=6:14:7", "mu=0.03:0.09:5"], []),
+        (["inside_load=0,0.5,1"], ["stance_width=0.3"]),  # fixed with a partner that is varied
+        (["v0_kmh=20,40", "K=0.01,0.05"], ["mu=0.05", "sidecut_radius=14"]),  # K drops R_sc
+        (["steering=0,5", "angulation_offset=-0.0,2"], ["eta=upper=1.0,lower=1.5"]),
+        (["turns=1,3", "beta_end=150,185"], ["ski_bending=true", "root=squared"]),
+    ],
+)
+def test_a_chunks_specifications_are_those_of_its_points_one_by_one(vary, fixed):
+    study = study_from_options(vary, fixed, "asymptotic")
+    indices = list(range(study.size))[::-1]  # any order
+    fast = study.specs(indices)
+    slow = [study.spec(i) for i in indices]
+    assert fast == slow
+    # the same values, to the type and the sign of zero (repr tells -0.0 from 0.0)
+    assert [repr(s.values) for s in fast] == [repr(s.values) for s in slow]
+    assert all(not s.partial for s in fast)
+
+
+def test_a_bad_point_is_refused_by_the_chunks_specifications_with_the_points_own_message():
+    fixed = RunSpec.from_assignments(["steering=3"], partial=True)
+    make = fixed.updater(["mu", "slope"])
+    assert make((0.05, 12.0)) == fixed.updated({"mu": 0.05, "slope": 12.0})
+    for values in ((-1.0, 12.0), (0.05, 95.0)):
+        with pytest.raises(ParameterError) as fast:
+            make(values)
+        with pytest.raises(ParameterError) as slow:
+            fixed.updated(dict(zip(("mu", "slope"), values, strict=True)))
+        assert str(fast.value) == str(slow.value)
+    # an option that needs another one is checked at every point, as one by one
+    need = RunSpec.from_assignments(["stance_width=0.3"], partial=True).updater(["mu"])
+    with pytest.raises(ParameterError) as fast:
+        need((0.05,))
+    with pytest.raises(ParameterError) as slow:
+        RunSpec.from_assignments(["stance_width=0.3"], partial=True).updated({"mu": 0.05})
+    assert str(fast.value) == str(slow.value) and "inside_load" in str(fast.value)
+
+
+def test_the_parts_a_run_shares_with_others_are_built_as_its_own():
+    from carving.analysis import spec_build
+
+    specs = [RunSpec.from_mapping({"slope": s, "angulation_offset": a, "steering": 3.0})
+             for s in (8.0, 12.0) for a in (0.0, -0.0, 2.0)]  # fmt: skip
+    shared = [build_run(s, shortest=False).setup for s in specs]
+    alone = []
+    for s in specs:
+        spec_build._PARTS.clear()
+        alone.append(build_run(s, shortest=False).setup)
+    assert shared == alone
+    # 0.0 and -0.0 are equal but not the same bits: each run keeps its own
+    for a, b in zip(shared, alone, strict=True):
+        assert repr(a.balance) == repr(b.balance)
+        assert np.array_equal(a.core_parameters().view(np.int64), b.core_parameters().view(np.int64))
+
+
+def test_a_vector_of_scalars_is_packed_to_the_bits_of_a_row_of_arrays():
+    from carving.core.system import pack_parameters
+
+    names = ("tan_alpha", "mu", "K", "eta", "offset", "tan_phi_max", "g_max", "R_min", "load")
+    cols = np.random.default_rng(3).uniform(0.01, 2.0, (10, len(names)))
+    rows = pack_parameters(**dict(zip(names, cols.T, strict=True)), right_turn=False)
+    for k in range(len(cols)):
+        scalars = {n: float(x) for n, x in zip(names, cols[k], strict=True)}
+        one = pack_parameters(**scalars, right_turn=False)
+        assert one.shape == rows[k].shape
+        assert np.array_equal(one.view(np.int64), rows[k].view(np.int64))
+
+
+@pytest.mark.parametrize("value", [3, 0, 10, 11, -1, -(2**53) - 2, 2**60])
+def test_a_whole_number_is_checked_as_the_float_it_is(value):
+    from carving.model.errors import check_range
+
+    try:
+        expected = check_range("n", float(value), 0.0, 10.0)
+    except ParameterError as err:
+        with pytest.raises(ParameterError, match=re.escape(str(err))):
+            check_range("n", value, 0.0, 10.0)
+        return
+    got = check_range("n", value, 0.0, 10.0)
+    assert type(got) is float and got == expected
+    with pytest.raises(ParameterError, match="must be a number in"):
+        check_range("n", True, 0.0, 10.0)  # a bool is not a number
+
+
+# --- the workers' kernels compiled once, in the parent ---------------------------------------------
+
+
+def test_the_parent_compiles_the_workers_kernels_only_when_the_cache_lacks_them(monkeypatch):
+    from carving.core import jit
+    from carving.studies import chunks
+
+    study = study_from_options(["slope=8,12"], [], "asymptotic")
+    computed = []
+    monkeypatch.setattr(chunks, "_compute_points", lambda s, specs, t, parallel: computed.append(
+        (len(specs), parallel)))  # fmt: skip
+    every = frozenset(chunks.WORKER_KERNELS["asymptotic"]) | {"turn.integrate_turn_in"}
+    for cached, expected in ((None, False), (every, False), (frozenset(), True),
+                             (every - {"fixed_point.scan_kernel_serial"}, True)):  # fmt: skip
+        computed.clear()
+        monkeypatch.setattr(jit, "cached_functions", lambda c=cached: c)
+        assert chunks.warm_up(study) is expected
+        # the first and last points and a run without an asymptotic turn, on one thread
+        assert computed == ([(3, False)] if expected else [])
+
+
+def test_a_local_pool_warms_up_before_its_workers_start(monkeypatch):
+    from carving.studies import executors
+
+    order = []
+    monkeypatch.setattr(executors, "warm_up", lambda study, turns: order.append("warm"))
+
+    class Pool:
+        def __init__(self, *args, **kwargs):
+            order.append("pool")
+
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", Pool)
+    monkeypatch.setattr(executors, "_bounded", lambda submit, chunks, most: iter(()))
+    study = study_from_options(["slope=8,12"], [], "asymptotic")
+    assert list(executors.LocalPool(2).run(study, [0], 1)) == []
+    assert order == ["warm", "pool"]
+
+
+def test_the_cache_lists_what_it_holds_for_the_current_sources_only(tmp_path, monkeypatch):
+    from carving.core import jit
+
+    monkeypatch.setattr(jit, "CACHE_LOCATION", "package")
+    monkeypatch.setattr(jit, "_cache_dirs", lambda location: [tmp_path])
+    assert jit.cached_functions() == frozenset()  # never written
+    (tmp_path / "fixed_point.scan_kernel_serial-755.py311.nbi").write_bytes(b"")
+    (tmp_path / jit._STAMP).write_text("an older hash\n")
+    assert jit.cached_functions() == frozenset()  # stale: purged on the next compile
+    (tmp_path / jit._STAMP).write_text(jit.sources_hash() + "\n")
+    assert jit.cached_functions() == {"fixed_point.scan_kernel_serial"}
+    monkeypatch.setattr(jit, "CACHE_LOCATION", "none")
+    assert jit.cached_functions() is None

@@ -549,3 +549,21 @@ def _import_arraymath_without_blas_probe() -> None:
             del sys.modules[_BLAS_PROBE]
     if hasattr(arraymath, "_HAVE_BLAS"):
         arraymath._HAVE_BLAS = importlib.util.find_spec("scipy") is not None
+
+
+def cached_functions() -> frozenset[str] | None:
+    """The core functions (``"module.function"``, e.g. ``"fixed_point.scan_kernel_serial"``)
+    that numba's cache holds compiled for the core's current sources: empty when the cache
+    is older than the sources (it is purged on the next compile) or was never written;
+    None when nothing is cached (:data:`CACHE_LOCATION` ``"none"``).  Reads file names
+    only: nothing is imported or loaded."""
+    if CACHE_LOCATION == "none" or not JIT_ENABLED:
+        return None
+    digest = sources_hash()
+    names: set[str] = set()
+    for d in _cache_dirs(CACHE_LOCATION):
+        stamp = d / _STAMP
+        with contextlib.suppress(OSError):
+            if stamp.is_file() and stamp.read_text().strip() == digest:
+                names.update(f.name.split("-", 1)[0] for f in d.glob("*.nbi"))
+    return frozenset(names)

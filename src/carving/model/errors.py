@@ -74,6 +74,11 @@ def check_range(
         above = low is None or (value > low if low_open else value >= low)
         if above and (high is None or (value < high if high_open else value <= high)):
             return value
+    elif type(value) is int and -(2**53) <= value <= 2**53:  # a whole number, exactly a float
+        x = float(value)
+        above = low is None or (x > low if low_open else x >= low)
+        if above and (high is None or (x < high if high_open else x <= high)):
+            return x
     u = f" [{unit}]" if unit else ""
     if low is not None and high is not None:
         left, right = ("(" if low_open else "["), (")" if high_open else "]")

@@ -12,7 +12,7 @@ see :func:`carving.analysis.spec_build.build_run`.
 from __future__ import annotations
 
 import urllib.parse
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -173,18 +173,90 @@ class RunSpec:
         drops ``v0``)."""
         changes = {str(k): v for k, v in changes.items() if v is not None}
         preset = changes.pop("preset", self.preset)
-        dropped = set(changes)
+        return RunSpec(preset, (*self._kept_with(changes), *changes.items()))
+
+    def _kept_with(self, changed: Iterable[str]) -> list[tuple[str, Any]]:
+        """The options :meth:`updated` keeps when ``changed`` are given anew: all but
+        those and their alternatives."""
+        dropped = set(changed)
         for first, second in ALTERNATIVES:
             if dropped & set(first):
                 dropped |= set(second)
             if dropped & set(second):
                 dropped |= set(first)
-        kept = [(k, v) for k, v in self.values if k not in dropped]
-        return RunSpec(preset, (*kept, *changes.items()))
+        return [(k, v) for k, v in self.values if k not in dropped]
+
+    def updater(self, names: Sequence[str]) -> Callable[[Sequence[Any]], RunSpec]:
+        """A function of the values of the options ``names`` that gives
+        ``self.updated(dict(zip(names, values)))``: the same specification, checked the
+        same way, built faster for the many points of a study.
+
+        Each distinct value of each option is parsed once, the options given here are
+        parsed once, and the combination of options is checked once per set of options
+        that are on; any value that fails (or is None, or a preset) takes
+        :meth:`updated` itself, so the errors are its own.
+        """
+        return _Updater(self, tuple(names))
 
     def without(self, name: str) -> RunSpec:
         """This specification without option ``name`` (the preset's value applies)."""
         return RunSpec(self.preset, tuple((k, v) for k, v in self.values if k != name))
+
+
+class _Updater:
+    """:meth:`RunSpec.updater`: ``updated`` for a fixed set of changed options."""
+
+    def __init__(self, spec: RunSpec, names: tuple[str, ...]) -> None:
+        self._spec, self._names = spec, names
+        self._fast = _simple(names)
+        self._kept: tuple[tuple[str, Any], ...] = ()
+        if self._fast:
+            # What ``updated`` keeps of ``spec``, parsed as it parses them at every call.
+            try:
+                self._kept = tuple((k, _known(k).parse(v)) for k, v in spec._kept_with(names))
+            except ParameterError:
+                self._fast = False
+        order = {o.name: i for i, o in enumerate(OPTIONS)}
+        every = [k for k, _v in self._kept] + list(names) if self._fast else []
+        #: Positions of the kept and the changed values in the table's order.
+        self._order = sorted(range(len(every)), key=lambda i: order[every[i]])
+        self._every = tuple(every)
+        self._parsed: list[dict[tuple[str, str], Any]] = [{} for _ in names]
+        self._checked: set[tuple[bool, ...]] = set()
+
+    def __call__(self, values: Sequence[Any]) -> RunSpec:
+        """The specification with ``values`` of the options ``names``."""
+        if not self._fast:
+            return self._spec.updated(dict(zip(self._names, values, strict=True)))
+        parsed = []
+        for name, memo, value in zip(self._names, self._parsed, values, strict=True):
+            key = (type(value).__name__, repr(value))  # repr tells -0.0 from 0.0
+            if key not in memo:
+                try:
+                    memo[key] = _known(name).parse(value) if value is not None else None
+                except ParameterError:
+                    return self._spec.updated(dict(zip(self._names, values, strict=True)))
+            if memo[key] is None:
+                return self._spec.updated(dict(zip(self._names, values, strict=True)))
+            parsed.append(memo[key])
+        every = [v for _k, v in self._kept] + parsed
+        ordered = tuple((self._every[i], every[i]) for i in self._order)
+        on = tuple(v is not False for _k, v in ordered)
+        if on not in self._checked:
+            _check_combinations(dict(ordered))  # raises as RunSpec's own check
+            self._checked.add(on)
+        out = object.__new__(RunSpec)
+        object.__setattr__(out, "preset", self._spec.preset)
+        object.__setattr__(out, "values", ordered)
+        object.__setattr__(out, "partial", False)
+        return out
+
+
+def _simple(names: Sequence[str]) -> bool:
+    """True for changed options :class:`_Updater` builds itself: known, once each, no preset."""
+    return len(set(names)) == len(names) and all(
+        isinstance(n, str) and n in OPTION_BY_NAME and n != "preset" for n in names
+    )
 
 
 def _known(name: object) -> Option:

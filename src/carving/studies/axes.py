@@ -224,6 +224,13 @@ class Grid:
         idx = np.unravel_index(index, self.shape)
         return {a.name: a.values[int(i)] for a, i in zip(self.axes, idx, strict=True)}
 
+    def point_values(self, indices: Sequence[int] | np.ndarray) -> list[tuple[Any, ...]]:
+        """The swept values of the points ``indices``, in the order of :attr:`names`:
+        ``tuple(self.point(i).values())`` of each."""
+        idx = np.unravel_index(np.asarray(indices, dtype=np.int64), self.shape)
+        columns = [[a.values[i] for i in ix.tolist()] for a, ix in zip(self.axes, idx, strict=True)]
+        return list(zip(*columns, strict=True))
+
     def coords(self) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:
         """The coordinates of the stored Dataset: one per axis."""
         return {a.name: ((a.name,), a.array()) for a in self.axes}
@@ -273,6 +280,11 @@ class Sample:
     def point(self, index: int) -> dict[str, Any]:
         """The sampled values of point ``index``."""
         return {n: v[index] for n, v in self.columns}
+
+    def point_values(self, indices: Sequence[int] | np.ndarray) -> list[tuple[Any, ...]]:
+        """The sampled values of the points ``indices``, in the order of :attr:`names`."""
+        at = np.asarray(indices, dtype=np.int64).tolist()
+        return list(zip(*([v[i] for i in at] for _n, v in self.columns), strict=True))
 
     def coords(self) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:
         """``point`` and one coordinate per sampled option along it."""

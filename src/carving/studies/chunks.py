@@ -11,8 +11,19 @@ from typing import NamedTuple
 
 import numpy as np
 
+from carving.model.spec import RunSpec
 from carving.studies.points import asymptotic_points, compute_point, variables
 from carving.studies.study import Study
+
+#: The compiled functions a pool's worker runs for a kind of computation (numba's names,
+#: as :func:`carving.core.jit.cached_functions` lists them): the serial batch kernels.
+WORKER_KERNELS = {
+    "asymptotic": ("fixed_point.asymptotic_kernel_serial", "fixed_point.scan_kernel_serial"),
+}
+#: A run without an asymptotic turn (on a frictionless slope its speed grows until no
+#: balance exists): the batch iteration hands it to the scan of its turn map, whose
+#: kernel :func:`warm_up` so compiles too.
+NO_ASYMPTOTIC_TURN = RunSpec.from_mapping({"slope": 4.0, "mu": 0.0, "root": "squared"})
 
 
 class ChunkResult(NamedTuple):
@@ -27,8 +38,15 @@ def compute_chunk(study: Study, chunk: int, turns: int = 1, parallel: bool = Tru
     ``--compute run``; ``parallel``: the compiled loops use the cores, False for a worker
     of a pool, whose cores are the pool's).  The arrays do not depend on ``parallel``."""
     indices = study.chunk_points_of(chunk)
+    return ChunkResult(chunk, _compute_points(study, study.specs(indices), turns, parallel))
+
+
+def _compute_points(
+    study: Study, specs: list[RunSpec], turns: int, parallel: bool
+) -> dict[str, np.ndarray]:
+    """The arrays of the points ``specs`` of ``study``."""
     table = variables(study.compute)
-    n = len(indices)
+    n = len(specs)
     out: dict[str, np.ndarray] = {}
     for v in table:
         shape = (n, turns) if v.per_turn else (n,)
@@ -36,11 +54,40 @@ def compute_chunk(study: Study, chunk: int, turns: int = 1, parallel: bool = Tru
         out[v.name] = np.full(shape, v.missing, dtype=dtype)
     if study.compute == "asymptotic":
         # The chunk's asymptotic turns are computed together, in the parallel batch core.
-        points = asymptotic_points([study.spec(int(index)) for index in indices], parallel=parallel)
+        points = asymptotic_points(specs, parallel=parallel)
     else:
-        points = [compute_point(study.compute, study.spec(int(i)), turns) for i in indices]
+        points = [compute_point(study.compute, spec, turns) for spec in specs]
     for row, got in enumerate(points):
         for v in table:
             if v.name in got:
                 out[v.name][row] = got[v.name]
-    return ChunkResult(chunk, out)
+    return out
+
+
+def warm_up(study: Study, turns: int = 1) -> bool:
+    """Compile here, once, what the workers of a local pool will run on ``study``'s chunks
+    when numba's cache does not hold it (the first sweep after an install or an edit of
+    the core), so that each worker loads it from the cache instead of compiling it too.
+
+    A few of the study's own points (its first and its last) and, for ``asymptotic``,
+    :data:`NO_ASYMPTOTIC_TURN` are computed as a worker computes them (one thread); the
+    compile notice is written as for any first compile.  numba writes each cache file
+    whole (a temporary file renamed into place), so a worker that starts while another
+    process writes the cache reads either the old index or the new one, never a torn
+    file.  Returns True when it computed anything: False when the cache already holds
+    every worker kernel (loading them here too would only delay the workers), or when
+    there is no cache to fill.
+    """
+    from carving.core.jit import cached_functions
+
+    cached = cached_functions()
+    if cached is None:
+        return False
+    wanted = WORKER_KERNELS.get(study.compute, ())
+    if cached and all(name in cached for name in wanted):
+        return False
+    specs = study.specs(sorted({0, study.size - 1}))
+    if study.compute == "asymptotic":
+        specs.append(NO_ASYMPTOTIC_TURN)
+    _compute_points(study, specs, turns, parallel=False)
+    return True

@@ -25,7 +25,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from typing import Any, Protocol
 
 from carving.model.errors import ParameterError
-from carving.studies.chunks import ChunkResult, compute_chunk
+from carving.studies.chunks import ChunkResult, compute_chunk, warm_up
 from carving.studies.study import Study
 
 #: Seconds to wait for a scheduler to answer.
@@ -68,6 +68,8 @@ class LocalPool:
     def run(self, study: Study, chunks: Iterable[int], turns: int) -> Iterator[ChunkResult]:
         """The results of ``chunks``, in the order they finish."""
         if self._pool is None:
+            # What the workers compile, compiled once here (each would compile it anew).
+            warm_up(study, turns)
             ctx = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
         pool = self._pool

@@ -123,6 +123,13 @@ class Study:
         """The run specification of point ``index``."""
         return point_spec(self.fixed, self.design.point(index))
 
+    def specs(self, indices: Sequence[int] | np.ndarray) -> list[RunSpec]:
+        """The run specifications of the points ``indices``: ``[self.spec(i) for i in
+        indices]``, equal and checked the same way, with each swept value parsed once
+        (:meth:`carving.model.spec.RunSpec.updater`)."""
+        make = self.fixed.updater(self.design.names)
+        return [make(values) for values in self.design.point_values(indices)]
+
     @property
     def turns(self) -> int:
         """Length of the turn dimension of ``--compute run`` (the run's turns)."""
