@@ -198,7 +198,9 @@ def test_the_parts_a_run_shares_with_others_are_built_as_its_own():
     # 0.0 and -0.0 are equal but not the same bits: each run keeps its own
     for a, b in zip(shared, alone, strict=True):
         assert repr(a.balance) == repr(b.balance)
-        assert np.array_equal(a.core_parameters().view(np.int64), b.core_parameters().view(np.int64))
+        assert np.array_equal(
+            a.core_parameters().view(np.int64), b.core_parameters().view(np.int64)
+        )
 
 
 def test_a_vector_of_scalars_is_packed_to_the_bits_of_a_row_of_arrays():
@@ -230,7 +232,7 @@ def test_a_whole_number_is_checked_as_the_float_it_is(value):
         check_range("n", True, 0.0, 10.0)  # a bool is not a number
 
 
-# --- the workers' kernels compiled once, in the parent ---------------------------------------------
+# --- the workers' kernels compiled once, in the parent -------------------------------------------
 
 
 def test_the_parent_compiles_the_workers_kernels_only_when_the_cache_lacks_them(monkeypatch):

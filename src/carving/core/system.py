@@ -132,9 +132,9 @@ def pack_parameters(
         a single vector; None: a plane slope.
     """
     values = (tan_alpha, mu, K, eta, offset, tan_phi_max, g_max, R_min, shear, load)
-    cols = [np.asarray(c, dtype=float) for c in values]
+    cols = tuple(np.asarray(c, dtype=float) for c in values)
     if any(c.ndim for c in cols):  # one vector of scalars (a run's) needs no broadcasting
-        cols = np.broadcast_arrays(*cols)
+        cols = tuple(np.broadcast_arrays(*cols))
     ta, mu_, K_, eta_, off, tmax, gmax, rmin, c, lam = cols
     p = np.empty((*ta.shape, N_PARAMETERS))
     p[..., P_TAN_ALPHA] = ta
