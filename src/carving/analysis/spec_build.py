@@ -242,12 +242,8 @@ def _part(names: frozenset[str], v: Mapping[str, Any], context: tuple[Any, ...],
     study share their parts: the skier, the transition, the limits and the balance law
     are built once per distinct value, not once per point).  A part that cannot be made
     is not kept: its error is raised anew by every run that asks for it."""
-    try:
-        given = tuple((k, _value_key(x)) for k, x in v.items() if k in names)
-        key = (names, *(_value_key(x) for x in context), given)
-        hash(key)
-    except TypeError:  # an unhashable value: no keeping
-        return make()
+    given = [(k, _value_key(x)) for k, x in v.items() if k in names]
+    key = (names, *[_value_key(x) for x in context], *given)
     if key not in _PARTS:
         if len(_PARTS) >= _MOST_PARTS:
             _PARTS.clear()
@@ -255,11 +251,12 @@ def _part(names: frozenset[str], v: Mapping[str, Any], context: tuple[Any, ...],
     return _PARTS[key]
 
 
-def _value_key(x: Any) -> Any:
-    """``x`` as a key that tells apart values that compare equal (0.0 and -0.0, 1 and 1.0)."""
-    if isinstance(x, (float, int, str)):
-        return (type(x), repr(x))
-    return (type(x), x)
+def _value_key(x: Any) -> tuple[type, str]:
+    """``x`` as a key that tells apart values that compare equal (0.0 and -0.0, 1 and 1.0,
+    schedules or skiers that differ in the sign of a zero): its type and its repr (the
+    parts' values are numbers, names, schedules and skiers, whose reprs show every field
+    exactly)."""
+    return (type(x), repr(x))
 
 
 def _shortest(
