@@ -270,6 +270,35 @@ def test_a_local_pool_warms_up_before_its_workers_start(monkeypatch):
     assert order == ["warm", "pool"]
 
 
+def test_a_local_pool_joins_its_workers_after_the_last_answer_only(monkeypatch):
+    # Left to the interpreter's exit, a pool shut down without waiting can race its
+    # wake-up pipe and print "Exception ignored ... Bad file descriptor" after a sweep.
+    from carving.studies import executors
+
+    calls = []
+
+    class Pool:
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def shutdown(self, wait, cancel_futures):
+            calls.append((wait, cancel_futures))
+
+    monkeypatch.setattr(executors, "warm_up", lambda study, turns: False)
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", Pool)
+    monkeypatch.setattr(executors, "_bounded", lambda submit, chunks, most: iter(chunks))
+    study = study_from_options(["slope=8,12"], [], "asymptotic")
+    finished = executors.LocalPool(2)
+    assert list(finished.run(study, [0, 1], 1)) == [0, 1]
+    finished.close()
+    interrupted = executors.LocalPool(2)
+    results = interrupted.run(study, [0, 1], 1)
+    assert next(results) == 0
+    results.close()  # as when a signal or a failed write ends the loop
+    interrupted.close()
+    assert calls == [(True, True), (False, True)]
+
+
 def test_the_cache_lists_what_it_holds_for_the_current_sources_only(tmp_path, monkeypatch):
     from carving.core import jit
 

@@ -64,6 +64,7 @@ class LocalPool:
     def __init__(self, workers: int) -> None:
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
+        self._drained = False  # every chunk submitted has been answered
 
     def run(self, study: Study, chunks: Iterable[int], turns: int) -> Iterator[ChunkResult]:
         """The results of ``chunks``, in the order they finish."""
@@ -73,16 +74,21 @@ class LocalPool:
             ctx = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
         pool = self._pool
+        self._drained = False
         yield from _bounded(
             lambda c: pool.submit(compute_chunk, study, c, turns, False),
             chunks,
             self.workers * IN_FLIGHT_PER_WORKER,
         )
+        self._drained = True
 
     def close(self) -> None:
         """Stop the processes (chunks in flight are dropped)."""
         if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            # After the last answer the idle workers are joined: a pool left to the
+            # interpreter's exit can race its wake-up pipe's closing and print
+            # "Exception ignored ... Bad file descriptor".  Interrupted, nothing waits.
+            self._pool.shutdown(wait=self._drained, cancel_futures=True)
             self._pool = None
 
 
