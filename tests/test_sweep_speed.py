@@ -184,25 +184,6 @@ def test_a_bad_point_is_refused_by_the_chunks_specifications_with_the_points_own
     assert str(fast.value) == str(slow.value) and "inside_load" in str(fast.value)
 
 
-def test_the_parts_a_run_shares_with_others_are_built_as_its_own():
-    from carving.analysis import spec_build
-
-    specs = [RunSpec.from_mapping({"slope": s, "angulation_offset": a, "steering": 3.0})
-             for s in (8.0, 12.0) for a in (0.0, -0.0, 2.0)]  # fmt: skip
-    shared = [build_run(s, shortest=False).setup for s in specs]
-    alone = []
-    for s in specs:
-        spec_build._PARTS.clear()
-        alone.append(build_run(s, shortest=False).setup)
-    assert shared == alone
-    # 0.0 and -0.0 are equal but not the same bits: each run keeps its own
-    for a, b in zip(shared, alone, strict=True):
-        assert repr(a.balance) == repr(b.balance)
-        assert np.array_equal(
-            a.core_parameters().view(np.int64), b.core_parameters().view(np.int64)
-        )
-
-
 def test_a_vector_of_scalars_is_packed_to_the_bits_of_a_row_of_arrays():
     from carving.core.system import pack_parameters
 

@@ -13,9 +13,10 @@ value derived from an option (``v_ini`` from ``v0_kmh``) is reported against it.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import replace
 from typing import Any, NamedTuple
 
@@ -181,82 +182,30 @@ def _assemble(
     spec: RunSpec, terrain: TerrainProfile | None = None
 ) -> tuple[RunSetup, SolverOptions]:
     v = dict(spec.values)
-    preset = str(spec.preset)
-    base, base_skier = _base(preset)
-    try:
-        skier = _part(_SKIER_OPTIONS, v, (preset,), lambda: skier_from_options(v, base_skier))
+    base, base_skier = _base(str(spec.preset))
+    with _named_by_options(v):
+        skier = skier_from_options(v, base_skier)
         params = parameters_from_options(v, base.parameters, skier)
-        # The parts that depend on the slope only through these options' own scales.
-        timed = "transition_time" in v or "transition_length" in v
-        snowy = "snow" in v or "critical_shear" in v
-        slope = params.slope_deg
-        transition = _part(_TRANSITION_OPTIONS, v, (preset, skier, slope if timed else None),
-                           lambda: _transition(v, base.transition, skier, params))  # fmt: skip
-        limits = _part(_LIMIT_OPTIONS, v, (preset, skier, slope if snowy else None),
-                       lambda: _limits(v, base.limits, skier, params))  # fmt: skip
         setup = RunSetup(
             parameters=params,
             initial_traverse_deg=v.get("beta0", base.initial_traverse_deg),
             initial_speed=_initial_speed(v, base.initial_speed, skier, params),
             turn_end_deg=v.get("beta_end", base.turn_end_deg),
             turns=v.get("turns", base.turns),
-            transition=transition,
-            balance=_part(_BALANCE_OPTIONS, v, (preset,), lambda: _balance(v, base.balance)),
+            transition=_transition(v, base.transition, skier, params),
+            balance=_balance(v, base.balance),
             root_policy=RootPolicy.parse(v.get("root", base.root_policy)),
-            limits=limits,
+            limits=_limits(v, base.limits, skier, params),
             skier=skier,
             name="custom",
             terrain=_terrain(v, params, terrain),
             flight=bool(v.get("flight", False)),
         )
-        solver = _part(_SOLVER_OPTIONS, v, (), lambda: SolverOptions(
+        solver = SolverOptions(
             rtol=v.get("rtol", SolverOptions.rtol),
             samples_per_turn=v.get("samples", SolverOptions.samples_per_turn),
-        ))  # fmt: skip
-    except OptionError:
-        raise
-    except ParameterError as err:  # the model's errors, named by the option that set them
-        raise _renamed(err, v) from None
+        )
     return setup, solver
-
-
-#: The options each part of a run is made of (what :func:`skier_from_options`,
-#: :func:`_transition`, :func:`_limits`, :func:`_balance` and the solver options read).
-_SKIER_OPTIONS = frozenset(("K", "sidecut_radius", "drag_length", "mass", "drag_area",
-                            "air_density", "ski_length", "g"))  # fmt: skip
-_TRANSITION_OPTIONS = frozenset(("steering", "transition_time", "transition_length",
-                                 "lateral_resistance"))  # fmt: skip
-_LIMIT_OPTIONS = frozenset(("ski_bending", "snow", "critical_shear", "hardness", "min_radius",
-                            "max_inclination", "max_g"))  # fmt: skip
-_BALANCE_OPTIONS = frozenset(("angulation_offset", "eta", "inside_load", "stance_width",
-                              "edge_to_cm"))  # fmt: skip
-_SOLVER_OPTIONS = frozenset(("rtol", "samples"))
-#: Parts kept by :func:`_part` (a study's points share a few: its swept values).
-_PARTS: dict[tuple[Any, ...], Any] = {}
-_MOST_PARTS = 4096
-
-
-def _part(names: frozenset[str], v: Mapping[str, Any], context: tuple[Any, ...], make: Any) -> Any:
-    """``make()``, a frozen part of a run that depends only on the options ``names`` of
-    ``v`` and on ``context``, kept for the next run with the same ones (the points of a
-    study share their parts: the skier, the transition, the limits and the balance law
-    are built once per distinct value, not once per point).  A part that cannot be made
-    is not kept: its error is raised anew by every run that asks for it."""
-    given = [(k, _value_key(x)) for k, x in v.items() if k in names]
-    key = (names, *[_value_key(x) for x in context], *given)
-    if key not in _PARTS:
-        if len(_PARTS) >= _MOST_PARTS:
-            _PARTS.clear()
-        _PARTS[key] = make()
-    return _PARTS[key]
-
-
-def _value_key(x: Any) -> tuple[type, str]:
-    """``x`` as a key that tells apart values that compare equal (0.0 and -0.0, 1 and 1.0,
-    schedules or skiers that differ in the sign of a zero): its type and its repr (the
-    parts' values are numbers, names, schedules and skiers, whose reprs show every field
-    exactly)."""
-    return (type(x), repr(x))
 
 
 def _shortest(
@@ -436,6 +385,17 @@ def _snow(v: Mapping[str, Any]) -> Snow | None:
     if "critical_shear" in v:
         return Snow(v["critical_shear"], v["hardness"])
     return snow_preset(v["snow"]) if "snow" in v else None
+
+
+@contextlib.contextmanager
+def _named_by_options(v: Mapping[str, Any]) -> Iterator[None]:
+    """Re-raise the model's errors as :class:`OptionError` naming the option."""
+    try:
+        yield
+    except OptionError:
+        raise
+    except ParameterError as err:
+        raise _renamed(err, v) from None
 
 
 def _renamed(err: ParameterError, v: Mapping[str, Any]) -> ParameterError:

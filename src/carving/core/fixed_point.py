@@ -42,8 +42,10 @@ to an edge, or with ``F(v) − v`` near 0).  An edge is bisected at the tight op
 a bracket of relative width :data:`EDGE_WIDTH` first; where ``F(v) − v`` keeps its sign
 across it by a wide margin, that is the sign at the edge, else the edge is bisected on
 to the last bit as the per-run analysis bisects it.
-So the outcomes, the signs and the points the per-run diagnosis reads its reason and
-angle from are the per-run analysis' own.
+So the outcomes, the grid's signs and the points the per-run diagnosis reads its reason
+and angle from are the per-run analysis' own; an edge's sign is too wherever ``F(v) − v``
+does not cross zero within the last relative 1e-6 of the edge's bracket against the
+margin :data:`EDGE_SIGN_MARGIN` (a sign that turned there would be missed).
 
 Every run is independent of the others, so the results do not depend on how the runs
 are split over threads, processes or chunks.
