@@ -227,7 +227,7 @@ class _Updater:
     def __call__(self, values: Sequence[Any]) -> RunSpec:
         """The specification with ``values`` of the options ``names``."""
         if not self._fast:
-            return self._spec.updated(dict(zip(self._names, values, strict=True)))
+            return self._one_by_one(values)
         parsed = []
         for name, memo, value in zip(self._names, self._parsed, values, strict=True):
             key = (type(value).__name__, repr(value))  # repr tells -0.0 from 0.0
@@ -235,9 +235,9 @@ class _Updater:
                 try:
                     memo[key] = _known(name).parse(value) if value is not None else None
                 except ParameterError:
-                    return self._spec.updated(dict(zip(self._names, values, strict=True)))
+                    return self._one_by_one(values)
             if memo[key] is None:
-                return self._spec.updated(dict(zip(self._names, values, strict=True)))
+                return self._one_by_one(values)
             parsed.append(memo[key])
         every = [v for _k, v in self._kept] + parsed
         ordered = tuple((self._every[i], every[i]) for i in self._order)
@@ -250,6 +250,10 @@ class _Updater:
         object.__setattr__(out, "values", ordered)
         object.__setattr__(out, "partial", False)
         return out
+
+    def _one_by_one(self, values: Sequence[Any]) -> RunSpec:
+        """:meth:`RunSpec.updated` itself (its checks and its errors)."""
+        return self._spec.updated(dict(zip(self._names, values, strict=True)))
 
 
 def _simple(names: Sequence[str]) -> bool:

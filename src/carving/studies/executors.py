@@ -68,6 +68,10 @@ class LocalPool:
 
     def run(self, study: Study, chunks: Iterable[int], turns: int) -> Iterator[ChunkResult]:
         """The results of ``chunks``, in the order they finish."""
+        chunks = list(chunks)
+        if not chunks:  # a resumed store with every chunk done: no workers to warm or start
+            self._drained = True
+            return
         if self._pool is None:
             # What the workers compile, compiled once here (each would compile it anew).
             warm_up(study, turns)
