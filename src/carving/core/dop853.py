@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from carving.core.jit import internal
-from carving.core.system import N_STATE, rhs, rhs_trig
+from carving.core.jit import inlined, internal
+from carving.core.system import N_STATE, S_U, S_Y, rhs, rhs_trig, state_rates
 
 N_STAGES = 12  #: stages of a step (the right-hand side evaluations of a step)
 N_EXTENDED = 16  #: with the FSAL stage and the three stages of the continuous extension
@@ -54,6 +54,8 @@ C10 = 0.8571428571428571
 C13 = 0.1
 C14 = 0.2
 C15 = 0.7777777777777778
+#: The nodes of the stages of a step, by stage (0: the start of the step; 11: its end).
+NODES = (0.0, C1, C2, C3, C4, C5, C6, C7, C8, C9, C10, 1.0)
 # Coupling coefficients a_sj (zero ones left out); row 12 is the weights B.
 A1_0 = 0.05260015195876773
 A2_0 = 0.0197250569845379
@@ -261,6 +263,131 @@ def offset_trig(cb: float, sb: float, beta: float, x: float) -> tuple[float, flo
     return cb + (cb * cm1 - sb * sx), sb + (sb * cm1 + cb * sx)
 
 
+@inlined
+def tableau_row(
+    s: int,
+    yi: float,
+    h: float,
+    k0: float,
+    k1: float,
+    k2: float,
+    k3: float,
+    k4: float,
+    k5: float,
+    k6: float,
+    k7: float,
+    k8: float,
+    k9: float,
+    k10: float,
+    k11: float,
+) -> float:
+    """Component ``y_i + h Σ_j a_sj k_j,i`` of the argument of stage s (1..11) of a DOP853
+    step; for s = 12, of the eighth-order solution (``a_12,j = b_j``).
+
+    The one home of the step's tableau: :func:`stage` applies it to the rows of a work
+    array, :func:`step4` to values held in registers, both in this order of operations
+    (numba contracts no product and sum into a fused multiply-add without ``fastmath``),
+    so the two give the same bits.  Called with a constant s, as both do, the branches
+    and the arguments a row does not use vanish where the call is inlined.
+    """
+    if s == 1:
+        return yi + h * (A1_0 * k0)
+    elif s == 2:
+        return yi + h * (A2_0 * k0 + A2_1 * k1)
+    elif s == 3:
+        return yi + h * (A3_0 * k0 + A3_2 * k2)
+    elif s == 4:
+        return yi + h * (A4_0 * k0 + A4_2 * k2 + A4_3 * k3)
+    elif s == 5:
+        return yi + h * (A5_0 * k0 + A5_3 * k3 + A5_4 * k4)
+    elif s == 6:
+        return yi + h * (A6_0 * k0 + A6_3 * k3 + A6_4 * k4 + A6_5 * k5)
+    elif s == 7:
+        return yi + h * (A7_0 * k0 + A7_3 * k3 + A7_4 * k4 + A7_5 * k5 + A7_6 * k6)
+    elif s == 8:
+        return yi + h * (A8_0 * k0 + A8_3 * k3 + A8_4 * k4 + A8_5 * k5 + A8_6 * k6 + A8_7 * k7)
+    elif s == 9:
+        return yi + h * (
+            A9_0 * k0
+            + A9_3 * k3
+            + A9_4 * k4
+            + A9_5 * k5
+            + A9_6 * k6
+            + A9_7 * k7
+            + A9_8 * k8
+        )
+    elif s == 10:
+        return yi + h * (
+            A10_0 * k0
+            + A10_3 * k3
+            + A10_4 * k4
+            + A10_5 * k5
+            + A10_6 * k6
+            + A10_7 * k7
+            + A10_8 * k8
+            + A10_9 * k9
+        )
+    elif s == 11:
+        return yi + h * (
+            A11_0 * k0
+            + A11_3 * k3
+            + A11_4 * k4
+            + A11_5 * k5
+            + A11_6 * k6
+            + A11_7 * k7
+            + A11_8 * k8
+            + A11_9 * k9
+            + A11_10 * k10
+        )
+    # s = 12: the eighth-order solution (the weights b_j).
+    return yi + h * (
+        B0 * k0
+        + B5 * k5
+        + B6 * k6
+        + B7 * k7
+        + B8 * k8
+        + B9 * k9
+        + B10 * k10
+        + B11 * k11
+    )
+
+
+@inlined
+def stage(
+    s: int,
+    beta: float,
+    cb: float,
+    sb: float,
+    y: np.ndarray,
+    h: float,
+    p: np.ndarray,
+    k: np.ndarray,
+    ytmp: np.ndarray,
+    ynew: np.ndarray,
+    c_end: float,
+    s_end: float,
+) -> None:
+    """Stage ``s`` (1..12) of a DOP853 step of size h from (β, y) in the work array k.
+
+    Stages 1..10 evaluate the right-hand side at ``β + c_s h`` (cos and sin from
+    :func:`offset_trig`) into ``k[s]``; stage 11 at ``β + h`` with ``c_end, s_end``
+    (``cos(β + h)``, ``sin(β + h)``: the last stage and the FSAL stage are both at c = 1,
+    one cos and sin for the two); stage 12 forms the eighth-order solution ``ynew`` and
+    evaluates the FSAL stage ``k[12] = f(β + h, ynew)``.
+    """
+    out = ynew if s == N_STAGES else ytmp
+    for i in range(y.shape[0]):
+        out[i] = tableau_row(
+            s, y[i], h, k[0, i], k[1, i], k[2, i], k[3, i], k[4, i], k[5, i], k[6, i],
+            k[7, i], k[8, i], k[9, i], k[10, i], k[11, i],
+        )  # fmt: skip
+    if s >= N_STAGES - 1:
+        c, s_ = c_end, s_end
+    else:
+        c, s_ = offset_trig(cb, sb, beta, NODES[s] * h)
+    rhs_trig(c, s_, out, p, k[s])
+
+
 @internal
 def step(
     beta: float,
@@ -280,102 +407,120 @@ def step(
     (so that nothing accumulates from step to step).  ``k`` is a (16, n) work array
     whose row 0 must hold f(β, y) on entry; on return rows 1..12 hold the other stages,
     with row 12 = f(β + h, ynew) (FSAL).  ``ynew`` receives the eighth-order solution.
+    The stages are those of :func:`stage`, in order.
     """
-    n = y.shape[0]
-    for i in range(n):
-        ytmp[i] = y[i] + h * (A1_0 * k[0, i])
-    c, s_ = offset_trig(cb, sb, beta, C1 * h)
-    rhs_trig(c, s_, ytmp, p, k[1])
-    for i in range(n):
-        ytmp[i] = y[i] + h * (A2_0 * k[0, i] + A2_1 * k[1, i])
-    c, s_ = offset_trig(cb, sb, beta, C2 * h)
-    rhs_trig(c, s_, ytmp, p, k[2])
-    for i in range(n):
-        ytmp[i] = y[i] + h * (A3_0 * k[0, i] + A3_2 * k[2, i])
-    c, s_ = offset_trig(cb, sb, beta, C3 * h)
-    rhs_trig(c, s_, ytmp, p, k[3])
-    for i in range(n):
-        ytmp[i] = y[i] + h * (A4_0 * k[0, i] + A4_2 * k[2, i] + A4_3 * k[3, i])
-    c, s_ = offset_trig(cb, sb, beta, C4 * h)
-    rhs_trig(c, s_, ytmp, p, k[4])
-    for i in range(n):
-        ytmp[i] = y[i] + h * (A5_0 * k[0, i] + A5_3 * k[3, i] + A5_4 * k[4, i])
-    c, s_ = offset_trig(cb, sb, beta, C5 * h)
-    rhs_trig(c, s_, ytmp, p, k[5])
-    for i in range(n):
-        ytmp[i] = y[i] + h * (A6_0 * k[0, i] + A6_3 * k[3, i] + A6_4 * k[4, i] + A6_5 * k[5, i])
-    c, s_ = offset_trig(cb, sb, beta, C6 * h)
-    rhs_trig(c, s_, ytmp, p, k[6])
-    for i in range(n):
-        ytmp[i] = y[i] + h * (
-            A7_0 * k[0, i] + A7_3 * k[3, i] + A7_4 * k[4, i] + A7_5 * k[5, i] + A7_6 * k[6, i]
-        )
-    c, s_ = offset_trig(cb, sb, beta, C7 * h)
-    rhs_trig(c, s_, ytmp, p, k[7])
-    for i in range(n):
-        ytmp[i] = y[i] + h * (
-            A8_0 * k[0, i]
-            + A8_3 * k[3, i]
-            + A8_4 * k[4, i]
-            + A8_5 * k[5, i]
-            + A8_6 * k[6, i]
-            + A8_7 * k[7, i]
-        )
-    c, s_ = offset_trig(cb, sb, beta, C8 * h)
-    rhs_trig(c, s_, ytmp, p, k[8])
-    for i in range(n):
-        ytmp[i] = y[i] + h * (
-            A9_0 * k[0, i]
-            + A9_3 * k[3, i]
-            + A9_4 * k[4, i]
-            + A9_5 * k[5, i]
-            + A9_6 * k[6, i]
-            + A9_7 * k[7, i]
-            + A9_8 * k[8, i]
-        )
-    c, s_ = offset_trig(cb, sb, beta, C9 * h)
-    rhs_trig(c, s_, ytmp, p, k[9])
-    for i in range(n):
-        ytmp[i] = y[i] + h * (
-            A10_0 * k[0, i]
-            + A10_3 * k[3, i]
-            + A10_4 * k[4, i]
-            + A10_5 * k[5, i]
-            + A10_6 * k[6, i]
-            + A10_7 * k[7, i]
-            + A10_8 * k[8, i]
-            + A10_9 * k[9, i]
-        )
-    c, s_ = offset_trig(cb, sb, beta, C10 * h)
-    rhs_trig(c, s_, ytmp, p, k[10])
-    # The last stage and the FSAL stage are both at β + h (c = 1): one cos/sin for the two.
-    for i in range(n):
-        ytmp[i] = y[i] + h * (
-            A11_0 * k[0, i]
-            + A11_3 * k[3, i]
-            + A11_4 * k[4, i]
-            + A11_5 * k[5, i]
-            + A11_6 * k[6, i]
-            + A11_7 * k[7, i]
-            + A11_8 * k[8, i]
-            + A11_9 * k[9, i]
-            + A11_10 * k[10, i]
-        )
     c_end = math.cos(beta + h)
     s_end = math.sin(beta + h)
-    rhs_trig(c_end, s_end, ytmp, p, k[11])
-    for i in range(n):
-        ynew[i] = y[i] + h * (
-            B0 * k[0, i]
-            + B5 * k[5, i]
-            + B6 * k[6, i]
-            + B7 * k[7, i]
-            + B8 * k[8, i]
-            + B9 * k[9, i]
-            + B10 * k[10, i]
-            + B11 * k[11, i]
-        )
-    rhs_trig(c_end, s_end, ynew, p, k[12])
+    # Twelve calls with constant s: each inlined copy keeps its own row of the tableau.
+    stage(1, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(2, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(3, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(4, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(5, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(6, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(7, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(8, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(9, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(10, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(11, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    stage(12, beta, cb, sb, y, h, p, k, ytmp, ynew, c_end, s_end)
+    return c_end, s_end
+
+
+@inlined
+def _stage4(
+    s: int,
+    beta: float,
+    cb: float,
+    sb: float,
+    y: tuple[float, float, float, float],
+    h: float,
+    p: np.ndarray,
+    k0: tuple[float, float, float, float],
+    k1: tuple[float, float, float, float],
+    k2: tuple[float, float, float, float],
+    k3: tuple[float, float, float, float],
+    k4: tuple[float, float, float, float],
+    k5: tuple[float, float, float, float],
+    k6: tuple[float, float, float, float],
+    k7: tuple[float, float, float, float],
+    k8: tuple[float, float, float, float],
+    k9: tuple[float, float, float, float],
+    k10: tuple[float, float, float, float],
+    k11: tuple[float, float, float, float],
+    c_end: float,
+    s_end: float,
+) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
+    """:func:`stage` on a four-component state held in registers: ``(argument, rates)``
+    of stage s, the argument being ``ynew`` for s = 12."""
+    t = (
+        tableau_row(s, y[0], h, k0[0], k1[0], k2[0], k3[0], k4[0], k5[0], k6[0], k7[0],
+                    k8[0], k9[0], k10[0], k11[0]),
+        tableau_row(s, y[1], h, k0[1], k1[1], k2[1], k3[1], k4[1], k5[1], k6[1], k7[1],
+                    k8[1], k9[1], k10[1], k11[1]),
+        tableau_row(s, y[2], h, k0[2], k1[2], k2[2], k3[2], k4[2], k5[2], k6[2], k7[2],
+                    k8[2], k9[2], k10[2], k11[2]),
+        tableau_row(s, y[3], h, k0[3], k1[3], k2[3], k3[3], k4[3], k5[3], k6[3], k7[3],
+                    k8[3], k9[3], k10[3], k11[3]),
+    )  # fmt: skip
+    if s >= N_STAGES - 1:
+        c, s_ = c_end, s_end
+    else:
+        c, s_ = offset_trig(cb, sb, beta, NODES[s] * h)
+    du, dx, dy, dt, _R, _roc, _friction, _v, _drive, _normal = state_rates(
+        c, s_, t[S_U], t[S_Y], p
+    )
+    return t, (du, dx, dy, dt)
+
+
+@internal
+def step4(
+    beta: float,
+    cb: float,
+    sb: float,
+    y: np.ndarray,
+    h: float,
+    p: np.ndarray,
+    k: np.ndarray,
+    ynew: np.ndarray,
+) -> tuple[float, float]:
+    """:func:`step` for the four-component state (``N_STATE``, no quadratures), bit for
+    bit, with the stages held in registers: the stages are the same (:func:`tableau_row`,
+    :func:`carving.core.system.state_rates`), only written to ``k`` (rows 1..12) and
+    ``ynew`` once, at the end, for the error norm, the continuous extension and the next
+    step's first stage."""
+    c_end = math.cos(beta + h)
+    s_end = math.sin(beta + h)
+    y4 = (y[0], y[1], y[2], y[3])
+    z = (0.0, 0.0, 0.0, 0.0)  # the rows a stage does not use
+    k0 = (k[0, 0], k[0, 1], k[0, 2], k[0, 3])
+    a = (beta, cb, sb, y4, h, p)
+    _, k1 = _stage4(1, *a, k0, z, z, z, z, z, z, z, z, z, z, z, c_end, s_end)
+    _, k2 = _stage4(2, *a, k0, k1, z, z, z, z, z, z, z, z, z, z, c_end, s_end)
+    _, k3 = _stage4(3, *a, k0, k1, k2, z, z, z, z, z, z, z, z, z, c_end, s_end)
+    _, k4 = _stage4(4, *a, k0, k1, k2, k3, z, z, z, z, z, z, z, z, c_end, s_end)
+    _, k5 = _stage4(5, *a, k0, k1, k2, k3, k4, z, z, z, z, z, z, z, c_end, s_end)
+    _, k6 = _stage4(6, *a, k0, k1, k2, k3, k4, k5, z, z, z, z, z, z, c_end, s_end)
+    _, k7 = _stage4(7, *a, k0, k1, k2, k3, k4, k5, k6, z, z, z, z, z, c_end, s_end)
+    _, k8 = _stage4(8, *a, k0, k1, k2, k3, k4, k5, k6, k7, z, z, z, z, c_end, s_end)
+    _, k9 = _stage4(9, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, z, z, z, c_end, s_end)
+    _, k10 = _stage4(10, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, z, z, c_end, s_end)
+    _, k11 = _stage4(11, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, z, c_end, s_end)
+    yn, k12 = _stage4(12, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, c_end, s_end)
+    for i in range(N_STATE):
+        ynew[i] = yn[i]
+        k[1, i] = k1[i]
+        k[2, i] = k2[i]
+        k[3, i] = k3[i]
+        k[4, i] = k4[i]
+        k[5, i] = k5[i]
+        k[6, i] = k6[i]
+        k[7, i] = k7[i]
+        k[8, i] = k8[i]
+        k[9, i] = k9[i]
+        k[10, i] = k10[i]
+        k[11, i] = k11[i]
+        k[12, i] = k12[i]
     return c_end, s_end
 
 

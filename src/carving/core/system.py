@@ -260,10 +260,19 @@ def rhs(beta: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
 
 
 @inlined
-def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
-    """:func:`rhs` given ``cos β`` and ``sin β`` (the integrator reuses them across stages)."""
-    u = y[S_U]
-    R, _rtphi, r_over_cos, drive, normal = local_closure(cb, sb, u, y[S_Y], p)
+def state_rates(
+    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray
+) -> tuple[float, float, float, float, float, float, float, float, float, float]:
+    """dβ-rates of the four controlled components at a point of a turn, with the parts the
+    quadratures reuse: ``(du, dx, dy, dt, R, r_over_cos, friction, v, drive, normal)``
+    (see :func:`local_closure`).
+
+    The rates depend on the state only through u and the turn's own distance down the
+    fall line ``y_fall``; this is the one home of the equations of motion (eqs. DVDB,
+    DXDB, DYDB, dbdt), which :func:`rhs_trig` writes into an array and the four-component
+    step of :mod:`carving.core.dop853` keeps in registers.
+    """
+    R, _rtphi, r_over_cos, drive, normal = local_closure(cb, sb, u, y_fall, p)
     mu = p[P_MU]
     K = p[P_K]
     # The friction term is μ N / (m g cos α cos Φ) times R; on a plane N = m g cos α, the
@@ -271,15 +280,29 @@ def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray)
     friction = mu * r_over_cos
     if p[P_TERRAIN] != 0.0:
         friction = friction * (normal / p[P_COS_ALPHA])
-    dy[S_U] = 2.0 * (R * sb * drive - friction - K * u * R)
-    dy[S_X] = -p[P_SIGN] * R * cb
-    dy[S_Y] = R * sb
+    du = 2.0 * (R * sb * drive - friction - K * u * R)
+    dx = -p[P_SIGN] * R * cb
+    dy = R * sb
     # Past the stop the speed is clamped so that a step straddling it stays finite.
     v = math.sqrt(max(u, 0.25 * p[P_U_STOP]))
-    dy[S_T] = R / v
+    return du, dx, dy, R / v, R, r_over_cos, friction, v, drive, normal
+
+
+@inlined
+def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
+    """:func:`rhs` given ``cos β`` and ``sin β`` (the integrator reuses them across stages)."""
+    u = y[S_U]
+    du, dx, dyf, dt, R, r_over_cos, friction, v, drive, normal = state_rates(
+        cb, sb, u, y[S_Y], p
+    )
+    dy[S_U] = du
+    dy[S_X] = dx
+    dy[S_Y] = dyf
+    dy[S_T] = dt
     if y.shape[0] > N_STATE:
         # R can reach zero at the upper speed limit; the guard keeps stage values finite
         # (the quadratures take no part in step control).
+        K = p[P_K]
         Rg = max(R, 1e-300)
         xi = 1.0 / Rg
         rg = radius_times_g(r_over_cos, normal)

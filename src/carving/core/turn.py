@@ -37,6 +37,7 @@ from carving.core.dop853 import (
     error_norm,
     initial_step,
     step,
+    step4,
     truncate_dense,
 )
 from carving.core.events import (
@@ -56,7 +57,15 @@ from carving.core.schedule import (
     pin_segment,
     segment_end,
 )
-from carving.core.system import P_PHYSICAL, P_SCHEDULE, S_U, S_Y, local_coefficients, rhs
+from carving.core.system import (
+    N_STATE,
+    P_PHYSICAL,
+    P_SCHEDULE,
+    S_U,
+    S_Y,
+    local_coefficients,
+    rhs,
+)
 
 SAFETY = 0.9
 MIN_FACTOR = 0.2
@@ -640,7 +649,10 @@ def integrate_turn_in(
                 h = to_break
                 at_break = True
                 last = False
-        cos_end, sin_end = step(beta, cb, sb, y, h, p, k, ytmp, ynew)
+        if n == N_STATE:  # no quadratures: the stages in registers (the same bits)
+            cos_end, sin_end = step4(beta, cb, sb, y, h, p, k, ynew)
+        else:
+            cos_end, sin_end = step(beta, cb, sb, y, h, p, k, ytmp, ynew)
         n_rhs += N_STAGES
         err = error_norm(y, ynew, k, h, rtol, atol)
         if not err <= 1.0:  # also catches NaN
