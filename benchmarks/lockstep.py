@@ -1,0 +1,172 @@
+"""Whether two turns stepped in lockstep cost less than two turns one after the other.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/lockstep.py            # about 20 s after the first compile
+    .venv/bin/python benchmarks/lockstep.py --rounds 1 # one timing of each
+
+A stage of the DOP853 step (:func:`carving.core.dop853._stage4`) waits for the previous
+stage's du/dβ: the stage combination, then a square root, a division and another square
+root of the closure (``perf annotate`` puts most samples of ``step4`` on the instructions
+after them).  Two independent turns whose stages alternate in one function leave the
+processor a second chain to work on while one waits.  This script times, for fixed steps of
+the paper's 15° run (the chains are dependent from step to step, as in a turn):
+
+* ``sequential``: two turns, one after the other, through :func:`carving.core.dop853.step4`;
+* ``interleaved``: the same two turns with stage s of one, then of the other, all in
+  registers (the same stage function, so the same operations and the same bits per turn).
+
+It checks that both give the same end states, bit for bit, and prints the time per step of
+one turn and the ratio, measured in the same process.  It never asserts a time.  The last
+line of stdout is one JSON object.  (The batch core does not step in lockstep yet: see
+benchmarks/README.md.)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+try:
+    import carving  # noqa: F401
+except ImportError:  # not installed: run against the source tree
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+import numba
+
+from carving.core import dop853
+from carving.core.jit import load_numba
+from carving.core.system import N_STATE, pack_parameters, rhs
+
+load_numba()  # the core's compiled functions in place, for the kernels below
+_stage = dop853._stage4
+_step4 = dop853.step4
+
+
+@numba.njit(cache=False)
+def interleaved(
+    steps: int, beta: np.ndarray, y: np.ndarray, h: float, p: np.ndarray, k0: np.ndarray
+) -> np.ndarray:
+    """Two turns of ``steps`` fixed steps, stage by stage in lockstep; their end states."""
+    z = (0.0, 0.0, 0.0, 0.0)
+    ba, bb = beta[0], beta[1]
+    ya = (y[0, 0], y[0, 1], y[0, 2], y[0, 3])
+    yb = (y[1, 0], y[1, 1], y[1, 2], y[1, 3])
+    a0 = (k0[0, 0], k0[0, 1], k0[0, 2], k0[0, 3])
+    b0 = (k0[1, 0], k0[1, 1], k0[1, 2], k0[1, 3])
+    ca, sa, cb, sb = math.cos(ba), math.sin(ba), math.cos(bb), math.sin(bb)
+    for _ in range(steps):
+        ea, fa = math.cos(ba + h), math.sin(ba + h)
+        eb, fb = math.cos(bb + h), math.sin(bb + h)
+        A = (ba, ca, sa, ya, h, p)
+        B = (bb, cb, sb, yb, h, p)
+        _, a1 = _stage(1, *A, a0, z, z, z, z, z, z, z, z, z, z, z, ea, fa)
+        _, b1 = _stage(1, *B, b0, z, z, z, z, z, z, z, z, z, z, z, eb, fb)
+        _, a2 = _stage(2, *A, a0, a1, z, z, z, z, z, z, z, z, z, z, ea, fa)
+        _, b2 = _stage(2, *B, b0, b1, z, z, z, z, z, z, z, z, z, z, eb, fb)
+        _, a3 = _stage(3, *A, a0, a1, a2, z, z, z, z, z, z, z, z, z, ea, fa)
+        _, b3 = _stage(3, *B, b0, b1, b2, z, z, z, z, z, z, z, z, z, eb, fb)
+        _, a4 = _stage(4, *A, a0, a1, a2, a3, z, z, z, z, z, z, z, z, ea, fa)
+        _, b4 = _stage(4, *B, b0, b1, b2, b3, z, z, z, z, z, z, z, z, eb, fb)
+        _, a5 = _stage(5, *A, a0, a1, a2, a3, a4, z, z, z, z, z, z, z, ea, fa)
+        _, b5 = _stage(5, *B, b0, b1, b2, b3, b4, z, z, z, z, z, z, z, eb, fb)
+        _, a6 = _stage(6, *A, a0, a1, a2, a3, a4, a5, z, z, z, z, z, z, ea, fa)
+        _, b6 = _stage(6, *B, b0, b1, b2, b3, b4, b5, z, z, z, z, z, z, eb, fb)
+        _, a7 = _stage(7, *A, a0, a1, a2, a3, a4, a5, a6, z, z, z, z, z, ea, fa)
+        _, b7 = _stage(7, *B, b0, b1, b2, b3, b4, b5, b6, z, z, z, z, z, eb, fb)
+        _, a8 = _stage(8, *A, a0, a1, a2, a3, a4, a5, a6, a7, z, z, z, z, ea, fa)
+        _, b8 = _stage(8, *B, b0, b1, b2, b3, b4, b5, b6, b7, z, z, z, z, eb, fb)
+        _, a9 = _stage(9, *A, a0, a1, a2, a3, a4, a5, a6, a7, a8, z, z, z, ea, fa)
+        _, b9 = _stage(9, *B, b0, b1, b2, b3, b4, b5, b6, b7, b8, z, z, z, eb, fb)
+        _, a10 = _stage(10, *A, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, z, z, ea, fa)
+        _, b10 = _stage(10, *B, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, z, z, eb, fb)
+        _, a11 = _stage(11, *A, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, z, ea, fa)
+        _, b11 = _stage(11, *B, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, z, eb, fb)
+        ya, a0 = _stage(12, *A, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, ea, fa)
+        yb, b0 = _stage(12, *B, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, eb, fb)
+        ba += h
+        bb += h
+        ca, sa, cb, sb = ea, fa, eb, fb
+    out = np.empty((2, N_STATE))
+    for i in range(N_STATE):
+        out[0, i] = ya[i]
+        out[1, i] = yb[i]
+    return out
+
+
+@numba.njit(cache=False)
+def sequential(
+    steps: int, beta: np.ndarray, y: np.ndarray, h: float, p: np.ndarray, k0: np.ndarray
+) -> np.ndarray:
+    """The same two turns one after the other through ``step4``; their end states."""
+    out = np.empty((2, N_STATE))
+    k = np.empty((dop853.N_EXTENDED, N_STATE))
+    yl = np.empty(N_STATE)
+    ynew = np.empty(N_STATE)
+    for lane in range(2):
+        b = beta[lane]
+        for i in range(N_STATE):
+            yl[i] = y[lane, i]
+            k[0, i] = k0[lane, i]
+        c, s = math.cos(b), math.sin(b)
+        for _ in range(steps):
+            c, s = _step4(b, c, s, yl, h, p, k, ynew)
+            for i in range(N_STATE):
+                yl[i] = ynew[i]
+                k[0, i] = k[dop853.N_STAGES, i]
+            b += h
+        for i in range(N_STATE):
+            out[lane, i] = yl[i]
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Time both kernels alternately; print the table, then the JSON line."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=4, help="timings of each (best kept)")
+    parser.add_argument("--steps", type=int, default=20_000, help="steps of each turn a timing")
+    args = parser.parse_args(argv)
+    if args.rounds < 1 or args.steps < 1:
+        parser.error("--rounds and --steps must be at least 1")
+    p = pack_parameters(math.tan(math.radians(15.0)), 0.04, 0.0325)
+    beta = np.array([0.95, 0.97])
+    y = np.zeros((2, N_STATE))
+    y[:, 0] = (0.33, 0.36)
+    h = 1e-4  # fixed steps that keep both turns in the carving range for --steps steps
+    k0 = np.empty((2, N_STATE))
+    for lane in range(2):
+        rhs(beta[lane], y[lane], p, k0[lane])
+    same = sequential(50, beta, y, h, p, k0).tobytes() == interleaved(50, beta, y, h, p, k0).tobytes()
+    best = {"sequential": math.inf, "interleaved": math.inf}
+    for _ in range(args.rounds):
+        for name, kernel in (("sequential", sequential), ("interleaved", interleaved)):
+            start = time.thread_time()
+            kernel(args.steps, beta, y, h, p, k0)
+            best[name] = min(best[name], (time.thread_time() - start) / (2 * args.steps))
+    result: dict[str, Any] = {
+        "seconds_per_turn_step_sequential": best["sequential"],
+        "seconds_per_turn_step_interleaved": best["interleaved"],
+        "interleaved_speedup": best["sequential"] / best["interleaved"],
+        "bitwise_same_end_states": same,
+        "load_average": list(os.getloadavg()),
+    }
+    print(
+        f"one turn's step: {best['sequential'] * 1e9:.0f} ns one turn after the other, "
+        f"{best['interleaved'] * 1e9:.0f} ns two turns in lockstep "
+        f"({result['interleaved_speedup']:.2f}x); bitwise the same: {same}; "
+        f"load {result['load_average']}"
+    )
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
