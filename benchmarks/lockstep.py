@@ -144,7 +144,8 @@ def main(argv: list[str] | None = None) -> int:
     k0 = np.empty((2, N_STATE))
     for lane in range(2):
         rhs(beta[lane], y[lane], p, k0[lane])
-    same = sequential(50, beta, y, h, p, k0).tobytes() == interleaved(50, beta, y, h, p, k0).tobytes()
+    ends = [kernel(50, beta, y, h, p, k0).tobytes() for kernel in (sequential, interleaved)]
+    same = ends[0] == ends[1]
     best = {"sequential": math.inf, "interleaved": math.inf}
     for _ in range(args.rounds):
         for name, kernel in (("sequential", sequential), ("interleaved", interleaved)):

@@ -308,13 +308,7 @@ def tableau_row(
         return yi + h * (A8_0 * k0 + A8_3 * k3 + A8_4 * k4 + A8_5 * k5 + A8_6 * k6 + A8_7 * k7)
     elif s == 9:
         return yi + h * (
-            A9_0 * k0
-            + A9_3 * k3
-            + A9_4 * k4
-            + A9_5 * k5
-            + A9_6 * k6
-            + A9_7 * k7
-            + A9_8 * k8
+            A9_0 * k0 + A9_3 * k3 + A9_4 * k4 + A9_5 * k5 + A9_6 * k6 + A9_7 * k7 + A9_8 * k8
         )
     elif s == 10:
         return yi + h * (
@@ -341,14 +335,7 @@ def tableau_row(
         )
     # s = 12: the eighth-order solution (the weights b_j).
     return yi + h * (
-        B0 * k0
-        + B5 * k5
-        + B6 * k6
-        + B7 * k7
-        + B8 * k8
-        + B9 * k9
-        + B10 * k10
-        + B11 * k11
+        B0 * k0 + B5 * k5 + B6 * k6 + B7 * k7 + B8 * k8 + B9 * k9 + B10 * k10 + B11 * k11
     )
 
 
@@ -467,9 +454,7 @@ def _stage4(
         c, s_ = c_end, s_end
     else:
         c, s_ = offset_trig(cb, sb, beta, NODES[s] * h)
-    du, dx, dy, dt, _R, _roc, _friction, _v, _drive, _normal = state_rates(
-        c, s_, t[S_U], t[S_Y], p
-    )
+    du, dx, dy, dt, _R, _roc, _friction, _v, _drive, _normal = state_rates(c, s_, t[S_U], t[S_Y], p)
     return t, (du, dx, dy, dt)
 
 

@@ -292,9 +292,7 @@ def state_rates(
 def rhs_trig(cb: float, sb: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
     """:func:`rhs` given ``cos β`` and ``sin β`` (the integrator reuses them across stages)."""
     u = y[S_U]
-    du, dx, dyf, dt, R, r_over_cos, friction, v, drive, normal = state_rates(
-        cb, sb, u, y[S_Y], p
-    )
+    du, dx, dyf, dt, R, r_over_cos, friction, v, drive, normal = state_rates(cb, sb, u, y[S_Y], p)
     dy[S_U] = du
     dy[S_X] = dx
     dy[S_Y] = dyf
