@@ -310,10 +310,13 @@ def _layout(keys: Sequence[str], height: int, **more: Any) -> dict[str, Any]:
 def _axis(title: str, **more: Any) -> dict[str, Any]:
     # The type, the tick labels' angle and at most 6 ticks are given: plotly.js would
     # otherwise guess the type from the data and measure every tick label for a better
-    # angle on every change (most of a redraw's time).
+    # angle on every change (most of a redraw's time).  Tick labels may overflow (they
+    # never do here: the margins hold them): plotly.js's default, "hide past div",
+    # measures every tick label on every change, each measurement a forced layout of the
+    # page (a tenth of a change's CPU in the browser, measured with a CPU profile).
     return {"title": {"text": title}, "type": "linear", "tickangle": 0, "nticks": 6,
-            "showline": True, "ticks": "outside", "mirror": False, "zeroline": False,
-            "showgrid": False, **more}  # fmt: skip
+            "ticklabeloverflow": "allow", "showline": True, "ticks": "outside",
+            "mirror": False, "zeroline": False, "showgrid": False, **more}  # fmt: skip
 
 
 def trajectory_figure(runs: Sequence[RunView]) -> dict[str, Any]:
