@@ -94,21 +94,31 @@ def _sync_request(search: str) -> bytes:
 
     names = page_order()
     sliders = [n for n in names if n in SLIDERS]
-    outputs_after = ["controls.data", "state.data", "message.children", "pins.children",
-                     "trajectory.figure", "panels.figure", "summary.children",
-                     "download-json.href", "download-csv.href", "download-toml.href",
-                     "analysis.data", "terrain-example.value"]  # fmt: skip
-    output = "..url.search...url.hash..." + "...".join(outputs_after) + ".."
+    outputs_after = ["state.data", "message.children", "pins.children", "trajectory.figure",
+                     "panels.figure", "summary.children", "download-json.href",
+                     "download-csv.href", "download-toml.href", "analysis.data",
+                     "terrain-example.value"]  # fmt: skip
+    output = (
+        '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'
+        '{"name":["ALL"],"type":"slider"}.value...' + "...".join(outputs_after) + ".."
+    )
     single = [dict(zip(("id", "property"), o.split("."), strict=True)) for o in outputs_after]
     payload = {
         "output": output,
-        "outputs": [{"id": "url", "property": "search"}, {"id": "url", "property": "hash"},
-                    *single],
+        "outputs": [
+            {"id": "url", "property": "search"},
+            {"id": "url", "property": "hash"},
+            [{"id": {"name": n, "type": "opt"}, "property": "value"} for n in names],
+            [{"id": {"name": n, "type": "slider"}, "property": "value"} for n in sliders],
+            *single,
+        ],
         "inputs": [
             {"id": "url", "property": "search", "value": search},
             {"id": "url", "property": "hash", "value": ""},
             [{"id": {"name": n, "type": "opt"}, "property": "value", "value": None}
              for n in names],
+            [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
+             for n in sliders],
             *({"id": i, "property": "n_clicks", "value": None}
               for i in ("reset", "pin", "clear-pins")),
             [],
@@ -116,11 +126,7 @@ def _sync_request(search: str) -> bytes:
             {"id": "terrain-example", "property": "value", "value": None},
         ],
         "changedPropIds": ["url.search"],
-        "state": [
-            [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
-             for n in sliders],
-            {"id": "state", "property": "data", "value": None},
-        ],
+        "state": [{"id": "state", "property": "data", "value": None}],
     }  # fmt: skip
     return json.dumps(payload).encode()
 

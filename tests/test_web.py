@@ -238,33 +238,31 @@ def _sync_request(search: str, track: dict | None = None) -> dict:
     outputs = [
         {"id": "url", "property": "search"},
         {"id": "url", "property": "hash"},
+        [{"id": {"name": n, "type": "opt"}, "property": "value"} for n in names],
+        [{"id": {"name": n, "type": "slider"}, "property": "value"} for n in sliders],
         *({"id": i, "property": p} for i, p in SYNC_OUTPUTS),
     ]
     inputs = [
         {"id": "url", "property": "search", "value": search},
         {"id": "url", "property": "hash", "value": ""},
         [{"id": {"name": n, "type": "opt"}, "property": "value", "value": None} for n in names],
+        [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
+         for n in sliders],
         *({"id": i, "property": "n_clicks", "value": None} for i in ("reset", "pin", "clear-pins")),
         [],
         {"id": "track", "property": "data", "value": track},
         {"id": "terrain-example", "property": "value", "value": None},
-    ]  # fmt: skip
-    state = [
-        [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
-         for n in sliders],
-        {"id": "state", "property": "data", "value": None},
     ]  # fmt: skip
     return {
         "output": SYNC_OUTPUT_TEXT,
         "outputs": outputs,
         "inputs": inputs,
         "changedPropIds": ["url.search"],
-        "state": state,
+        "state": [{"id": "state", "property": "data", "value": None}],
     }
 
 
 SYNC_OUTPUTS = [
-    ("controls", "data"),
     ("state", "data"),
     ("message", "children"),
     ("pins", "children"),
@@ -278,7 +276,10 @@ SYNC_OUTPUTS = [
     ("terrain-example", "value"),
 ]
 SYNC_OUTPUT_TEXT = (
-    "..url.search...url.hash..." + "...".join(f"{i}.{p}" for i, p in SYNC_OUTPUTS) + ".."
+    '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'
+    '{"name":["ALL"],"type":"slider"}.value...'
+    + "...".join(f"{i}.{p}" for i, p in SYNC_OUTPUTS)
+    + ".."
 )
 
 

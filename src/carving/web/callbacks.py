@@ -16,18 +16,17 @@ of a callback reaches the page as a traceback: see :func:`guarded`.
 from __future__ import annotations
 
 import functools
-import json
 import logging
 from collections.abc import Callable
 from typing import Any, NamedTuple, TypeVar
 
 import dash
-from dash import ALL, MATCH, Input, Output, State, html, no_update
+from dash import ALL, Input, Output, State, html, no_update
 
 from carving.analysis.critical import SlopeSearch
 from carving.model.errors import ParameterError
 from carving.web import critical_map as cmap
-from carving.web.controls import SLIDER_TO_TEXT, TERRAIN_MENU, slider_value
+from carving.web.controls import TERRAIN_MENU, slider_text, slider_value
 from carving.web.figures import (
     KEY_SEPARATOR,
     fit_legend,
@@ -136,7 +135,8 @@ def register(app: dash.Dash) -> None:
     @app.callback(
         Output("url", "search"),
         Output("url", "hash"),
-        Output("controls", "data"),
+        Output(opt, "value"),
+        Output(sld, "value"),
         Output("state", "data"),
         Output("message", "children"),
         Output("pins", "children"),
@@ -151,25 +151,23 @@ def register(app: dash.Dash) -> None:
         Input("url", "search"),
         Input("url", "hash"),
         Input(opt, "value"),
+        Input(sld, "value"),
         Input("reset", "n_clicks"),
         Input("pin", "n_clicks"),
         Input("clear-pins", "n_clicks"),
         Input({"type": "unpin", "index": ALL}, "n_clicks"),
         Input("track", "data"),
         Input(TERRAIN_MENU, "value"),
-        State(sld, "value"),
         State("state", "data"),
     )
-    @guarded(14, message_at=4)
-    def sync(search, hash_, values, *rest):  # type: ignore[no-untyped-def]
+    @guarded(15, message_at=5)
+    def sync(search, hash_, values, slider_values, *rest):  # type: ignore[no-untyped-def]
         previous = rest[-1] or {}
-        track_data, terrain_choice, slider_values = rest[-4], rest[-3], rest[-2]
+        track_data, terrain_choice = rest[-3], rest[-2]
         ctx = dash.callback_context
         trigger = ctx.triggered_id
         opt_names = _ids(ctx.inputs_list[2])
-        slider_names = _ids(ctx.states_list[0])
-        if _only_shown(ctx.triggered, search):
-            raise dash.exceptions.PreventUpdate  # the controls were set to what they show
+        slider_names = _ids(ctx.inputs_list[3])
         pins = pins_from_hash(hash_)
         note = ""
         if trigger is None or trigger == "url":
@@ -180,6 +178,10 @@ def register(app: dash.Dash) -> None:
             if isinstance(trigger, dict) and trigger.get("type") == "opt":
                 name = trigger["name"]
                 pairs = changed(pairs, name, values[opt_names.index(name)])
+            elif isinstance(trigger, dict) and trigger.get("type") == "slider":
+                name = trigger["name"]
+                value = slider_values[slider_names.index(name)]
+                pairs = changed(pairs, name, None if value is None else slider_text(name, value))
             elif trigger == TERRAIN_MENU:
                 if not terrain_choice:
                     raise dash.exceptions.PreventUpdate  # the menu was only cleared
@@ -203,13 +205,11 @@ def register(app: dash.Dash) -> None:
         shown = shown_values(state)
         new_search = state.query
         new_hash = hash_of(pins)
-        # Where each slider stands for this state, and the controls that must change (most
-        # changes need none: a moved slider wrote its text box itself, see SLIDER_TO_TEXT).
-        at = {n: slider_value(n, shown.get(n)) for n in slider_names}
-        to_set = _to_set(
-            {n: shown.get(n) for n in opt_names}, dict(zip(opt_names, values, strict=True)),
-            at, dict(zip(slider_names, slider_values, strict=True)),
-        )  # fmt: skip
+        # Only the controls whose value changes are sent: each one sent is redrawn.
+        out_values = _changes([shown.get(n) for n in opt_names], values)
+        out_sliders = _changes([slider_value(n, shown.get(n)) for n in slider_names], slider_values)
+        if isinstance(trigger, dict) and trigger.get("type") == "slider":
+            out_sliders[slider_names.index(trigger["name"])] = no_update
         last_valid = new_search if state.built is not None else previous.get("last_valid")
         data = {
             "query": new_search,
@@ -218,7 +218,6 @@ def register(app: dash.Dash) -> None:
             "pins": pins,
             "last_valid": last_valid,
             "track": _track_key(track_data),
-            "slider_at": at,
         }
         shown_query = _shown_query(data)
         data["analysis"] = analysis_key(shown_query)
@@ -232,7 +231,8 @@ def register(app: dash.Dash) -> None:
         return (
             new_search if new_search != (search or "") else no_update,
             new_hash if new_hash != (hash_ or "") else no_update,
-            to_set,
+            out_values,
+            out_sliders,
             data,
             message if _message_key(data) != _message_key(previous) or note else no_update,
             _pin_list(pins) if pins != previous.get("pins") else no_update,
@@ -243,24 +243,6 @@ def register(app: dash.Dash) -> None:
             else no_update,
             None if trigger == TERRAIN_MENU else no_update,  # the menu is a one-off choice
         )
-
-    # The controls, set from the ``controls`` store (the main callback's outputs are not
-    # the controls: see SLIDER_TO_TEXT), and each slider writing its text box.
-    app.clientside_callback(
-        SET_CONTROLS,
-        Output(opt, "value"),
-        Output(sld, "value"),
-        Input("controls", "data"),
-        prevent_initial_call=True,
-    )
-    app.clientside_callback(
-        SLIDER_TO_TEXT,
-        Output({"type": "opt", "name": MATCH}, "value", allow_duplicate=True),
-        Input({"type": "slider", "name": MATCH}, "value"),
-        State("slider-decimals", "data"),
-        State("state", "data"),
-        prevent_initial_call=True,
-    )
 
     @app.callback(
         Output("track", "data"),
@@ -370,44 +352,9 @@ def analysis_key(query: str | None) -> str | None:
     return repr((search, None if skier is None else (skier.drag_length, skier.sidecut_radius)))
 
 
-#: Sets the text boxes and sliders named in the ``controls`` store (in the page).
-SET_CONTROLS = """function (data) {
-    const ctx = dash_clientside.callback_context, none = dash_clientside.no_update;
-    const pick = (outputs, values) => outputs.map(
-        o => (values && o.id.name in values) ? values[o.id.name] : none);
-    return [pick(ctx.outputs_list[0], data && data.opt), pick(ctx.outputs_list[1], data && data.slider)];
-}"""
-
-
-def _to_set(
-    texts: dict[str, Any], shown: dict[str, Any], at: dict[str, Any], standing: dict[str, Any]
-) -> Any:
-    """The ``controls`` store's data: the text boxes (``opt``) and sliders (``slider``)
-    whose value (``texts``, ``at``) is not the one they show (``shown``, ``standing``);
-    ``no_update`` when there are none."""
-    opt = {n: v for n, v in texts.items() if shown.get(n) != v}
-    slider = {n: v for n, v in at.items() if standing.get(n) != v}
-    return {"opt": opt, "slider": slider} if opt or slider else no_update
-
-
-def _only_shown(triggered: list[dict[str, Any]], search: str | None) -> bool:
-    """Whether every change that triggered the main callback is a text box set to the text
-    it shows for the URL's state: the page setting its controls (from the ``controls``
-    store), which changes no option (a derived value typed in would replace the option
-    it derives from)."""
-    if not triggered:
-        return False
-    shown: dict[str, Any] | None = None
-    for item in triggered:
-        prop = str(item.get("prop_id", ""))
-        if not prop.startswith("{") or '"type":"opt"' not in prop:
-            return False
-        if shown is None:
-            shown = shown_values(resolve_search(search))
-        name = json.loads(prop[: prop.rindex("}") + 1])["name"]
-        if shown.get(name) != item.get("value"):
-            return False
-    return True
+def _changes(new: list[Any], old: list[Any]) -> list[Any]:
+    """``new`` with ``no_update`` where it equals ``old``."""
+    return [no_update if n == o else n for n, o in zip(new, old, strict=True)]
 
 
 def _message_key(data: dict[str, Any]) -> tuple[Any, ...]:

@@ -190,39 +190,10 @@ def slider_value(name: str, text: str | None) -> float | None:
     return min(max(x, r.low), r.high)
 
 
-def slider_decimals(name: str) -> int | None:
-    """The decimals of the option's text for a slider position: one more than the
-    slider's step has (None: a whole number)."""
-    if OPTION_BY_NAME[name].kind == "int":
-        return None
-    return max(0, -int(f"{SLIDERS[name].step:e}".split("e")[1])) + 1
-
-
 def slider_text(name: str, value: float) -> str:
-    """The option's text for a slider position (rounded to the slider's step).
-
-    The page writes it with :data:`SLIDER_TO_TEXT`, from :func:`slider_decimals`."""
-    decimals = slider_decimals(name)
-    if decimals is None:
+    """The option's text for a slider position (rounded to the slider's step)."""
+    step = SLIDERS[name].step
+    if OPTION_BY_NAME[name].kind == "int":
         return str(round(value))
-    return f"{round(value, decimals):g}"
-
-
-#: The page's own (browser-side) update of an option's text box when its slider moves:
-#: the text :func:`slider_text` gives (``decimals`` from :func:`slider_decimals`; the
-#: sliders' values are multiples of their steps and far from the exponent notation of
-#: ``:g``), unless the slider stands where the page's state puts it (its ``slider_at``: it was
-#: set from the text, e.g. clipped to its range, and nothing was moved).  The text box's
-#: change then updates the run, as a typed value does: a slider itself is no input of
-#: the page's main callback, and no control is one of its outputs, so that a change
-#: re-renders the controls only when they change (every output of a Dash callback, even
-#: one left unchanged, is re-rendered twice per request for its loading state).
-SLIDER_TO_TEXT = """function (position, decimals, state) {
-    const name = dash_clientside.callback_context.inputs_list[0].id.name;
-    const at = state && state.slider_at;
-    if (position === null || position === undefined || (at && at[name] === position)) {
-        return dash_clientside.no_update;
-    }
-    const d = decimals[name];
-    return d === null ? String(Math.round(position)) : String(Number(position.toFixed(d)));
-}"""
+    digits = max(0, -int(f"{step:e}".split("e")[1]))
+    return f"{round(value, digits + 1):g}"

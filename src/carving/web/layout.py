@@ -11,7 +11,7 @@ import re
 
 from dash import dcc, html
 
-from carving.web.controls import SLIDERS, controls_panel, slider_decimals
+from carving.web.controls import controls_panel
 from carving.web.summary import Section
 
 #: The page's style sheet (inline, so the page needs no file and no network).
@@ -138,8 +138,6 @@ def page(version: str) -> html.Div:
         [
             dcc.Location(id="url", refresh=False),
             dcc.Store(id="state"),
-            dcc.Store(id="controls"),  # the controls to set (see callbacks.SET_CONTROLS)
-            dcc.Store(id="slider-decimals", data={n: slider_decimals(n) for n in SLIDERS}),
             dcc.Store(id="critical-shown"),
             dcc.Store(id="map-shown"),
             dcc.Store(id="track"),
