@@ -15,6 +15,12 @@ What is measured, on a server of ``carving.web.app.create_app()`` in this proces
    those changes, divided by their number.  Unlike the
    wall time, it does not grow when other jobs share the machine.
 
+With ``--profile``, also where the renderer's main thread spends a change: a CPU profile
+(Chrome DevTools Protocol, ``Profiler``, 1 ms samples) of ``--repeats`` more changes,
+its samples by the script they run in (plotly.js, Dash's renderer, React, the Markdown of
+the summary, the sliders, ...; ``(program)`` is the browser's own work: style, layout,
+paint) and the functions with the most time of their own.
+
 With ``--levers``, also what each way of making a change cheaper would save, measured in
 the same run (alternating, so that the load is shared alike):
 
@@ -275,6 +281,67 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> Redraws | N
     return changes
 
 
+#: The kinds of script a profile's samples are put in: (kind, a text in the script's URL).
+SCRIPTS = (
+    ("plotly.js", "plotly"), ("Graph (dcc)", "async-graph"), ("Dash renderer", "dash_renderer"),
+    ("React", "react-dom"), ("React", "react@"), ("summary Markdown", "async-markdown"),
+    ("sliders", "async-slider"), ("dcc components", "dash_core_components"),
+    ("dcc components", "async-"), ("polyfills", "polyfill"),
+)  # fmt: skip
+
+
+def _script_kind(url: str, function: str) -> str:
+    """The kind of script of a profile's frame (its URL), or its own name for the
+    browser's native work (``(program)``, ``(garbage collector)``, ``(idle)``)."""
+    for kind, text in SCRIPTS:
+        if text in url:
+            return kind
+    return function if function.startswith("(") else ("other script" if url else "native calls")
+
+
+def profile_breakdown(profile: dict[str, Any], changes: int) -> dict[str, dict[str, float]]:
+    """ms per change of a CPU profile's samples by kind of script (where the innermost
+    frame with a URL runs: a native call such as getBoundingClientRect counts for the
+    script that made it) and the 12 functions with the most time of their own."""
+    nodes = {n["id"]: n for n in profile["nodes"]}
+    parent = {c: n["id"] for n in profile["nodes"] for c in n.get("children", [])}
+    own: dict[int, float] = {}
+    deltas = [*profile["timeDeltas"][1:], 0]  # a sample lasts until the next one
+    for sample, dt in zip(profile["samples"], deltas, strict=True):
+        own[sample] = own.get(sample, 0.0) + dt / 1e3 / changes
+    kinds: dict[str, float] = {}
+    functions: dict[str, float] = {}
+    for node_id, ms in own.items():
+        frame = nodes[node_id]["callFrame"]
+        name = frame["functionName"] or "(anonymous)"
+        at, where = node_id, frame
+        while not where["url"] and at in parent and not name.startswith("("):
+            at = parent[at]
+            where = nodes[at]["callFrame"]
+        kind = _script_kind(where["url"], name)
+        kinds[kind] = kinds.get(kind, 0.0) + ms
+        label = f"{name} ({frame['url'].rsplit('/', 1)[-1].split('?')[0] or 'native'})"
+        functions[label] = functions.get(label, 0.0) + ms
+    top = dict(sorted(functions.items(), key=lambda kv: -kv[1])[:12])
+    return {"by_script": dict(sorted(kinds.items(), key=lambda kv: -kv[1])), "top": top}
+
+
+def profiled_changes(url: str, repeats: int) -> dict[str, dict[str, float]] | None:
+    """:func:`profile_breakdown` of ``repeats`` slider changes after two warm-up ones
+    (None without a browser)."""
+    with drawn_page(url) as page:
+        if page is None:
+            return None
+        redraw_times(page, "slope", 2)
+        cdp = page.context.new_cdp_session(page)
+        cdp.send("Profiler.enable")
+        cdp.send("Profiler.setSamplingInterval", {"interval": 1000})  # [us]
+        cdp.send("Profiler.start")
+        redraw_times(page, "slope", repeats)
+        profile = cdp.send("Profiler.stop")["profile"]
+    return profile_breakdown(profile, repeats)
+
+
 class ServerParts(NamedTuple):
     """Medians [s] of the parts of a change on the server."""
 
@@ -377,6 +444,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--levers", action="store_true", help="also time the server's parts and plotly.js levers"
     )
+    parser.add_argument(
+        "--profile", action="store_true", help="also profile the page's CPU during changes"
+    )
     args = parser.parse_args(argv)
     repeats = 5 if args.quick else max(1, args.repeats)
     url, server = _serve()
@@ -385,6 +455,7 @@ def main(argv: list[str] | None = None) -> int:
         web = browser_times(url, repeats, args.screenshot)
         parts = server_parts(repeats) if args.levers else None
         levers = plotly_levers(url, repeats) if args.levers else None
+        profiled = profiled_changes(url, repeats) if args.profile else None
     finally:
         server.shutdown()
     report = {
@@ -395,6 +466,7 @@ def main(argv: list[str] | None = None) -> int:
         "server_cpu_per_change_s": None if web is None else web.server_cpu,
         "server_parts_median_s": None if parts is None else parts._asdict(),
         "plotly_levers_ms": levers,
+        "profile_ms_per_change": profiled,
         "repeats": repeats,
         "turns": 20,
         "machine": machine(),
@@ -426,6 +498,10 @@ def main(argv: list[str] | None = None) -> int:
             rounds = {k: ", ".join(f"{t:.0f}" for t in v) for k, v in levers.items()}
             print("plotly.js, both views per change (three rounds): "
                   + "; ".join(f"{k} {v} ms" for k, v in rounds.items()))  # fmt: skip
+        if profiled is not None:
+            for part, title in (("by_script", "by script"), ("top", "functions")):
+                print(f"renderer main thread, CPU profile, ms per change {title}: "
+                      + ", ".join(f"{k} {v:.1f}" for k, v in profiled[part].items()))  # fmt: skip
     print(json.dumps(report))
     return 0
 

@@ -578,3 +578,38 @@ def test_thinned_views_keep_every_turns_extrema_and_the_files_every_sample():
     csv_text = run_file(build_run(RunSpec.from_query(query)), "csv").content
     rows = [r for r in csv_text.decode().splitlines() if r and r[0].isdigit()]
     assert len(rows) == n_samples
+
+
+def test_the_benchmark_profile_puts_native_calls_with_the_script_that_made_them():
+    """``benchmarks/web.py --profile``: a sample's time goes to its script (a native call
+    such as getBoundingClientRect to the script that called it), the browser's own work
+    to its name, each sample lasting until the next, per change."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "web_benchmark", Path(__file__).resolve().parents[1] / "benchmarks" / "web.py"
+    )
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+
+    def frame(name: str, url: str = "") -> dict:
+        return {"functionName": name, "url": url, "lineNumber": 0, "columnNumber": 0}
+
+    plotly = "http://h/_dash-component-suites/plotly/package_data/plotly.min.js?v=1"
+    profile = {
+        "nodes": [
+            {"id": 1, "callFrame": frame("(root)"), "children": [2, 4]},
+            {"id": 2, "callFrame": frame("draw", plotly), "children": [3]},
+            {"id": 3, "callFrame": frame("getBoundingClientRect")},
+            {"id": 4, "callFrame": frame("(program)")},
+        ],
+        # samples: plotly's own 2 ms, its native call 3 ms, the browser's 5 ms (the last
+        # sample's time is unknown: 0)
+        "samples": [2, 3, 4, 2],
+        "timeDeltas": [0, 2000, 3000, 5000],
+    }
+    found = bench.profile_breakdown(profile, changes=2)
+    assert found["by_script"] == {"plotly.js": 2.5, "(program)": 2.5}
+    assert found["top"]["getBoundingClientRect (native)"] == 1.5
+    assert found["top"]["draw (plotly.min.js)"] == 1.0
