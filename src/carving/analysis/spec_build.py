@@ -13,12 +13,11 @@ value derived from an option (``v_ini`` from ``v0_kmh``) is reported against it.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import replace
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, TypeVar
 
 from carving.analysis.inclination_limits import (
     Snow,
@@ -47,6 +46,8 @@ from carving.model.spec_options import OPTION_BY_NAME, OptionError, check_effect
 from carving.model.spec_skier import parameters_from_options, skier_from_options
 from carving.model.terrain import TerrainProfile, is_shape, shape_profile
 from carving.model.transitions import Crossover, SkiddedPivot, Transition
+
+_P = TypeVar("_P")
 
 
 class BuiltRun(NamedTuple):
@@ -183,7 +184,7 @@ def _assemble(
 ) -> tuple[RunSetup, SolverOptions]:
     v = dict(spec.values)
     base, base_skier = _base(str(spec.preset))
-    with _named_by_options(v):
+    try:  # the model's errors, named by the option that set them
         skier = skier_from_options(v, base_skier)
         params = parameters_from_options(v, base.parameters, skier)
         setup = RunSetup(
@@ -201,11 +202,35 @@ def _assemble(
             terrain=_terrain(v, params, terrain),
             flight=bool(v.get("flight", False)),
         )
-        solver = SolverOptions(
+        solver = _part(
+            SolverOptions,
+            _DEFAULT_SOLVER,
             rtol=v.get("rtol", SolverOptions.rtol),
             samples_per_turn=v.get("samples", SolverOptions.samples_per_turn),
         )
+    except OptionError:
+        raise
+    except ParameterError as err:
+        raise _renamed(err, v) from None
     return setup, solver
+
+
+#: The solver options of a specification that sets none (what :func:`_part` keeps).
+_DEFAULT_SOLVER = SolverOptions()
+
+
+def _part(cls: Callable[..., _P], base: _P, **values: Any) -> _P:
+    """``cls(**values)``, or ``base`` itself when each value is the very object ``base``
+    holds in that field (the options changed none of them).
+
+    Building the part anew would check the same values and give a part equal to
+    ``base``: it cannot fail, so no error is skipped or moved.  It spares each point of a
+    sweep the checks of the parts its swept options do not touch.
+    """
+    for name, value in values.items():
+        if getattr(base, name) is not value:
+            return cls(**values)
+    return base
 
 
 def _shortest(
@@ -281,7 +306,7 @@ def _transition(
     skid = base.skid
     if "lateral_resistance" in v:
         skid = SkiddedPivot(v["lateral_resistance"])
-    return Transition(steering, crossover, skid)
+    return _part(Transition, base, steering_deg=steering, crossover=crossover, skid=skid)
 
 
 def _crossover(option: str, **value: float) -> Crossover:
@@ -319,7 +344,8 @@ def _balance(v: Mapping[str, Any], base: BalanceLaw) -> BalanceLaw:
             load = inside_ski_law(v["inside_load"], **stance).load
         except ParameterError as err:
             raise _loading_error(err, v) from None
-    return BalanceLaw(eta, offset, load, eta_schedule, offset_schedule)
+    return _part(BalanceLaw, base, eta=eta, offset=offset, load=load, eta_schedule=eta_schedule,
+                 offset_schedule=offset_schedule)  # fmt: skip
 
 
 def _loading_error(err: ParameterError, v: Mapping[str, Any]) -> ParameterError:
@@ -373,7 +399,9 @@ def _limits(
             )
         except (OverflowError, ZeroDivisionError):
             shear = math.inf  # S_c² or m g H cos α out of floating-point range: refused below
-    return Limits(
+    return _part(
+        Limits,
+        base,
         max_inclination_deg=v.get("max_inclination", base.max_inclination_deg),
         max_g_force=v.get("max_g", base.max_g_force),
         min_radius=min_radius,
@@ -385,17 +413,6 @@ def _snow(v: Mapping[str, Any]) -> Snow | None:
     if "critical_shear" in v:
         return Snow(v["critical_shear"], v["hardness"])
     return snow_preset(v["snow"]) if "snow" in v else None
-
-
-@contextlib.contextmanager
-def _named_by_options(v: Mapping[str, Any]) -> Iterator[None]:
-    """Re-raise the model's errors as :class:`OptionError` naming the option."""
-    try:
-        yield
-    except OptionError:
-        raise
-    except ParameterError as err:
-        raise _renamed(err, v) from None
 
 
 def _renamed(err: ParameterError, v: Mapping[str, Any]) -> ParameterError:

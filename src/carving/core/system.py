@@ -132,6 +132,8 @@ def pack_parameters(
         a single vector; None: a plane slope.
     """
     values = (tan_alpha, mu, K, eta, offset, tan_phi_max, g_max, R_min, shear, load)
+    if set(map(type, values)) == {float}:
+        return _packed_run(values, right_turn, physical, terrain)
     cols = tuple(np.asarray(c, dtype=float) for c in values)
     if any(c.ndim for c in cols):  # one vector of scalars (a run's) needs no broadcasting
         cols = tuple(np.broadcast_arrays(*cols))
@@ -157,6 +159,34 @@ def pack_parameters(
         p = np.concatenate((p, terrain))
         p[P_TERRAIN] = float(N_PARAMETERS)
     return p
+
+
+def _packed_run(
+    values: tuple[float, ...], right_turn: bool, physical: bool, terrain: np.ndarray | None
+) -> np.ndarray:
+    """:func:`pack_parameters` of one run (every value a float): the same doubles (the
+    same correctly rounded square root) set in a list, which spares the ten array
+    conversions of the general path (a RunSetup packs its vector, a sweep once a point)."""
+    ta, mu, K, eta, offset, tmax, gmax, rmin, c, lam = values
+    row = [0.0] * N_PARAMETERS  # P_TERRAIN and P_SCHEDULE stay 0: a plane, constant law
+    row[P_TAN_ALPHA] = ta
+    row[P_COS_ALPHA] = 1.0 / math.sqrt(1.0 + ta * ta)
+    row[P_MU] = mu
+    row[P_K] = K
+    row[P_ETA] = eta
+    row[P_OFFSET] = offset
+    row[P_SIGN] = 1.0 if right_turn else -1.0
+    row[P_PHYSICAL] = 1.0 if physical else 0.0
+    row[P_TAN_PHI_MAX] = tmax
+    row[P_G_MAX] = gmax
+    row[P_R_MIN] = rmin
+    row[P_SHEAR] = c
+    row[P_U_STOP] = STOP_SPEED * STOP_SPEED
+    row[P_LOAD] = lam
+    if terrain is None:
+        return np.array(row)
+    row[P_TERRAIN] = float(N_PARAMETERS)
+    return np.concatenate((row, terrain))
 
 
 @formula

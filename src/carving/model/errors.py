@@ -111,6 +111,8 @@ def check_range(
 
 def check_whole(name: str, value: object, low: int, high: int) -> int:
     """Validate a whole number in [low, high]; return it as an int (no silent rounding)."""
+    if type(value) is int and low <= value <= high:
+        return value  # what the checks below return for it (a run's turns, samples, ...)
     x = check_range(name, value, low, high)
     if x != int(x):
         raise ParameterError(name, f"must be a whole number in [{low}, {high}], got {_fmt(x)}")

@@ -54,6 +54,8 @@ SKIER_RANGES: dict[str, tuple[float, float, str]] = {
 def check_positive_in(name: str, value: object, low: float, high: float, unit: str = "") -> float:
     """A finite number > 0 (the physical requirement, checked first so that its message
     comes first) within the representable range [low, high]; return it as a float."""
+    if type(value) is float and 0.0 < value and low <= value <= high:
+        return value  # what both checks below return for it
     x = check_range(name, value, 0.0, low_open=True, unit=unit)
     return check_range(name, x, low, high, unit=unit)
 
@@ -61,8 +63,10 @@ def check_positive_in(name: str, value: object, low: float, high: float, unit: s
 def check_slope(value: object) -> float:
     """α [deg]: in (0, 90), and within :data:`SLOPE_RANGE_DEG` so that tan α, cos α
     and the scales are normal doubles."""
-    x = check_range("slope_deg", value, 0.0, 90.0, low_open=True, high_open=True, unit="deg")
     low, high = SLOPE_RANGE_DEG
+    if type(value) is float and low <= value <= high:
+        return value  # inside (0, 90) too: what both checks below return for it
+    x = check_range("slope_deg", value, 0.0, 90.0, low_open=True, high_open=True, unit="deg")
     if not low <= x <= high:
         raise ParameterError(
             "slope_deg", f"must be in [{low:g}, 90 - {90.0 - high:.0e}] [deg], got {x:.10g}"
@@ -72,14 +76,18 @@ def check_slope(value: object) -> float:
 
 def check_friction(value: object) -> float:
     """μ: a finite number in [0, :data:`MAX_FRICTION`]."""
+    if type(value) is float and 0.0 <= value <= MAX_FRICTION:
+        return value  # what both checks below return for it
     x = check_range("friction", value, 0.0)
     return check_range("friction", x, 0.0, MAX_FRICTION)
 
 
 def check_sidecut_parameter(value: object) -> float:
     """K: 0 (no drag) or in :data:`SIDECUT_PARAMETER_RANGE`."""
-    x = check_range("sidecut_parameter", value, 0.0)
     low, high = SIDECUT_PARAMETER_RANGE
+    if type(value) is float and (value == 0.0 or low <= value <= high):
+        return value  # what the checks below return for it
+    x = check_range("sidecut_parameter", value, 0.0)
     if x == 0.0 or low <= x <= high:
         return x
     raise ParameterError(

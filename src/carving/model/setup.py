@@ -465,18 +465,32 @@ def check_representable(setup: RunSetup) -> None:
     check_range("sidecut_parameter", p.sidecut_parameter, 0.0, MAX_COEFFICIENT)
 
 
+def _start_margins(beta: float, u: float, p: np.ndarray) -> list[float]:
+    """The margins of :func:`carving.core.events.margins` at the start of a turn.
+
+    Run as plain Python (a formula called from Python), on the vector's numbers as Python
+    floats where it is a plane with a constant law (no arrays after it): the same double
+    operations in the same order, so the same margins bit for bit, without a numpy scalar
+    for every element read and every product (a sweep checks every point's start).
+    """
+    from carving.core import events, system  # the core loads numba: on use only
+
+    out = [0.0] * events.N_MARGINS
+    events.margins(beta, u, p.tolist() if p.shape == (system.N_PARAMETERS,) else p, out)
+    return out
+
+
 def check_initial_state(setup: RunSetup) -> None:
     """Raise :class:`InitialStateError` if the run cannot start at its initial state."""
     from carving.core import events as core_events  # the core loads numba: on use only
-    from carving.core.events import margins
 
-    p = setup.core_parameters(True, setup.balance_of(0))
-    out = np.empty(core_events.N_MARGINS)
+    law = setup.balance_of(0)
+    p = setup.core_parameters(True, law)
     beta = math.radians(setup.initial_traverse_deg)
-    if setup.balance_of(0).is_scheduled:
+    if law.is_scheduled:
         _pin_first_segment(p, beta)
     v = setup.initial_speed
-    margins(beta, v * v, p, out)
+    out = _start_margins(beta, v * v, p)
     b0 = setup.initial_traverse_deg
     if out[core_events.LOWER_SPEED_LIMIT - 1] < 0.0:
         law = setup.balance_of(0).at(b0)

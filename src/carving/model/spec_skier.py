@@ -16,7 +16,12 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from carving.model.errors import ParameterError
-from carving.model.parameters import DEFAULT_AIR_DENSITY, ModelParameters, SkierSki
+from carving.model.parameters import (
+    DEFAULT_AIR_DENSITY,
+    ModelParameters,
+    SkierSki,
+    check_sidecut_parameter,
+)
 from carving.model.spec_options import OptionError
 
 #: Options that describe the skier's dimensions (meaningless without drag, K = 0).
@@ -96,7 +101,7 @@ def _check_K(values: Mapping[str, Any], R: float, L: float) -> None:
     range (e.g. infinite for a tiny L_g)."""
     K = _quotient(R, L)
     try:
-        ModelParameters(45.0, 0.0, K)
+        check_sidecut_parameter(K)  # ModelParameters' own check of K
     except ParameterError as err:
         given = [n for n in ("sidecut_radius", "drag_length", "drag_area", "mass") if n in values]
         if not given:

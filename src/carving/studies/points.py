@@ -310,21 +310,24 @@ def asymptotic_points(specs: Sequence[RunSpec], *, parallel: bool = True) -> lis
             built.append((i, build_run(spec, shortest=False)))
     table = asymptotic_table([b.setup for _i, b in built], parallel=parallel)
     scales: dict[tuple[Any, float], Scales | None] = {}  # a grid repeats skier and slope
+    # The table's columns as lists: the same numbers as Python floats, ints and bools,
+    # without a numpy scalar made for every entry read.
+    accepted, exists, reason = (c.tolist() for c in (table.accepted, table.exists, table.reason))
+    summary = [table.v_end.tolist(), *(getattr(table, name).tolist() for name in table.SUMMARY)]
+    multiplier, turns = table.multiplier.tolist(), table.turns_to_converge.tolist()
     for k, (i, b) in enumerate(built):
-        if not table.accepted[k]:
+        if not accepted[k]:
             continue  # the analysis refuses the run (e.g. beta_end >= 180)
-        if not table.exists[k]:
-            out[i] = {"exists": False, "reason": int(table.reason[k])}
+        if not exists[k]:
+            out[i] = {"exists": False, "reason": reason[k]}
             continue
-        row = _SummaryRow(float(table.v_end[k]),
-                          *(float(getattr(table, name)[k]) for name in table.SUMMARY))  # fmt: skip
-        n = float(table.turns_to_converge[k])
+        row = _SummaryRow(*(column[k] for column in summary))
         out[i] = {
             "exists": True,
             "reason": Termination.COMPLETED.code,
             **_summary_values(row, _cached_scales(b, scales)),
-            "multiplier": float(table.multiplier[k]),
-            "turns_to_converge": n,
+            "multiplier": multiplier[k],
+            "turns_to_converge": turns[k],
         }
     return out
 
