@@ -76,9 +76,10 @@ def skier_from_options(values: Mapping[str, Any], base: SkierSki) -> SkierSki | 
         "ski_length": values.get("ski_length", base.ski_length),
         "gravity": values.get("g", base.gravity),
     }
-    if all(fields[k] == getattr(base, k) for k in fields):
-        return base
-    return SkierSki(**fields, name="custom")
+    for k, x in fields.items():
+        if x != getattr(base, k):
+            return SkierSki(**fields, name="custom")
+    return base
 
 
 def _drag_length(values: Mapping[str, Any], mass: float) -> float:

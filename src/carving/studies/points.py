@@ -314,17 +314,19 @@ def asymptotic_points(specs: Sequence[RunSpec], *, parallel: bool = True) -> lis
     # without a numpy scalar made for every entry read.
     accepted, exists, reason = (c.tolist() for c in (table.accepted, table.exists, table.reason))
     summary = [table.v_end.tolist(), *(getattr(table, name).tolist() for name in table.SUMMARY)]
+    rows = list(zip(*summary, strict=True))
     multiplier, turns = table.multiplier.tolist(), table.turns_to_converge.tolist()
+    completed = Termination.COMPLETED.code
     for k, (i, b) in enumerate(built):
         if not accepted[k]:
             continue  # the analysis refuses the run (e.g. beta_end >= 180)
         if not exists[k]:
             out[i] = {"exists": False, "reason": reason[k]}
             continue
-        row = _SummaryRow(*(column[k] for column in summary))
+        row = _SummaryRow(*rows[k])
         out[i] = {
             "exists": True,
-            "reason": Termination.COMPLETED.code,
+            "reason": completed,
             **_summary_values(row, _cached_scales(b, scales)),
             "multiplier": multiplier[k],
             "turns_to_converge": turns[k],
