@@ -179,20 +179,24 @@ def _solve(
         return _Solved(maps, np.array(rows, dtype=np.int64), tol, empty, empty, empty, empty,
                        {}, [])  # fmt: skip
     params = stack_parameter_rows([m.core_parameters for m in maps])
-    runs = np.empty((n, fp.N_RUN_COLUMNS))
-    for k, (i, m) in enumerate(zip(rows, maps, strict=True)):
-        s = setups[i]
-        # As the per-run analysis builds them, to the last bit: the first turn from the
-        # setup's state, the asymptotic turn from the start angle through degrees
-        # (a RunSetup's initial traverse angle).
-        runs[k] = (
-            math.radians(s.initial_traverse_deg),
-            s.initial_speed**2,
-            m.beta_start,
-            m.u_factor,
-            m.beta_end,
-            math.radians(math.degrees(m.beta_start)),
-        )
+    # As the per-run analysis builds them, to the last bit: the first turn from the
+    # setup's state, the asymptotic turn from the start angle through degrees (a
+    # RunSetup's initial traverse angle).  One array from the rows' floats at the end.
+    runs = np.array(
+        [
+            (
+                math.radians(setups[i].initial_traverse_deg),
+                setups[i].initial_speed**2,
+                m.beta_start,
+                m.u_factor,
+                m.beta_end,
+                math.radians(math.degrees(m.beta_start)),
+            )
+            for i, m in zip(rows, maps, strict=True)
+        ],
+        dtype=np.float64,
+    )
+    assert runs.shape == (n, fp.N_RUN_COLUMNS)
     solver = _solver_args(maps)
     scalars, ends, extrema = fp.asymptotic_kernel(
         params, runs, tolerance=tol, v_cap=MAX_MAP_SPEED, xtol=XTOL, xrtol=RTOL,
