@@ -210,7 +210,7 @@ def test_runs_that_keep_their_unchanged_parts_are_the_runs_built_anew(
 def test_a_doubly_bad_point_reports_the_option_it_reported_before() -> None:
     # v0_kmh is read before transition_time (both need the scales K = 0 does not have).
     spec = RunSpec.from_mapping({"K": 0.0, "v0_kmh": 20.0, "transition_time": 0.3})
-    with pytest.raises(ParameterError, match="^v0_kmh needs the dimensional scales"):
+    with pytest.raises(ParameterError, match=r"^v0_kmh needs the dimensional scales"):
         build_run(spec, shortest=False)
 
 

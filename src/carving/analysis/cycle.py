@@ -91,7 +91,8 @@ def turn_link(beta_fin: float, steering: float) -> TurnLink:
     """The link between turns, from its one home :func:`carving.core.batch.start_of_turn`
     (eqs. str1, str2): the start angle [rad] of the turn after one ending at ``beta_fin``
     [rad] with steering Δβ [rad], and the factor ``u_start / u_fin`` (cos² Δβ) of u = v²."""
-    return _turn_link(beta_fin, steering, math.copysign(1.0, beta_fin), math.copysign(1.0, steering))
+    signs = math.copysign(1.0, beta_fin), math.copysign(1.0, steering)
+    return _turn_link(beta_fin, steering, *signs)
 
 
 @functools.lru_cache(maxsize=1024)

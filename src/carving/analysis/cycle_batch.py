@@ -186,7 +186,7 @@ def _solve(
         [
             (
                 math.radians(setups[i].initial_traverse_deg),
-                setups[i].initial_speed**2,
+                setups[i].initial_speed ** 2,
                 m.beta_start,
                 m.u_factor,
                 m.beta_end,

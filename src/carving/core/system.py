@@ -31,6 +31,7 @@ constants index it.  :func:`pack_parameters` builds it.
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -133,7 +134,7 @@ def pack_parameters(
     """
     values = (tan_alpha, mu, K, eta, offset, tan_phi_max, g_max, R_min, shear, load)
     if set(map(type, values)) == {float}:
-        return _packed_run(values, right_turn, physical, terrain)
+        return _packed_run(cast("tuple[float, ...]", values), right_turn, physical, terrain)
     cols = tuple(np.asarray(c, dtype=float) for c in values)
     if any(c.ndim for c in cols):  # one vector of scalars (a run's) needs no broadcasting
         cols = tuple(np.broadcast_arrays(*cols))

@@ -54,7 +54,7 @@ SKIER_RANGES: dict[str, tuple[float, float, str]] = {
 def check_positive_in(name: str, value: object, low: float, high: float, unit: str = "") -> float:
     """A finite number > 0 (the physical requirement, checked first so that its message
     comes first) within the representable range [low, high]; return it as a float."""
-    if type(value) is float and 0.0 < value and low <= value <= high:
+    if type(value) is float and value > 0.0 and low <= value <= high:
         return value  # what both checks below return for it
     x = check_range(name, value, 0.0, low_open=True, unit=unit)
     return check_range(name, x, low, high, unit=unit)

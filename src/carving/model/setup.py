@@ -476,7 +476,8 @@ def _start_margins(beta: float, u: float, p: np.ndarray) -> list[float]:
     from carving.core import events, system  # the core loads numba: on use only
 
     out = [0.0] * events.N_MARGINS
-    events.margins(beta, u, p.tolist() if p.shape == (system.N_PARAMETERS,) else p, out)
+    vector = p.tolist() if p.shape == (system.N_PARAMETERS,) else p
+    events.margins(beta, u, vector, out)  # type: ignore[arg-type]  # read and written by index
     return out
 
 
