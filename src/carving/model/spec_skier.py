@@ -16,7 +16,12 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from carving.model.errors import ParameterError
-from carving.model.parameters import DEFAULT_AIR_DENSITY, ModelParameters, SkierSki
+from carving.model.parameters import (
+    DEFAULT_AIR_DENSITY,
+    ModelParameters,
+    SkierSki,
+    check_sidecut_parameter,
+)
 from carving.model.spec_options import OptionError
 
 #: Options that describe the skier's dimensions (meaningless without drag, K = 0).
@@ -71,9 +76,10 @@ def skier_from_options(values: Mapping[str, Any], base: SkierSki) -> SkierSki | 
         "ski_length": values.get("ski_length", base.ski_length),
         "gravity": values.get("g", base.gravity),
     }
-    if all(fields[k] == getattr(base, k) for k in fields):
-        return base
-    return SkierSki(**fields, name="custom")
+    for k, x in fields.items():
+        if x != getattr(base, k):
+            return SkierSki(**fields, name="custom")
+    return base
 
 
 def _drag_length(values: Mapping[str, Any], mass: float) -> float:
@@ -96,7 +102,7 @@ def _check_K(values: Mapping[str, Any], R: float, L: float) -> None:
     range (e.g. infinite for a tiny L_g)."""
     K = _quotient(R, L)
     try:
-        ModelParameters(45.0, 0.0, K)
+        check_sidecut_parameter(K)  # ModelParameters' own check of K
     except ParameterError as err:
         given = [n for n in ("sidecut_radius", "drag_length", "drag_area", "mass") if n in values]
         if not given:
