@@ -20,6 +20,7 @@ store is removed.
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import os
 import shutil
@@ -185,26 +186,68 @@ def dataset_attrs(study: Study, command: str, version: str) -> dict[str, Any]:
     return attrs
 
 
-def _template(study: Study, attrs: Mapping[str, Any]) -> Any:
-    """The Dataset with its coordinates and empty (dask) data variables."""
-    import dask.array as da
-    import xarray as xr
+#: The ``_FillValue`` attribute of a float variable, as xarray encodes NaN for Zarr 3
+#: (base64 of the little-endian bytes): the store reads back as xarray wrote it.
+NAN_FILL_ATTR = base64.standard_b64encode(np.float64(np.nan).tobytes()).decode()
 
-    coords: dict[str, Any] = {}
-    for name, (dims, values) in study.design.coords().items():
-        units = _option_unit(name)
-        coords[name] = xr.Variable(dims, values, {"units": units, "long_name": _option_help(name)})
+
+def _coordinates(study: Study) -> dict[str, tuple[tuple[str, ...], np.ndarray, dict[str, str]]]:
+    """The Dataset's coordinates: name -> (dims, values, attributes)."""
+    coords = {
+        name: (dims, values, {"units": _option_unit(name), "long_name": _option_help(name)})
+        for name, (dims, values) in study.design.coords().items()
+    }
     if study.compute == "run":
-        coords[TURN_DIM] = xr.Variable((TURN_DIM,), np.arange(1, study.turns + 1),
-                                       {"units": "1", "long_name": "turn number"})  # fmt: skip
-    data = {}
+        coords[TURN_DIM] = ((TURN_DIM,), np.arange(1, study.turns + 1),
+                            {"units": "1", "long_name": "turn number"})  # fmt: skip
+    return coords
+
+
+def _write_template(path: str, study: Study, attrs: Mapping[str, Any]) -> None:
+    """Write the empty Dataset of ``study`` into the new Zarr store ``path``: the
+    coordinates with their values, the data variables' metadata (no chunk is written).
+
+    It is the store xarray's ``Dataset.to_zarr(path, compute=False)`` writes for the
+    Dataset of dask-backed data variables (tests/test_sweep_speed.py compares the two
+    file by file), written through Zarr alone: xarray, pandas and dask took most of a
+    second to import, and more to build the task graph that is never computed.  As in
+    xarray's store, coordinates are chunked as Zarr chooses, every float has NaN as its
+    fill value and a ``_FillValue`` attribute, the other types Zarr's default.
+    """
+    import zarr
+
+    group = zarr.create_group(path, zarr_format=3, attributes=dict(attrs))
+    coords = _coordinates(study)
+    for name, (dims, values, coord_attrs) in coords.items():
+        array = group.create_array(name, **_layout(values.shape, values.dtype, "auto", dims,
+                                                   coord_attrs))  # fmt: skip
+        array[...] = values
     for v in variables(study.compute):
-        shape = _shape(study, v)
         chunks = (*study.chunk_shape, study.turns) if v.per_turn else study.chunk_shape
-        data[v.name] = xr.Variable(
-            _dims(study, v), da.full(shape, v.missing, dtype=_dtype(v), chunks=chunks), v.attrs()
-        )
-    return xr.Dataset(data, coords=coords, attrs=dict(attrs))
+        dims = _dims(study, v)
+        # CF's "coordinates": the coordinates that are not dimensions (a sample's options
+        # along ``point``), named on each variable they label, as xarray names them
+        labels = sorted(c for c, (cdims, _, _) in coords.items()
+                        if c not in cdims and set(cdims) <= set(dims))  # fmt: skip
+        var_attrs = {**v.attrs(), "coordinates": " ".join(labels)} if labels else v.attrs()
+        group.create_array(v.name, **_layout(_shape(study, v), np.dtype(_dtype(v)), chunks,
+                                             dims, var_attrs))  # fmt: skip
+
+
+def _layout(
+    shape: tuple[int, ...], dtype: np.dtype, chunks: Any, dims: tuple[str, ...],
+    attrs: Mapping[str, Any],
+) -> dict[str, Any]:  # fmt: skip
+    """The arguments of ``zarr.Group.create_array`` for one variable of the Dataset."""
+    floating = dtype.kind == "f"
+    return {
+        "shape": shape,
+        "dtype": dtype,
+        "chunks": chunks,
+        "fill_value": np.nan if floating else None,
+        "attributes": {**attrs, "_FillValue": NAN_FILL_ATTR} if floating else dict(attrs),
+        "dimension_names": dims,
+    }
 
 
 def _option_unit(name: str) -> str:
@@ -223,20 +266,14 @@ def _option_help(name: str) -> str:
 
 def create_work_store(study: Study, target: Target, attrs: Mapping[str, Any]) -> None:
     """Create the work store whole under a temporary name and rename it into place."""
-    ds = _template(study, attrs)
     parent = target.work.parent if str(target.work.parent) else Path(".")
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.work.name}.", suffix=".tmp", dir=parent))
     try:
-        encoding = {}
-        for v in variables(study.compute):
-            chunks = (*study.chunk_shape, study.turns) if v.per_turn else study.chunk_shape
-            fill = None if v.dtype != "f8" else np.nan
-            encoding[v.name] = {"chunks": chunks, "fill_value": fill}
         with warnings.catch_warnings():
             # a choice axis (root) is stored as fixed-length text, which Zarr 3 reads
             # back exactly but has not specified yet
             warnings.simplefilter("ignore")
-            ds.to_zarr(tmp, mode="w", compute=False, encoding=encoding, consolidated=False)
+            _write_template(str(tmp), study, attrs)
         # A new store has no chunk written: a record left beside it (its store deleted by
         # hand) would mark chunks done that hold nothing.
         shutil.rmtree(target.record, ignore_errors=True)
