@@ -234,8 +234,8 @@ class _WarmPool(LocalPool):
     """A local pool whose workers run :func:`warm_process` as they start, kept open
     across two sweeps (the first warms the writing)."""
 
-    def run(self, study, chunks, turns):  # type: ignore[no-untyped-def]
-        """As the pool's, in warmed workers."""
+    def start(self, study, turns):  # type: ignore[no-untyped-def]
+        """Start the workers once, warmed."""
         if self._pool is None:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
@@ -243,7 +243,6 @@ class _WarmPool(LocalPool):
             ctx = multiprocessing.get_context("spawn")
             self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx,
                                              initializer=warm_process)  # fmt: skip
-        return super().run(study, chunks, turns)
 
     def close(self) -> None:
         """Keep the processes."""

@@ -8,6 +8,12 @@ what a user sees (one line, no process or temporary file left behind).
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import signal
+import subprocess
+import sys
+import time
 import warnings
 from pathlib import Path
 from typing import Any
@@ -16,12 +22,18 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from carving.cli.main import main
+from carving.io.files import OutputError
 from carving.model.spec_options import OPTION_BY_NAME
+from carving.studies.chunks import compute_chunk, compute_piece
+from carving.studies.executors import TAIL_PARTS, LocalPool, _Joiner, plan_pieces
 from carving.studies.points import TURN_DIM, variables
-from carving.studies.runner import prepare
+from carving.studies.runner import prepare, run_study
 from carving.studies.sensitivity import parse_bounds, sensitivity_study
-from carving.studies.stores import create_work_store, dataset_attrs
+from carving.studies.stores import create_work_store, dataset_attrs, open_results
 from carving.studies.study import Study, study_from_options
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
 
 
 def _store_files(root: Path) -> dict[str, bytes]:
@@ -112,3 +124,146 @@ def test_the_work_store_has_the_files_xarray_writes_for_its_dataset(tmp_path, na
         assert ours[k] == theirs[k], k
     if name == "sensitivity sample":
         assert b'"coordinates": "mu slope"' in ours["v_end/zarr.json"]
+
+
+# --- the last chunks shared: pieces ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3, 8])
+@pytest.mark.parametrize("sizes", [[3792] * 26 + [1580], [64] * 5, [7], [100, 3, 100]])
+def test_the_pieces_cover_each_chunk_once_in_order_and_shrink_only_at_the_end(sizes, workers):
+    smallest = max(1, max(sizes) // TAIL_PARTS)
+    chunks = list(enumerate(sizes))
+    pieces = plan_pieces(chunks, workers, smallest)
+    for chunk, n in chunks:  # every point of every chunk, once, in order
+        mine = [p for p in pieces if p.chunk == chunk]
+        assert [p.start for p in mine] == [0] + [p.stop for p in mine[:-1]]
+        assert mine[-1].stop == n
+        assert all(p.stop - p.start >= min(smallest, n) for p in mine)  # no sliver
+    assert [p.chunk for p in pieces] == sorted(p.chunk for p in pieces)
+    planned = [p.stop - p.start for p in pieces]
+    left = sum(sizes)
+    for p, size in zip(pieces, planned, strict=True):
+        if p.start == 0 and left >= 2 * workers * sizes[p.chunk]:
+            assert size == sizes[p.chunk]  # whole chunks while much is left
+        left -= size
+    if len(sizes) > 2 * workers and sizes[-1] > 2 * smallest:
+        assert planned[-1] < sizes[-1]  # a long sweep ends in pieces smaller than a chunk
+        assert planned[-1] <= 2 * smallest
+
+
+def test_a_chunk_computed_in_pieces_is_the_chunk_computed_whole_bit_for_bit():
+    """A point's values do not depend on the points computed with it: the pieces of a
+    chunk, computed apart and joined in any order, give the chunk's arrays."""
+    study = study_from_options(["slope=6:20:5", "mu=0.0:0.09:7"], [], "asymptotic", 35)
+    whole = compute_chunk(study, 0, 1, parallel=False)
+    pieces = [
+        compute_piece(study, 0, a, b, 1, parallel=False) for a, b in ((20, 35), (0, 9), (9, 20))
+    ]
+    joiner = _Joiner({0: 35})
+    assert joiner.add(pieces[0]) is None and joiner.add(pieces[1]) is None
+    joined = joiner.add(pieces[2])
+    assert joined is not None and joined.chunk == 0
+    assert not whole.values["exists"].all() and whole.values["exists"].any()  # both kinds
+    assert joined.values.keys() == whole.values.keys()
+    for k, v in whole.values.items():
+        assert joined.values[k].tobytes() == v.tobytes(), k
+
+
+# --- the pool started while the store is written ------------------------------------------------
+
+
+def test_a_failure_while_the_store_is_written_stops_the_workers_started_meanwhile(
+    tmp_path, monkeypatch
+):
+    from carving.studies import runner
+
+    study = study_from_options(["slope=8,12", "mu=0.04,0.06"], [], "asymptotic", 2)
+    target = prepare(study, str(tmp_path / "s.zarr"), None, overwrite=False)
+    before = set(multiprocessing.active_children())
+    seen = []
+
+    def failing_store(*args: Any) -> None:
+        seen.append(set(multiprocessing.active_children()) - before)
+        raise OutputError("--out", "cannot be written (the test's failure)")
+
+    monkeypatch.setattr(runner, "create_work_store", failing_store)
+    with pytest.raises(OutputError, match="the test's failure"):
+        run_study(study, target, command="test", version="0", executor=LocalPool(2))
+    assert len(seen[0]) == 2  # the workers were running while the store was written
+    assert set(multiprocessing.active_children()) == before  # and were stopped
+    assert not any(tmp_path.iterdir())
+
+
+def test_bad_input_is_refused_before_any_worker_is_started(tmp_path, monkeypatch, capsys):
+    from carving.studies import executors
+
+    started = []
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", lambda *a, **k: started.append(a))
+    out = str(tmp_path / "s.zarr")
+    assert main(["sweep", "--vary", "slope=8,12", "--out", out, "--workers", "1", "--quiet"]) == 0
+    capsys.readouterr()
+    for words in (["--vary", "slope=8,13"], ["--vary", "slope=8,12", "--set", "mu=-1"]):
+        assert main(["sweep", *words, "--out", out, "--workers", "2", "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "error:" in err, err
+    assert started == []
+
+
+def _group_alive(pgid: int) -> list[str]:
+    """The processes of process group ``pgid`` that still run (not zombies), as text."""
+    alive = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            alive.append(stat.parent.name)
+    return alive
+
+
+def _interrupted(words: list[str], when: Any) -> subprocess.CompletedProcess[str]:
+    """Run ``carving`` with ``words`` in a process group of its own; send the group a
+    SIGINT (a terminal's Ctrl-C reaches every process of its foreground group) as soon
+    as ``when()`` holds; the command's exit code and output."""
+    env = {**os.environ, "PYTHONPATH": SRC}
+    cmd = [sys.executable, "-m", "carving.cli.main", *words]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None and not when():
+        time.sleep(0.01)
+    assert proc.poll() is None, "the sweep ended before it could be interrupted"
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    deadline = time.monotonic() + 10
+    while _group_alive(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _group_alive(proc.pid) == [], "a process of the sweep was left running"
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_ctrl_c_while_the_workers_start_or_compute_ends_cleanly_and_the_rerun_finishes(tmp_path):
+    words = ["sweep", "--vary", "slope=8:14:15", "--vary", "mu=0.03:0.09:30", "--set",
+             "turns=3", "--compute", "last-turn", "--chunk-size", "30", "--workers", "2",
+             "--quiet"]  # fmt: skip
+    store, record = tmp_path / "s.zarr", tmp_path / ".s.zarr.chunks"
+    for when in (store.exists, lambda: len(list(record.glob("[0-9]*"))) >= 1):
+        got = _interrupted([*words, "--out", str(store)], when)
+        assert got.returncode == 130, got.stderr
+        assert got.stderr == "carving sweep: interrupted; no file was left half-written\n"
+        assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    done = len(list(record.glob("[0-9]*")))
+    assert 0 < done < 15
+    again = subprocess.run([sys.executable, "-m", "carving.cli.main", *words, "--out",
+                            str(store)], env={**os.environ, "PYTHONPATH": SRC},
+                           capture_output=True, text=True, check=True)  # fmt: skip
+    assert f"{done} done before" in again.stdout
+    whole = tmp_path / "whole.zarr"
+    assert main([*words[:-3], "--workers", "1", "--quiet", "--out", str(whole)]) == 0
+    a, b = open_results(store), open_results(whole)
+    for k in b.data_vars:
+        assert a[k].values.tobytes() == b[k].values.tobytes(), k

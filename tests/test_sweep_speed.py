@@ -11,6 +11,7 @@ import asyncio
 import re
 from dataclasses import replace
 from pathlib import Path
+from typing import Any, ClassVar
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ from carving.model.balance import BalanceLaw
 from carving.model.errors import ParameterError
 from carving.model.spec import RunSpec
 from carving.model.transitions import Transition
-from carving.studies.chunks import compute_chunk
+from carving.studies.chunks import ChunkPiece, compute_chunk
 from carving.studies.runner import prepare
 from carving.studies.stores import create_work_store, dataset_attrs, write_chunk
 from carving.studies.study import (
@@ -234,50 +235,62 @@ def test_the_parent_compiles_the_workers_kernels_only_when_the_cache_lacks_them(
         assert computed == ([(3, False)] if expected else [])
 
 
+class _FakePool:
+    """Stands in for ProcessPoolExecutor: records what the local pool asks of it."""
+
+    calls: ClassVar[list[Any]] = []
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self.calls.append("pool")
+
+    def submit(self, fn: Any, *args: Any) -> None:
+        self.calls.append("spawn")
+
+    def shutdown(self, wait: bool, cancel_futures: bool) -> None:
+        self.calls.append(("shutdown", wait, cancel_futures))
+
+
+def _pieces_as_answered(submit: Any, pieces: Any, most: int) -> Any:
+    """Stands in for the pool's answers: each piece's points, as values."""
+    for p in pieces:
+        yield ChunkPiece(p.chunk, p.start, {"v": np.arange(p.start, p.stop, dtype=float)})
+
+
 def test_a_local_pool_warms_up_before_its_workers_start(monkeypatch):
     from carving.studies import executors
 
-    order = []
-    monkeypatch.setattr(executors, "warm_up", lambda study, turns: order.append("warm"))
-
-    class Pool:
-        def __init__(self, *args, **kwargs):
-            order.append("pool")
-
-    monkeypatch.setattr(executors, "ProcessPoolExecutor", Pool)
+    _FakePool.calls = []
+    monkeypatch.setattr(executors, "warm_up", lambda study, turns: _FakePool.calls.append("warm"))
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", _FakePool)
     monkeypatch.setattr(executors, "_bounded", lambda submit, chunks, most: iter(()))
     study = study_from_options(["slope=8,12"], [], "asymptotic")
     assert list(executors.LocalPool(2).run(study, [0], 1)) == []
-    assert order == ["warm", "pool"]
+    assert _FakePool.calls == ["warm", "pool", "spawn", "spawn"]  # each worker started
 
 
 def test_a_local_pool_joins_its_workers_after_the_last_answer_only(monkeypatch):
     # Left to the interpreter's exit, a pool shut down without waiting can race its
-    # wake-up pipe and print "Exception ignored ... Bad file descriptor" after a sweep.
+    # wake-up pipe and print "Exception ignored ... Bad file descriptor" after a sweep;
+    # an interrupted one has its workers terminated (they ignore Ctrl-C) and is joined.
     from carving.studies import executors
 
-    calls = []
-
-    class Pool:
-        def __init__(self, *args, **kwargs):
-            pass
-
-        def shutdown(self, wait, cancel_futures):
-            calls.append((wait, cancel_futures))
-
+    _FakePool.calls = []
     monkeypatch.setattr(executors, "warm_up", lambda study, turns: False)
-    monkeypatch.setattr(executors, "ProcessPoolExecutor", Pool)
-    monkeypatch.setattr(executors, "_bounded", lambda submit, chunks, most: iter(chunks))
-    study = study_from_options(["slope=8,12"], [], "asymptotic")
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", _FakePool)
+    monkeypatch.setattr(executors, "_bounded", _pieces_as_answered)
+    monkeypatch.setattr(executors, "_terminate", lambda pool: _FakePool.calls.append("terminate"))
+    study = study_from_options(["slope=8,12"], [], "asymptotic", 1)
     finished = executors.LocalPool(2)
-    assert list(finished.run(study, [0, 1], 1)) == [0, 1]
+    assert [r.chunk for r in finished.run(study, [0, 1], 1)] == [0, 1]
     finished.close()
+    assert _FakePool.calls[-1] == ("shutdown", True, True)
+    _FakePool.calls = []
     interrupted = executors.LocalPool(2)
     results = interrupted.run(study, [0, 1], 1)
-    assert next(results) == 0
+    assert next(results).chunk == 0
     results.close()  # as when a signal or a failed write ends the loop
     interrupted.close()
-    assert calls == [(True, True), (False, True)]
+    assert _FakePool.calls[-2:] == ["terminate", ("shutdown", True, True)]
 
 
 def test_the_cache_lists_what_it_holds_for_the_current_sources_only(tmp_path, monkeypatch):

@@ -7,6 +7,7 @@ index, so that a chunk gives the same arrays wherever it is computed.
 
 from __future__ import annotations
 
+import contextlib
 from typing import NamedTuple
 
 import numpy as np
@@ -33,12 +34,56 @@ class ChunkResult(NamedTuple):
     values: dict[str, np.ndarray]
 
 
+class ChunkPiece(NamedTuple):
+    """The arrays of the points ``start`` to ``start + len`` of one chunk (its points in
+    C order, as :meth:`~carving.studies.study.Study.chunk_points_of` lists them)."""
+
+    chunk: int
+    start: int
+    values: dict[str, np.ndarray]
+
+
 def compute_chunk(study: Study, chunk: int, turns: int = 1, parallel: bool = True) -> ChunkResult:
     """Compute every point of chunk ``chunk`` of ``study`` (``turns``: the turn axis of
     ``--compute run``; ``parallel``: the compiled loops use the cores, False for a worker
     of a pool, whose cores are the pool's).  The arrays do not depend on ``parallel``."""
     indices = study.chunk_points_of(chunk)
     return ChunkResult(chunk, _compute_points(study, study.specs(indices), turns, parallel))
+
+
+def compute_piece(
+    study: Study | None, chunk: int, start: int, stop: int, turns: int = 1, parallel: bool = True
+) -> ChunkPiece:
+    """Compute the points ``start:stop`` of chunk ``chunk`` (as :func:`compute_chunk`
+    does: a point's values do not depend on the others computed with it).  ``study``
+    None: the study this process was started with (:func:`start_worker`)."""
+    if study is None:
+        study = _WORKER["study"]
+    indices = study.chunk_points_of(chunk)[start:stop]
+    return ChunkPiece(chunk, start, _compute_points(study, study.specs(indices), turns, parallel))
+
+
+#: What a pool's worker was started with (:func:`start_worker`): ``"study"``.
+_WORKER: dict[str, Study] = {}
+
+
+def start_worker(study: Study, turns: int = 1) -> None:
+    """Start a pool's worker on ``study``: keep the study (its tasks need not carry it)
+    and load what its chunks run (numba's cache of the worker kernels, the modules),
+    while the parent writes the store, so that the first chunk does not wait for them.
+
+    A warm-up that fails is left to fail again, with its message, in the chunk that
+    computes the same points: it raises nothing here (an exception in a pool's
+    initializer would break the pool and print a traceback).
+    """
+    _WORKER["study"] = study
+    if study.compute != "asymptotic":
+        # run and last-turn call the compiled core's ahead-of-time entry points (nothing
+        # to load); a point of the critical searches costs seconds, too much to spend
+        # twice: their first chunk loads what they run
+        return
+    with contextlib.suppress(Exception):
+        _compute_points(study, [*study.specs([0]), NO_ASYMPTOTIC_TURN], turns, parallel=False)
 
 
 def _compute_points(

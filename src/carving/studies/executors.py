@@ -18,24 +18,46 @@ computed a chunk, its arrays are the same.
 
 from __future__ import annotations
 
+import contextlib
+import math
 import multiprocessing
 import os
-from collections.abc import Iterable, Iterator
+import signal
+import threading
+from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
+
+import numpy as np
 
 from carving.model.errors import ParameterError
-from carving.studies.chunks import ChunkResult, compute_chunk, warm_up
+from carving.studies.chunks import (
+    ChunkPiece,
+    ChunkResult,
+    compute_chunk,
+    compute_piece,
+    start_worker,
+    warm_up,
+)
 from carving.studies.study import Study
 
 #: Seconds to wait for a scheduler to answer.
 CONNECT_TIMEOUT = 5.0
-#: Chunks kept in flight per worker (enough to keep each busy while results are written).
+#: Pieces kept in flight per worker (enough to keep each busy while results are written).
 IN_FLIGHT_PER_WORKER = 2
+#: The fewest parts of a chunk a pool's last pieces are cut to (see :func:`plan_pieces`).
+TAIL_PARTS = 8
+#: Seconds a terminated worker is given to end before it is killed.
+TERMINATE_TIMEOUT = 5.0
 
 
 class Executor(Protocol):
     """Computes chunks and yields their results as they finish."""
+
+    def start(self, study: Study, turns: int) -> None:
+        """Get ready to compute chunks of ``study`` (a pool starts its workers), while
+        the caller writes the store; :meth:`close` undoes it."""
+        ...
 
     def run(self, study: Study, chunks: Iterable[int], turns: int) -> Iterator[ChunkResult]:
         """The results of ``chunks``, in the order they finish."""
@@ -49,6 +71,9 @@ class Executor(Protocol):
 class InProcess:
     """Every chunk in this process, one after another."""
 
+    def start(self, study: Study, turns: int) -> None:
+        """Nothing to start."""
+
     def run(self, study: Study, chunks: Iterable[int], turns: int) -> Iterator[ChunkResult]:
         """The results of ``chunks``, in order."""
         for c in chunks:
@@ -58,50 +83,174 @@ class InProcess:
         """Nothing to release."""
 
 
+class Piece(NamedTuple):
+    """The points ``start:stop`` of chunk ``chunk`` (see :class:`ChunkPiece`)."""
+
+    chunk: int
+    start: int
+    stop: int
+
+
+def plan_pieces(chunks: Sequence[tuple[int, int]], workers: int, smallest: int) -> list[Piece]:
+    """The pieces a pool computes ``chunks`` (pairs of chunk and points) in, in order:
+    whole chunks while much work remains, then ever smaller parts of the last ones
+    (guided self-scheduling: a piece is 1/(2 ``workers``) of the points left, at least
+    ``smallest``), so that the workers, each taking the next piece when free, end
+    within about one small piece of each other instead of one leaving a core idle
+    for most of a chunk.  Each chunk is still written, and recorded, whole.
+    """
+    left = sum(n for _, n in chunks)
+    pieces = []
+    for chunk, n in chunks:
+        start = 0
+        while start < n:
+            size = min(n - start, max(smallest, math.ceil(left / (2 * workers))))
+            if n - start - size < smallest:  # no sliver after it
+                size = n - start
+            pieces.append(Piece(chunk, start, start + size))
+            start += size
+            left -= size
+    return pieces
+
+
+class _Joiner:
+    """Joins the pieces of each chunk, in any order, into the chunk's result."""
+
+    def __init__(self, sizes: dict[int, int]) -> None:
+        self._sizes = sizes
+        self._pieces: dict[int, list[ChunkPiece]] = {}
+
+    def add(self, piece: ChunkPiece) -> ChunkResult | None:
+        """``piece`` kept; the chunk's result when it was its last piece."""
+        got = self._pieces.setdefault(piece.chunk, [])
+        got.append(piece)
+        if sum(len(next(iter(p.values.values()))) for p in got) < self._sizes[piece.chunk]:
+            return None
+        del self._pieces[piece.chunk]
+        if len(got) == 1:
+            return ChunkResult(piece.chunk, got[0].values)
+        got.sort(key=lambda p: p.start)
+        names = got[0].values
+        return ChunkResult(
+            piece.chunk, {k: np.concatenate([p.values[k] for p in got]) for k in names}
+        )
+
+
 class LocalPool:
     """A pool of ``workers`` local processes."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
-        self._drained = False  # every chunk submitted has been answered
+        self._study: Study | None = None  # the study the workers were started with
+        self._drained = False  # every piece submitted has been answered
+
+    def start(self, study: Study, turns: int) -> None:
+        """Start the workers now, each loading what ``study``'s chunks run
+        (:func:`carving.studies.chunks.start_worker`) while the caller writes the store.
+
+        What the workers compile is compiled once here first, when numba's cache lacks
+        it (:func:`carving.studies.chunks.warm_up`).  The workers ignore Ctrl-C: it
+        reaches every process of a terminal's foreground group, and a worker interrupted
+        while it imports prints a traceback; the parent stops them
+        (:meth:`close`).
+        """
+        if self._pool is not None:
+            return
+        warm_up(study, turns)
+        ctx = multiprocessing.get_context("spawn")
+        with _children_ignore_interrupts():
+            pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=start_worker,
+                                       initargs=(study, turns))  # fmt: skip
+            self._pool, self._study = pool, study
+            # the pool spawns a process for each task submitted while none is idle
+            for _ in range(self.workers):
+                pool.submit(os.getpid)
 
     def run(self, study: Study, chunks: Iterable[int], turns: int) -> Iterator[ChunkResult]:
-        """The results of ``chunks``, in the order they finish."""
+        """The results of ``chunks``, in the order they finish (each chunk computed in
+        the pieces of :func:`plan_pieces`)."""
         chunks = list(chunks)
         if not chunks:  # a resumed store with every chunk done: no workers to warm or start
             self._drained = True
             return
-        if self._pool is None:
-            # What the workers compile, compiled once here (each would compile it anew).
-            warm_up(study, turns)
-            ctx = multiprocessing.get_context("spawn")
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
+        self.start(study, turns)
         pool = self._pool
+        assert pool is not None  # started
+        carried = None if study is self._study else study  # the workers hold their own
+        sizes = {c: len(study.chunk_points_of(c)) for c in chunks}
+        smallest = max(1, study.points_per_chunk // TAIL_PARTS)
+        pieces = plan_pieces(list(sizes.items()), self.workers, smallest)
+        joiner = _Joiner(sizes)
         self._drained = False
-        yield from _bounded(
-            lambda c: pool.submit(compute_chunk, study, c, turns, False),
-            chunks,
-            self.workers * IN_FLIGHT_PER_WORKER,
-        )
+
+        def submit(p: Piece) -> Future[ChunkPiece]:
+            return pool.submit(compute_piece, carried, p.chunk, p.start, p.stop, turns, False)
+
+        for piece in _bounded(submit, pieces, self.workers * IN_FLIGHT_PER_WORKER):
+            result = joiner.add(piece)
+            if result is not None:
+                yield result
         self._drained = True
 
     def close(self) -> None:
-        """Stop the processes (chunks in flight are dropped)."""
-        if self._pool is not None:
-            # After the last answer the idle workers are joined: a pool left to the
-            # interpreter's exit can race its wake-up pipe's closing and print
-            # "Exception ignored ... Bad file descriptor".  Interrupted, nothing waits.
-            self._pool.shutdown(wait=self._drained, cancel_futures=True)
-            self._pool = None
+        """Stop the processes: after the last answer, join them; else (interrupted, an
+        error) terminate them first, dropping the pieces in flight."""
+        if self._pool is None:
+            return
+        pool, self._pool = self._pool, None
+        if not self._drained:
+            _terminate(pool)
+        # A pool left to the interpreter's exit can race its wake-up pipe's closing and
+        # print "Exception ignored ... Bad file descriptor": it is joined here.
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _bounded(submit: Any, chunks: Iterable[int], most: int) -> Iterator[ChunkResult]:
-    """Submit chunks keeping at most ``most`` in flight; yield results as they finish."""
-    pending: set[Future[ChunkResult]] = set()
-    todo = iter(chunks)
-    for c in todo:
-        pending.add(submit(c))
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """End the worker processes of ``pool`` now (SIGTERM, then SIGKILL after
+    :data:`TERMINATE_TIMEOUT`).  The pool has no public way to before Python 3.14
+    (``terminate_workers``), so its process table is read."""
+    processes = list(getattr(pool, "_processes", {}).values())
+    for p in processes:
+        with contextlib.suppress(Exception):
+            p.terminate()
+    for p in processes:
+        with contextlib.suppress(Exception):
+            p.join(TERMINATE_TIMEOUT)
+            if p.is_alive():
+                p.kill()
+                p.join()
+
+
+@contextlib.contextmanager
+def _children_ignore_interrupts() -> Iterator[None]:
+    """Processes started inside ignore SIGINT (an ignored signal stays ignored across
+    exec, and Python then installs no KeyboardInterrupt handler); this process's own
+    SIGINT is held meanwhile (blocked, not ignored: Linux keeps a blocked signal
+    pending) and raised when it ends.  Only the main thread can change either."""
+    held = (
+        threading.current_thread() is threading.main_thread()
+        and hasattr(signal, "pthread_sigmask")
+        and signal.getsignal(signal.SIGINT) is not None
+    )
+    if not held:
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def _bounded(submit: Any, items: Iterable[Any], most: int) -> Iterator[Any]:
+    """Submit ``items`` keeping at most ``most`` in flight; yield results as they finish."""
+    pending: set[Future[Any]] = set()
+    todo = iter(items)
+    for item in todo:
+        pending.add(submit(item))
         if len(pending) >= most:
             break
     while pending:
@@ -133,6 +282,9 @@ class DaskCluster:
             raise ParameterError(
                 "scheduler", f"cannot reach a dask scheduler at {address!r} ({err})"
             ) from None
+
+    def start(self, study: Study, turns: int) -> None:
+        """Nothing to start: the cluster's workers are running."""
 
     @property
     def workers(self) -> int:

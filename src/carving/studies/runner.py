@@ -17,6 +17,7 @@ from carving.io.files import OutputError
 from carving.studies.executors import Executor, InProcess
 from carving.studies.progress import Progress
 from carving.studies.stores import (
+    ChunkWriter,
     Target,
     check_resources,
     check_target,
@@ -26,7 +27,6 @@ from carving.studies.stores import (
     finish,
     remove_store,
     stored_study,
-    write_chunk,
 )
 from carving.studies.study import Study
 
@@ -111,23 +111,34 @@ def run_study(
     executor: Executor | None = None,
     quiet: bool = True,
 ) -> StudyRun:
-    """Compute the chunks of ``study`` not yet recorded in ``target``'s work store."""
+    """Compute the chunks of ``study`` not yet recorded in ``target``'s work store.
+
+    A new store is written while the executor starts (a local pool's workers spawn,
+    import and load the compiled core meanwhile); a resumed store with nothing left to
+    compute starts nothing.
+    """
     if target.format != "zarr" and target.path.exists() and not target.work.exists():
         return StudyRun(target, study.n_chunks, study.n_chunks, 0)  # finished before
-    if not target.work.exists():
-        create_work_store(study, target, dataset_attrs(study, command, version))
-    done = chunks_done(target)
+    fresh = not target.work.exists()
+    done = set() if fresh else chunks_done(target)
     todo = [c for c in range(study.n_chunks) if c not in done]
     executor = executor or InProcess()
-    points_done = sum(len(study.chunk_points_of(c)) for c in done) if done else 0
-    bar = Progress(study.size, points_done, quiet=quiet)
     turns = study.turns
+    bar = None
     try:
-        for result in executor.run(study, todo, turns):
-            write_chunk(study, target, result.chunk, result.values)
-            bar.advance(len(next(iter(result.values.values()))))
+        if todo:
+            executor.start(study, turns)
+        if fresh:
+            create_work_store(study, target, dataset_attrs(study, command, version))
+        points_done = sum(len(study.chunk_points_of(c)) for c in done) if done else 0
+        bar = Progress(study.size, points_done, quiet=quiet)
+        with ChunkWriter(study, target) as writer:
+            for result in executor.run(study, todo, turns):
+                writer.write(result.chunk, result.values)
+                bar.advance(len(next(iter(result.values.values()))))
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
         executor.close()
     finish(study, target)
     return StudyRun(target, study.n_chunks, len(done), len(todo))

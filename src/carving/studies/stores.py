@@ -317,61 +317,118 @@ def chunks_done(target: Target) -> set[int]:
 
 
 def write_chunk(study: Study, target: Target, chunk: int, values: Mapping[str, np.ndarray]) -> None:
-    """Write the arrays of a chunk into its region, then record the chunk as done."""
-    region = study.chunk_region(chunk)
-    block = tuple(s.stop - s.start for s in region)
-    writes: dict[str, tuple[tuple[slice, ...], np.ndarray]] = {}
-    for v in variables(study.compute):
-        arr = values[v.name]
-        if v.per_turn:
-            writes[v.name] = ((*region, slice(None)), arr.reshape((*block, study.turns)))
-        else:
-            writes[v.name] = (region, arr.reshape(block))
-    _write_regions(target.work, writes)
-    mark = target.record / str(chunk)
-    tmp = target.record / f".{chunk}.tmp"
-    tmp.touch()
-    os.replace(tmp, mark)
+    """Write the arrays of a chunk into its region, then record the chunk as done (a
+    :class:`ChunkWriter` for one chunk)."""
+    with ChunkWriter(study, target) as writer:
+        writer.write(chunk, values)
 
 
-def _write_regions(work: Path, writes: Mapping[str, tuple[tuple[slice, ...], np.ndarray]]) -> None:
-    """Write each array of ``writes`` (name: (region, values)) into the Zarr store ``work``.
+#: One chunk's writes: variable name -> (region of the stored array, values shaped to it).
+Writes = Mapping[str, tuple[tuple[slice, ...], np.ndarray]]
 
-    The arrays are written together, through Zarr's asynchronous interface: one at a
-    time, each of a chunk's 17-odd arrays waits on its own file, and the writes were
-    the largest cost of a chunk of a few hundred asymptotic points.  The bytes written
-    are the same either way.  Inside a running event loop (a notebook) asyncio cannot
-    start another, and the arrays are written one after another.
+
+class ChunkWriter:
+    """Writes the chunks of ``study`` into the work store of ``target`` and records each
+    as done, the store's arrays opened once for all of them (a sweep's parent writes a
+    chunk every second or so, and opening 17-odd arrays read and parsed their metadata
+    each time).
+
+    The arrays of a chunk are written together, through Zarr's asynchronous interface,
+    on an event loop kept for the writer: one at a time, each of a chunk's arrays waits
+    on its own file.  Inside a running event loop (a notebook) no other loop can run, and
+    the arrays are written one after another through Zarr's synchronous interface.  The
+    bytes written are the same either way.
     """
+
+    def __init__(self, study: Study, target: Target) -> None:
+        self.study = study
+        self.target = target
+        self._loop: Any = None  # the event loop of the asynchronous writes
+        self._arrays: dict[str, Any] = {}  # opened arrays (zarr.AsyncArray or zarr.Array)
+
+    def __enter__(self) -> ChunkWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def write(self, chunk: int, values: Mapping[str, np.ndarray]) -> None:
+        """Write the arrays of ``chunk`` into its region, then record it as done."""
+        writes = self._writes(chunk, values)
+        if _running_loop():
+            self._write_one_by_one(writes)
+        else:
+            self._write_together(writes)
+        mark = self.target.record / str(chunk)
+        tmp = self.target.record / f".{chunk}.tmp"
+        tmp.touch()
+        os.replace(tmp, mark)
+
+    def close(self) -> None:
+        """Stop the event loop and its threads (the arrays are closed with it)."""
+        if self._loop is not None:
+            loop, self._loop = self._loop, None
+            try:
+                loop.run_until_complete(loop.shutdown_default_executor())
+            finally:
+                loop.close()
+        self._arrays = {}
+
+    def _writes(self, chunk: int, values: Mapping[str, np.ndarray]) -> Writes:
+        study = self.study
+        region = study.chunk_region(chunk)
+        block = tuple(s.stop - s.start for s in region)
+        writes: dict[str, tuple[tuple[slice, ...], np.ndarray]] = {}
+        for v in variables(study.compute):
+            arr = values[v.name]
+            if v.per_turn:
+                writes[v.name] = ((*region, slice(None)), arr.reshape((*block, study.turns)))
+            else:
+                writes[v.name] = (region, arr.reshape(block))
+        return writes
+
+    def _write_together(self, writes: Writes) -> None:
+        import asyncio
+
+        if self._loop is None:
+            self._loop = asyncio.new_event_loop()
+            self._arrays = self._loop.run_until_complete(_open_arrays(str(self.target.work)))
+        self._loop.run_until_complete(_set_together(self._arrays, writes))
+
+    def _write_one_by_one(self, writes: Writes) -> None:
+        if not self._arrays:
+            import zarr
+
+            group = zarr.open_group(str(self.target.work), mode="r+")
+            self._arrays = dict(group.arrays())
+        for name, (region, arr) in writes.items():
+            self._arrays[name][region] = arr
+
+
+def _running_loop() -> bool:
+    """Whether this thread runs an event loop (as a notebook's does)."""
     import asyncio
 
     try:
         asyncio.get_running_loop()
     except RuntimeError:
-        asyncio.run(_write_regions_together(str(work), writes))
-        return
-    import zarr
-
-    group = zarr.open_group(str(work), mode="r+")
-    for name, (region, arr) in writes.items():
-        store: Any = group[name]  # a zarr.Array (the group holds only arrays)
-        store[region] = arr
+        return False
+    return True
 
 
-async def _write_regions_together(
-    work: str, writes: Mapping[str, tuple[tuple[slice, ...], np.ndarray]]
-) -> None:
+async def _set_together(arrays: Mapping[str, Any], writes: Writes) -> None:
+    """Write each of ``writes`` into its array of ``arrays`` (zarr.AsyncArray), together."""
     import asyncio
 
+    await asyncio.gather(*(arrays[k].setitem(region, arr) for k, (region, arr) in writes.items()))
+
+
+async def _open_arrays(work: str) -> dict[str, Any]:
+    """The arrays of the Zarr store ``work`` (zarr.AsyncArray), opened."""
     from zarr.api.asynchronous import open_group
 
     group = await open_group(work, mode="r+")
-
-    async def one(name: str, region: tuple[slice, ...], arr: np.ndarray) -> None:
-        store: Any = await group.getitem(name)  # a zarr.AsyncArray
-        await store.setitem(region, arr)
-
-    await asyncio.gather(*(one(name, region, arr) for name, (region, arr) in writes.items()))
+    return {name: array async for name, array in group.arrays()}
 
 
 def open_results(path: str | os.PathLike[str]) -> Any:
