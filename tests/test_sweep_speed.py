@@ -268,22 +268,23 @@ def test_a_local_pool_warms_up_before_its_workers_start(monkeypatch):
     assert _FakePool.calls == ["warm", "pool", "spawn", "spawn"]  # each worker started
 
 
-def test_a_local_pool_joins_its_workers_after_the_last_answer_only(monkeypatch):
+def test_a_local_pool_stops_and_joins_its_workers_finished_or_interrupted(monkeypatch):
     # Left to the interpreter's exit, a pool shut down without waiting can race its
-    # wake-up pipe and print "Exception ignored ... Bad file descriptor" after a sweep;
-    # an interrupted one has its workers terminated (they ignore Ctrl-C) and is joined.
+    # wake-up pipe and print "Exception ignored ... Bad file descriptor" after a sweep.
+    # Its workers are terminated first: interrupted, they ignore Ctrl-C; finished, one
+    # may still be loading the compiled core, which the join would wait for.
     from carving.studies import executors
 
-    _FakePool.calls = []
     monkeypatch.setattr(executors, "warm_up", lambda study, turns: False)
     monkeypatch.setattr(executors, "ProcessPoolExecutor", _FakePool)
     monkeypatch.setattr(executors, "_bounded", _pieces_as_answered)
     monkeypatch.setattr(executors, "_terminate", lambda pool: _FakePool.calls.append("terminate"))
     study = study_from_options(["slope=8,12"], [], "asymptotic", 1)
+    _FakePool.calls = []
     finished = executors.LocalPool(2)
     assert [r.chunk for r in finished.run(study, [0, 1], 1)] == [0, 1]
     finished.close()
-    assert _FakePool.calls[-1] == ("shutdown", True, True)
+    assert _FakePool.calls[-2:] == ["terminate", ("shutdown", True, True)]
     _FakePool.calls = []
     interrupted = executors.LocalPool(2)
     results = interrupted.run(study, [0, 1], 1)
@@ -291,6 +292,8 @@ def test_a_local_pool_joins_its_workers_after_the_last_answer_only(monkeypatch):
     results.close()  # as when a signal or a failed write ends the loop
     interrupted.close()
     assert _FakePool.calls[-2:] == ["terminate", ("shutdown", True, True)]
+    interrupted.close()  # twice: nothing more
+    assert _FakePool.calls[-1] == ("shutdown", True, True)
 
 
 def test_the_cache_lists_what_it_holds_for_the_current_sources_only(tmp_path, monkeypatch):

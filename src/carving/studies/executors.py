@@ -143,7 +143,6 @@ class LocalPool:
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
         self._study: Study | None = None  # the study the workers were started with
-        self._drained = False  # every piece submitted has been answered
 
     def start(self, study: Study, turns: int) -> None:
         """Start the workers now, each loading what ``study``'s chunks run
@@ -172,7 +171,6 @@ class LocalPool:
         the pieces of :func:`plan_pieces`)."""
         chunks = list(chunks)
         if not chunks:  # a resumed store with every chunk done: no workers to warm or start
-            self._drained = True
             return
         self.start(study, turns)
         pool = self._pool
@@ -182,7 +180,6 @@ class LocalPool:
         smallest = max(1, study.points_per_chunk // TAIL_PARTS)
         pieces = plan_pieces(list(sizes.items()), self.workers, smallest)
         joiner = _Joiner(sizes)
-        self._drained = False
 
         def submit(p: Piece) -> Future[ChunkPiece]:
             return pool.submit(compute_piece, carried, p.chunk, p.start, p.stop, turns, False)
@@ -191,16 +188,16 @@ class LocalPool:
             result = joiner.add(piece)
             if result is not None:
                 yield result
-        self._drained = True
 
     def close(self) -> None:
-        """Stop the processes: after the last answer, join them; else (interrupted, an
-        error) terminate them first, dropping the pieces in flight."""
+        """Stop the processes: terminate them (after the last answer they have nothing
+        left to do, but one may still be loading the compiled core when the other has
+        computed a small sweep; interrupted, the pieces in flight are dropped), then join
+        them and the pool's threads."""
         if self._pool is None:
             return
         pool, self._pool = self._pool, None
-        if not self._drained:
-            _terminate(pool)
+        _terminate(pool)
         # A pool left to the interpreter's exit can race its wake-up pipe's closing and
         # print "Exception ignored ... Bad file descriptor": it is joined here.
         pool.shutdown(wait=True, cancel_futures=True)
