@@ -29,7 +29,13 @@ from carving.studies.chunks import compute_chunk, compute_piece
 from carving.studies.executors import TAIL_PARTS, LocalPool, _Joiner, plan_pieces
 from carving.studies.points import TURN_DIM, variables
 from carving.studies.runner import prepare, run_study
-from carving.studies.sensitivity import parse_bounds, sensitivity_study
+from carving.studies.sensitivity import (
+    parse_bounds,
+    problem_of,
+    sensitivity_study,
+    sobol_indices,
+    sobol_sample,
+)
 from carving.studies.stores import create_work_store, dataset_attrs, open_results
 from carving.studies.study import Study, study_from_options
 
@@ -267,3 +273,25 @@ def test_ctrl_c_while_the_workers_start_or_compute_ends_cleanly_and_the_rerun_fi
     a, b = open_results(store), open_results(whole)
     for k in b.data_vars:
         assert a[k].values.tobytes() == b[k].values.tobytes(), k
+
+
+# --- sensitivity: the bootstrap's seed -----------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_the_confidence_intervals_are_those_of_the_seed_run_after_run(seed):
+    """Seed 0 (the command's default) gave other intervals on each run: SALib seeds its
+    bootstrap only for a true seed.  Each seed now gives the intervals of its own number,
+    run after run, as SALib gives them for that number where it does seed."""
+    from SALib.analyze import sobol
+
+    bounds = [parse_bounds("slope=8:14"), parse_bounds("mu=0.02:0.1")]
+    x = sobol_sample(bounds, 64, seed=1)
+    y = np.sin(x[:, 0]) + 3.0 * x[:, 1] ** 2 + x[:, 0] * x[:, 1]
+    problem = problem_of(bounds)
+    first, again = sobol_indices(problem, y, seed=seed), sobol_indices(problem, y, seed=seed)
+    assert first == again
+    assert first.first_conf != sobol_indices(problem, y, seed=seed + 1).first_conf
+    if seed:  # where SALib seeds, its own intervals for the number
+        r = sobol.analyze(problem, y, calc_second_order=False, conf_level=0.95, seed=seed)
+        assert first.first_conf == tuple(float(c) for c in r["S1_conf"])

@@ -147,7 +147,10 @@ def sobol_indices(
     if not np.ptp(y) > 0.0:
         raise StudyError(variable, f"is the same ({y.flat[0]:.6g}) at every sample point: it "
                          "has no variance to divide among the parameters")  # fmt: skip
-    r = sobol.analyze(problem, y, calc_second_order=False, conf_level=CONFIDENCE, seed=seed)
+    # SALib seeds its bootstrap only for a true seed (`if seed:`), so seed 0 gave other
+    # intervals on each run; a SeedSequence is true and seeds as the number itself does
+    stream = np.random.SeedSequence(seed)
+    r = sobol.analyze(problem, y, calc_second_order=False, conf_level=CONFIDENCE, seed=stream)
 
     def tup(key: str) -> tuple[float, ...]:
         return tuple(float(x) for x in np.asarray(r[key]))
