@@ -259,8 +259,12 @@ def test_ctrl_c_while_the_workers_start_or_compute_ends_cleanly_and_the_rerun_fi
     store, record = tmp_path / "s.zarr", tmp_path / ".s.zarr.chunks"
     for when in (store.exists, lambda: len(list(record.glob("[0-9]*"))) >= 1):
         got = _interrupted([*words, "--out", str(store)], when)
-        assert got.returncode == 130, got.stderr
-        assert got.stderr == "carving sweep: interrupted; no file was left half-written\n"
+        # 130, or ended by SIGINT itself when it came as the interpreter shut down (as
+        # tests/test_io.py's start-up interrupt allows): a shell reports both as 130
+        assert got.returncode in (130, -signal.SIGINT), got.stderr
+        assert got.stderr.splitlines() == [
+            "carving sweep: interrupted; no file was left half-written"
+        ], got.stderr
         assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
     done = len(list(record.glob("[0-9]*")))
     assert 0 < done < 15
@@ -295,3 +299,46 @@ def test_the_confidence_intervals_are_those_of_the_seed_run_after_run(seed):
     if seed:  # where SALib seeds, its own intervals for the number
         r = sobol.analyze(problem, y, calc_second_order=False, conf_level=0.95, seed=seed)
         assert first.first_conf == tuple(float(c) for c in r["S1_conf"])
+
+
+# --- the chunk writer ----------------------------------------------------------------------------
+
+
+def test_a_chunk_write_cut_by_ctrl_c_leaves_no_chunk_recorded_and_prints_nothing(
+    tmp_path, monkeypatch, capfd, caplog
+):
+    """Ctrl-C in the middle of a chunk's writes leaves them pending on the writer's loop;
+    closing the writer cancels and awaits them (before, they failed against its stopped
+    threads, and asyncio printed their tracebacks after the command's one line)."""
+    import asyncio
+
+    from carving.studies import stores
+
+    study = study_from_options(["slope=8:12:3", "mu=0.03,0.06"], [], "asymptotic", 2)
+    target = prepare(study, str(tmp_path / "s.zarr"), None, overwrite=False)
+    create_work_store(study, target, dataset_attrs(study, "test", "0"))
+    result = compute_chunk(study, 1, 1, parallel=False)
+
+    started = []
+
+    async def cut(arrays: Any, writes: Any) -> None:
+        for k, (region, arr) in writes.items():
+            started.append(asyncio.ensure_future(arrays[k].setitem(region, arr)))
+        await asyncio.sleep(0)
+        raise KeyboardInterrupt
+
+    writer = stores.ChunkWriter(study, target)
+    monkeypatch.setattr(stores, "_set_together", cut)
+    with pytest.raises(KeyboardInterrupt):
+        writer.write(1, result.values)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        writer.close()
+        started.clear()
+        import gc
+
+        gc.collect()  # a task destroyed while pending says so as it is collected
+    assert capfd.readouterr().err == ""
+    assert [r.getMessage() for r in caplog.records if r.name == "asyncio"] == []
+    assert [str(w.message) for w in caught] == []
+    assert stores.chunks_done(target) == set()

@@ -365,14 +365,25 @@ class ChunkWriter:
         os.replace(tmp, mark)
 
     def close(self) -> None:
-        """Stop the event loop and its threads (the arrays are closed with it)."""
-        if self._loop is not None:
-            loop, self._loop = self._loop, None
-            try:
-                loop.run_until_complete(loop.shutdown_default_executor())
-            finally:
-                loop.close()
+        """Stop the event loop and its threads, as :func:`asyncio.run` ends its loop: the
+        writes an interrupt left pending (their chunk is not recorded) are cancelled and
+        awaited first, which would otherwise fail against the stopped threads and print
+        their tracebacks."""
+        import asyncio
+
         self._arrays = {}
+        if self._loop is None:
+            return
+        loop, self._loop = self._loop, None
+        try:
+            pending = asyncio.all_tasks(loop)
+            for task in pending:
+                task.cancel()
+            loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
+            loop.run_until_complete(loop.shutdown_asyncgens())
+            loop.run_until_complete(loop.shutdown_default_executor())
+        finally:
+            loop.close()
 
     def _writes(self, chunk: int, values: Mapping[str, np.ndarray]) -> Writes:
         study = self.study
