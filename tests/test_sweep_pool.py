@@ -329,8 +329,9 @@ def test_a_chunk_write_cut_by_ctrl_c_leaves_no_chunk_recorded_and_prints_nothing
 
     writer = stores.ChunkWriter(study, target)
     monkeypatch.setattr(stores, "_set_together", cut)
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt) as interrupt:
         writer.write(1, result.values)
+    del interrupt  # its traceback holds the writes' task
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         writer.close()

@@ -379,7 +379,8 @@ class ChunkWriter:
             pending = asyncio.all_tasks(loop)
             for task in pending:
                 task.cancel()
-            loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
+            if pending:  # (gathering nothing would make a future of another loop)
+                loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
             loop.run_until_complete(loop.shutdown_asyncgens())
             loop.run_until_complete(loop.shutdown_default_executor())
         finally:
@@ -403,6 +404,7 @@ class ChunkWriter:
 
         if self._loop is None:
             self._loop = asyncio.new_event_loop()
+            self._loop.set_exception_handler(_interrupts_told_once)
             self._arrays = self._loop.run_until_complete(_open_arrays(str(self.target.work)))
         self._loop.run_until_complete(_set_together(self._arrays, writes))
 
@@ -414,6 +416,18 @@ class ChunkWriter:
             self._arrays = dict(group.arrays())
         for name, (region, arr) in writes.items():
             self._arrays[name][region] = arr
+
+
+def _interrupts_told_once(loop: Any, context: dict[str, Any]) -> None:
+    """The writer's loop's handler of errors nobody awaited: a write cut by Ctrl-C or a
+    signal (its chunk is not recorded, and the command tells of the interrupt in its one
+    line), nor the writes then cancelled by :meth:`ChunkWriter.close`, is told again as
+    a task's traceback; anything else is, as by default."""
+    import asyncio
+
+    told = (KeyboardInterrupt, SystemExit, asyncio.CancelledError)
+    if not isinstance(context.get("exception"), told):
+        loop.default_exception_handler(context)
 
 
 def _running_loop() -> bool:
