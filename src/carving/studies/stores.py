@@ -20,6 +20,7 @@ store is removed.
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import os
 import shutil
@@ -185,26 +186,68 @@ def dataset_attrs(study: Study, command: str, version: str) -> dict[str, Any]:
     return attrs
 
 
-def _template(study: Study, attrs: Mapping[str, Any]) -> Any:
-    """The Dataset with its coordinates and empty (dask) data variables."""
-    import dask.array as da
-    import xarray as xr
+#: The ``_FillValue`` attribute of a float variable, as xarray encodes NaN for Zarr 3
+#: (base64 of the little-endian bytes): the store reads back as xarray wrote it.
+NAN_FILL_ATTR = base64.standard_b64encode(np.float64(np.nan).tobytes()).decode()
 
-    coords: dict[str, Any] = {}
-    for name, (dims, values) in study.design.coords().items():
-        units = _option_unit(name)
-        coords[name] = xr.Variable(dims, values, {"units": units, "long_name": _option_help(name)})
+
+def _coordinates(study: Study) -> dict[str, tuple[tuple[str, ...], np.ndarray, dict[str, str]]]:
+    """The Dataset's coordinates: name -> (dims, values, attributes)."""
+    coords = {
+        name: (dims, values, {"units": _option_unit(name), "long_name": _option_help(name)})
+        for name, (dims, values) in study.design.coords().items()
+    }
     if study.compute == "run":
-        coords[TURN_DIM] = xr.Variable((TURN_DIM,), np.arange(1, study.turns + 1),
-                                       {"units": "1", "long_name": "turn number"})  # fmt: skip
-    data = {}
+        coords[TURN_DIM] = ((TURN_DIM,), np.arange(1, study.turns + 1),
+                            {"units": "1", "long_name": "turn number"})  # fmt: skip
+    return coords
+
+
+def _write_template(path: str, study: Study, attrs: Mapping[str, Any]) -> None:
+    """Write the empty Dataset of ``study`` into the new Zarr store ``path``: the
+    coordinates with their values, the data variables' metadata (no chunk is written).
+
+    It is the store xarray's ``Dataset.to_zarr(path, compute=False)`` writes for the
+    Dataset of dask-backed data variables (tests/test_sweep_speed.py compares the two
+    file by file), written through Zarr alone: xarray, pandas and dask took most of a
+    second to import, and more to build the task graph that is never computed.  As in
+    xarray's store, coordinates are chunked as Zarr chooses, every float has NaN as its
+    fill value and a ``_FillValue`` attribute, the other types Zarr's default.
+    """
+    import zarr
+
+    group = zarr.create_group(path, zarr_format=3, attributes=dict(attrs))
+    coords = _coordinates(study)
+    for name, (dims, values, coord_attrs) in coords.items():
+        array = group.create_array(name, **_layout(values.shape, values.dtype, "auto", dims,
+                                                   coord_attrs))  # fmt: skip
+        array[...] = values
     for v in variables(study.compute):
-        shape = _shape(study, v)
         chunks = (*study.chunk_shape, study.turns) if v.per_turn else study.chunk_shape
-        data[v.name] = xr.Variable(
-            _dims(study, v), da.full(shape, v.missing, dtype=_dtype(v), chunks=chunks), v.attrs()
-        )
-    return xr.Dataset(data, coords=coords, attrs=dict(attrs))
+        dims = _dims(study, v)
+        # CF's "coordinates": the coordinates that are not dimensions (a sample's options
+        # along ``point``), named on each variable they label, as xarray names them
+        labels = sorted(c for c, (cdims, _, _) in coords.items()
+                        if c not in cdims and set(cdims) <= set(dims))  # fmt: skip
+        var_attrs = {**v.attrs(), "coordinates": " ".join(labels)} if labels else v.attrs()
+        group.create_array(v.name, **_layout(_shape(study, v), np.dtype(_dtype(v)), chunks,
+                                             dims, var_attrs))  # fmt: skip
+
+
+def _layout(
+    shape: tuple[int, ...], dtype: np.dtype, chunks: Any, dims: tuple[str, ...],
+    attrs: Mapping[str, Any],
+) -> dict[str, Any]:  # fmt: skip
+    """The arguments of ``zarr.Group.create_array`` for one variable of the Dataset."""
+    floating = dtype.kind == "f"
+    return {
+        "shape": shape,
+        "dtype": dtype,
+        "chunks": chunks,
+        "fill_value": np.nan if floating else None,
+        "attributes": {**attrs, "_FillValue": NAN_FILL_ATTR} if floating else dict(attrs),
+        "dimension_names": dims,
+    }
 
 
 def _option_unit(name: str) -> str:
@@ -223,20 +266,14 @@ def _option_help(name: str) -> str:
 
 def create_work_store(study: Study, target: Target, attrs: Mapping[str, Any]) -> None:
     """Create the work store whole under a temporary name and rename it into place."""
-    ds = _template(study, attrs)
     parent = target.work.parent if str(target.work.parent) else Path(".")
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.work.name}.", suffix=".tmp", dir=parent))
     try:
-        encoding = {}
-        for v in variables(study.compute):
-            chunks = (*study.chunk_shape, study.turns) if v.per_turn else study.chunk_shape
-            fill = None if v.dtype != "f8" else np.nan
-            encoding[v.name] = {"chunks": chunks, "fill_value": fill}
         with warnings.catch_warnings():
             # a choice axis (root) is stored as fixed-length text, which Zarr 3 reads
             # back exactly but has not specified yet
             warnings.simplefilter("ignore")
-            ds.to_zarr(tmp, mode="w", compute=False, encoding=encoding, consolidated=False)
+            _write_template(str(tmp), study, attrs)
         # A new store has no chunk written: a record left beside it (its store deleted by
         # hand) would mark chunks done that hold nothing.
         shutil.rmtree(target.record, ignore_errors=True)
@@ -280,61 +317,143 @@ def chunks_done(target: Target) -> set[int]:
 
 
 def write_chunk(study: Study, target: Target, chunk: int, values: Mapping[str, np.ndarray]) -> None:
-    """Write the arrays of a chunk into its region, then record the chunk as done."""
-    region = study.chunk_region(chunk)
-    block = tuple(s.stop - s.start for s in region)
-    writes: dict[str, tuple[tuple[slice, ...], np.ndarray]] = {}
-    for v in variables(study.compute):
-        arr = values[v.name]
-        if v.per_turn:
-            writes[v.name] = ((*region, slice(None)), arr.reshape((*block, study.turns)))
-        else:
-            writes[v.name] = (region, arr.reshape(block))
-    _write_regions(target.work, writes)
-    mark = target.record / str(chunk)
-    tmp = target.record / f".{chunk}.tmp"
-    tmp.touch()
-    os.replace(tmp, mark)
+    """Write the arrays of a chunk into its region, then record the chunk as done (a
+    :class:`ChunkWriter` for one chunk)."""
+    with ChunkWriter(study, target) as writer:
+        writer.write(chunk, values)
 
 
-def _write_regions(work: Path, writes: Mapping[str, tuple[tuple[slice, ...], np.ndarray]]) -> None:
-    """Write each array of ``writes`` (name: (region, values)) into the Zarr store ``work``.
+#: One chunk's writes: variable name -> (region of the stored array, values shaped to it).
+Writes = Mapping[str, tuple[tuple[slice, ...], np.ndarray]]
 
-    The arrays are written together, through Zarr's asynchronous interface: one at a
-    time, each of a chunk's 17-odd arrays waits on its own file, and the writes were
-    the largest cost of a chunk of a few hundred asymptotic points.  The bytes written
-    are the same either way.  Inside a running event loop (a notebook) asyncio cannot
-    start another, and the arrays are written one after another.
+
+class ChunkWriter:
+    """Writes the chunks of ``study`` into the work store of ``target`` and records each
+    as done, the store's arrays opened once for all of them (a sweep's parent writes a
+    chunk every second or so, and opening 17-odd arrays read and parsed their metadata
+    each time).
+
+    The arrays of a chunk are written together, through Zarr's asynchronous interface,
+    on an event loop kept for the writer: one at a time, each of a chunk's arrays waits
+    on its own file.  Inside a running event loop (a notebook) no other loop can run, and
+    the arrays are written one after another through Zarr's synchronous interface.  The
+    bytes written are the same either way.
     """
+
+    def __init__(self, study: Study, target: Target) -> None:
+        self.study = study
+        self.target = target
+        self._loop: Any = None  # the event loop of the asynchronous writes
+        self._arrays: dict[str, Any] = {}  # opened arrays (zarr.AsyncArray or zarr.Array)
+
+    def __enter__(self) -> ChunkWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def write(self, chunk: int, values: Mapping[str, np.ndarray]) -> None:
+        """Write the arrays of ``chunk`` into its region, then record it as done."""
+        writes = self._writes(chunk, values)
+        if _running_loop():
+            self._write_one_by_one(writes)
+        else:
+            self._write_together(writes)
+        mark = self.target.record / str(chunk)
+        tmp = self.target.record / f".{chunk}.tmp"
+        tmp.touch()
+        os.replace(tmp, mark)
+
+    def close(self) -> None:
+        """Stop the event loop and its threads, as :func:`asyncio.run` ends its loop: the
+        writes an interrupt left pending (their chunk is not recorded) are cancelled and
+        awaited first, which would otherwise fail against the stopped threads and print
+        their tracebacks."""
+        import asyncio
+
+        self._arrays = {}
+        if self._loop is None:
+            return
+        loop, self._loop = self._loop, None
+        try:
+            pending = asyncio.all_tasks(loop)
+            for task in pending:
+                task.cancel()
+            if pending:  # (gathering nothing would make a future of another loop)
+                loop.run_until_complete(asyncio.gather(*pending, return_exceptions=True))
+            loop.run_until_complete(loop.shutdown_asyncgens())
+            loop.run_until_complete(loop.shutdown_default_executor())
+        finally:
+            loop.close()
+
+    def _writes(self, chunk: int, values: Mapping[str, np.ndarray]) -> Writes:
+        study = self.study
+        region = study.chunk_region(chunk)
+        block = tuple(s.stop - s.start for s in region)
+        writes: dict[str, tuple[tuple[slice, ...], np.ndarray]] = {}
+        for v in variables(study.compute):
+            arr = values[v.name]
+            if v.per_turn:
+                writes[v.name] = ((*region, slice(None)), arr.reshape((*block, study.turns)))
+            else:
+                writes[v.name] = (region, arr.reshape(block))
+        return writes
+
+    def _write_together(self, writes: Writes) -> None:
+        import asyncio
+
+        if self._loop is None:
+            self._loop = asyncio.new_event_loop()
+            self._loop.set_exception_handler(_interrupts_told_once)
+            self._arrays = self._loop.run_until_complete(_open_arrays(str(self.target.work)))
+        self._loop.run_until_complete(_set_together(self._arrays, writes))
+
+    def _write_one_by_one(self, writes: Writes) -> None:
+        if not self._arrays:
+            import zarr
+
+            group = zarr.open_group(str(self.target.work), mode="r+")
+            self._arrays = dict(group.arrays())
+        for name, (region, arr) in writes.items():
+            self._arrays[name][region] = arr
+
+
+def _interrupts_told_once(loop: Any, context: dict[str, Any]) -> None:
+    """The writer's loop's handler of errors nobody awaited: a write cut by Ctrl-C or a
+    signal (its chunk is not recorded, and the command tells of the interrupt in its one
+    line), nor the writes then cancelled by :meth:`ChunkWriter.close`, is told again as
+    a task's traceback; anything else is, as by default."""
+    import asyncio
+
+    told = (KeyboardInterrupt, SystemExit, asyncio.CancelledError)
+    if not isinstance(context.get("exception"), told):
+        loop.default_exception_handler(context)
+
+
+def _running_loop() -> bool:
+    """Whether this thread runs an event loop (as a notebook's does)."""
     import asyncio
 
     try:
         asyncio.get_running_loop()
     except RuntimeError:
-        asyncio.run(_write_regions_together(str(work), writes))
-        return
-    import zarr
-
-    group = zarr.open_group(str(work), mode="r+")
-    for name, (region, arr) in writes.items():
-        store: Any = group[name]  # a zarr.Array (the group holds only arrays)
-        store[region] = arr
+        return False
+    return True
 
 
-async def _write_regions_together(
-    work: str, writes: Mapping[str, tuple[tuple[slice, ...], np.ndarray]]
-) -> None:
+async def _set_together(arrays: Mapping[str, Any], writes: Writes) -> None:
+    """Write each of ``writes`` into its array of ``arrays`` (zarr.AsyncArray), together."""
     import asyncio
 
+    await asyncio.gather(*(arrays[k].setitem(region, arr) for k, (region, arr) in writes.items()))
+
+
+async def _open_arrays(work: str) -> dict[str, Any]:
+    """The arrays of the Zarr store ``work`` (zarr.AsyncArray), opened."""
     from zarr.api.asynchronous import open_group
 
     group = await open_group(work, mode="r+")
-
-    async def one(name: str, region: tuple[slice, ...], arr: np.ndarray) -> None:
-        store: Any = await group.getitem(name)  # a zarr.AsyncArray
-        await store.setitem(region, arr)
-
-    await asyncio.gather(*(one(name, region, arr) for name, (region, arr) in writes.items()))
+    return {name: array async for name, array in group.arrays()}
 
 
 def open_results(path: str | os.PathLike[str]) -> Any:
