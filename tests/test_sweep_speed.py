@@ -292,8 +292,9 @@ def test_a_local_pool_stops_and_joins_its_workers_finished_or_interrupted(monkey
     results.close()  # as when a signal or a failed write ends the loop
     interrupted.close()
     assert _FakePool.calls[-2:] == ["terminate", ("shutdown", True, True)]
+    calls = len(_FakePool.calls)
     interrupted.close()  # twice: nothing more
-    assert _FakePool.calls[-1] == ("shutdown", True, True)
+    assert len(_FakePool.calls) == calls
 
 
 def test_the_cache_lists_what_it_holds_for_the_current_sources_only(tmp_path, monkeypatch):

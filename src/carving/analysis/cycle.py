@@ -91,12 +91,15 @@ def turn_link(beta_fin: float, steering: float) -> TurnLink:
     """The link between turns, from its one home :func:`carving.core.batch.start_of_turn`
     (eqs. str1, str2): the start angle [rad] of the turn after one ending at ``beta_fin``
     [rad] with steering Δβ [rad], and the factor ``u_start / u_fin`` (cos² Δβ) of u = v²."""
-    signs = math.copysign(1.0, beta_fin), math.copysign(1.0, steering)
-    return _turn_link(beta_fin, steering, *signs)
+    return _turn_link(
+        beta_fin, steering, math.copysign(1.0, beta_fin), math.copysign(1.0, steering)
+    )
 
 
 @functools.lru_cache(maxsize=1024)
-def _turn_link(beta_fin: float, steering: float, *_signs: float) -> TurnLink:
+def _turn_link(
+    beta_fin: float, steering: float, _beta_fin_sign: float, _steering_sign: float
+) -> TurnLink:
     """:func:`turn_link`, kept for the next run with the same two angles (the points of a
     sweep share β_fin and Δβ).  A pure function of two floats, keyed also on their signs
     so that -0.0 and 0.0 are not taken for one another; ``lru_cache`` is thread-safe."""

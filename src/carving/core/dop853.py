@@ -473,7 +473,28 @@ def step4(
     bit, with the stages held in registers: the stages are the same (:func:`tableau_row`,
     :func:`carving.core.system.state_rates`), only written to ``k`` (rows 1..12) and
     ``ynew`` once, at the end, for the error norm, the continuous extension and the next
-    step's first stage."""
+    step's first stage.
+
+    Parameters
+    ----------
+    beta, cb, sb : float
+        Traverse angle β at the step's start [rad], and cos β, sin β [-].
+    y : ndarray
+        State (u [V_sc²], x, y [R_sc], t [R_sc/V_sc]) at the step's start.
+    h : float
+        Step size in β [rad].
+    p : ndarray
+        Parameter vector (:func:`carving.core.system.pack_parameters`).
+    k : ndarray
+        The (16, 4) stage array; row 0 holds f(β, y) on entry.
+    ynew : ndarray
+        Receives the eighth-order solution at β + h.
+
+    Returns
+    -------
+    tuple of float
+        ``(cos(β + h), sin(β + h))``.
+    """
     c_end = math.cos(beta + h)
     s_end = math.sin(beta + h)
     y4 = (y[0], y[1], y[2], y[3])

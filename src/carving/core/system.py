@@ -31,7 +31,8 @@ constants index it.  :func:`pack_parameters` builds it.
 from __future__ import annotations
 
 import math
-from typing import cast
+from collections.abc import Callable
+from typing import Any, cast
 
 import numpy as np
 
@@ -138,28 +139,40 @@ def pack_parameters(
     cols = tuple(np.asarray(c, dtype=float) for c in values)
     if any(c.ndim for c in cols):  # one vector of scalars (a run's) needs no broadcasting
         cols = tuple(np.broadcast_arrays(*cols))
-    ta, mu_, K_, eta_, off, tmax, gmax, rmin, c, lam = cols
-    p = np.empty((*ta.shape, N_PARAMETERS))
-    p[..., P_TAN_ALPHA] = ta
-    p[..., P_COS_ALPHA] = 1.0 / np.sqrt(1.0 + ta * ta)
-    p[..., P_MU] = mu_
-    p[..., P_K] = K_
-    p[..., P_ETA] = eta_
-    p[..., P_OFFSET] = off
-    p[..., P_SIGN] = 1.0 if right_turn else -1.0
-    p[..., P_PHYSICAL] = 1.0 if physical else 0.0
-    p[..., P_TAN_PHI_MAX] = tmax
-    p[..., P_G_MAX] = gmax
-    p[..., P_R_MIN] = rmin
-    p[..., P_SHEAR] = c
-    p[..., P_U_STOP] = STOP_SPEED * STOP_SPEED
-    p[..., P_LOAD] = lam
-    p[..., P_TERRAIN] = 0.0
-    p[..., P_SCHEDULE] = 0.0
+    p = np.empty((*cols[0].shape, N_PARAMETERS))
+    for slot, value in _slot_values(cols, right_turn, physical, np.sqrt):
+        p[..., slot] = value
     if terrain is not None:
         p = np.concatenate((p, terrain))
         p[P_TERRAIN] = float(N_PARAMETERS)
     return p
+
+
+def _slot_values(
+    values: tuple[Any, ...], right_turn: bool, physical: bool, sqrt: Callable[[Any], Any]
+) -> tuple[tuple[int, Any], ...]:
+    """Each slot of the parameter vector with its value (floats or arrays alike), the
+    one place that lays the vector out: ``P_TERRAIN`` and ``P_SCHEDULE`` are 0 (a plane,
+    a constant law); ``sqrt`` is ``math.sqrt`` or ``np.sqrt`` (both correctly rounded)."""
+    ta, mu, K, eta, offset, tmax, gmax, rmin, c, lam = values
+    return (
+        (P_TAN_ALPHA, ta),
+        (P_COS_ALPHA, 1.0 / sqrt(1.0 + ta * ta)),
+        (P_MU, mu),
+        (P_K, K),
+        (P_ETA, eta),
+        (P_OFFSET, offset),
+        (P_SIGN, 1.0 if right_turn else -1.0),
+        (P_PHYSICAL, 1.0 if physical else 0.0),
+        (P_TAN_PHI_MAX, tmax),
+        (P_G_MAX, gmax),
+        (P_R_MIN, rmin),
+        (P_SHEAR, c),
+        (P_U_STOP, STOP_SPEED * STOP_SPEED),
+        (P_LOAD, lam),
+        (P_TERRAIN, 0.0),
+        (P_SCHEDULE, 0.0),
+    )
 
 
 def _packed_run(
@@ -168,22 +181,9 @@ def _packed_run(
     """:func:`pack_parameters` of one run (every value a float): the same doubles (the
     same correctly rounded square root) set in a list, which spares the ten array
     conversions of the general path (a RunSetup packs its vector, a sweep once a point)."""
-    ta, mu, K, eta, offset, tmax, gmax, rmin, c, lam = values
-    row = [0.0] * N_PARAMETERS  # P_TERRAIN and P_SCHEDULE stay 0: a plane, constant law
-    row[P_TAN_ALPHA] = ta
-    row[P_COS_ALPHA] = 1.0 / math.sqrt(1.0 + ta * ta)
-    row[P_MU] = mu
-    row[P_K] = K
-    row[P_ETA] = eta
-    row[P_OFFSET] = offset
-    row[P_SIGN] = 1.0 if right_turn else -1.0
-    row[P_PHYSICAL] = 1.0 if physical else 0.0
-    row[P_TAN_PHI_MAX] = tmax
-    row[P_G_MAX] = gmax
-    row[P_R_MIN] = rmin
-    row[P_SHEAR] = c
-    row[P_U_STOP] = STOP_SPEED * STOP_SPEED
-    row[P_LOAD] = lam
+    row = [0.0] * N_PARAMETERS
+    for slot, value in _slot_values(values, right_turn, physical, math.sqrt):
+        row[slot] = value
     if terrain is None:
         return np.array(row)
     row[P_TERRAIN] = float(N_PARAMETERS)

@@ -494,9 +494,9 @@ def check_initial_state(setup: RunSetup) -> None:
     out = _start_margins(beta, v * v, p)
     b0 = setup.initial_traverse_deg
     if out[core_events.LOWER_SPEED_LIMIT - 1] < 0.0:
-        law = setup.balance_of(0).at(b0)
-        low = lower_speed_limit(setup.parameters, law, b0)
-        if law.eta * v * v + law.load > 1.0:
+        law_at_start = law.at(b0)
+        low = lower_speed_limit(setup.parameters, law_at_start, b0)
+        if law_at_start.eta * v * v + law_at_start.load > 1.0:
             # a' > 1 and a' + b' < 0 (only on slopes steeper than 45°): a genuine balance
             # exists on the other root of ICE (sec. lover-c-limit), a jump away from the
             # branch the model follows continuously from the feasible region.

@@ -1,7 +1,9 @@
 """Where chunks are computed: in this process, a local process pool, or a Dask cluster.
 
-Every executor runs :func:`carving.studies.chunks.compute_chunk` and yields the
-results as they finish (in any order); the caller writes them.  Whichever executor
+Every executor computes the points of a chunk with :func:`carving.studies.chunks.compute_chunk`
+(a local pool the last chunks in pieces, :func:`carving.studies.chunks.compute_piece`,
+joined again before they are yielded) and yields the chunks' results as they finish
+(in any order); the caller writes them.  Whichever executor
 computed a chunk, its arrays are the same.
 
 * :class:`InProcess` (``--workers 1``): one chunk after another, here.
@@ -99,6 +101,9 @@ def plan_pieces(chunks: Sequence[tuple[int, int]], workers: int, smallest: int) 
     within about one small piece of each other instead of one leaving a core idle
     for most of a chunk.  Each chunk is still written, and recorded, whole.
     """
+    # A chunk with no points would get no piece, so it would never be yielded and
+    # recorded: a study's chunks always have points.
+    assert all(n > 0 for _, n in chunks), "a chunk with no points"
     left = sum(n for _, n in chunks)
     pieces = []
     for chunk, n in chunks:
@@ -223,8 +228,10 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
 def _children_ignore_interrupts() -> Iterator[None]:
     """Processes started inside ignore SIGINT (an ignored signal stays ignored across
     exec, and Python then installs no KeyboardInterrupt handler); this process's own
-    SIGINT is held meanwhile (blocked, not ignored: Linux keeps a blocked signal
-    pending) and raised when it ends.  Only the main thread can change either."""
+    SIGINT is held meanwhile in the main thread (blocked, not ignored: Linux keeps a
+    blocked signal pending) and raised when it ends.  Only the main thread can change
+    either; a SIGINT that the kernel hands to another thread of this process meanwhile
+    finds the signal ignored and is lost (the spawn takes milliseconds)."""
     held = (
         threading.current_thread() is threading.main_thread()
         and hasattr(signal, "pthread_sigmask")

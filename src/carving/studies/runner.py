@@ -115,7 +115,10 @@ def run_study(
 
     A new store is written while the executor starts (a local pool's workers spawn,
     import and load the compiled core meanwhile); a resumed store with nothing left to
-    compute starts nothing.
+    compute starts nothing.  So a local pool's warm-up (a compile where numba's cache
+    lacks the kernels) comes before the store: an output path that cannot be written is
+    refused before both (the command checks it first), and a store that fails to be
+    written all the same stops the started workers.
     """
     if target.format != "zarr" and target.path.exists() and not target.work.exists():
         return StudyRun(target, study.n_chunks, study.n_chunks, 0)  # finished before

@@ -344,7 +344,8 @@ class ChunkWriter:
         self.study = study
         self.target = target
         self._loop: Any = None  # the event loop of the asynchronous writes
-        self._arrays: dict[str, Any] = {}  # opened arrays (zarr.AsyncArray or zarr.Array)
+        self._arrays: dict[str, Any] = {}  # arrays opened on that loop (zarr.AsyncArray)
+        self._sync_arrays: dict[str, Any] = {}  # arrays opened for plain writes (zarr.Array)
 
     def __enter__(self) -> ChunkWriter:
         return self
@@ -372,6 +373,7 @@ class ChunkWriter:
         import asyncio
 
         self._arrays = {}
+        self._sync_arrays = {}
         if self._loop is None:
             return
         loop, self._loop = self._loop, None
@@ -409,13 +411,15 @@ class ChunkWriter:
         self._loop.run_until_complete(_set_together(self._arrays, writes))
 
     def _write_one_by_one(self, writes: Writes) -> None:
-        if not self._arrays:
+        # Kept apart from the loop's arrays: a writer may write both ways (a chunk from
+        # inside a running event loop, another from outside one).
+        if not self._sync_arrays:
             import zarr
 
             group = zarr.open_group(str(self.target.work), mode="r+")
-            self._arrays = dict(group.arrays())
+            self._sync_arrays = dict(group.arrays())
         for name, (region, arr) in writes.items():
-            self._arrays[name][region] = arr
+            self._sync_arrays[name][region] = arr
 
 
 def _interrupts_told_once(loop: Any, context: dict[str, Any]) -> None:
