@@ -231,6 +231,6 @@ def test_the_kept_turn_link_is_the_link_computed_anew() -> None:
     for beta_fin in (math.radians(162.0), math.radians(91.0), 3.0):
         for steering in (0.0, -0.0, math.radians(5.0), 1e-300):
             got = cycle.turn_link(beta_fin, steering)
-            want = compute(beta_fin, steering)
+            want = compute(beta_fin, steering, 0.0, 0.0)  # the signs only key the cache
             assert repr(got) == repr(want)
             assert math.copysign(1.0, got.beta_start) == math.copysign(1.0, want.beta_start)
