@@ -43,8 +43,9 @@ from carving.model.setup import (
     MAX_TURNS,
     RunSetup,
     SolverOptions,
-    lower_speed_limit,
-    upper_speed_limit,
+    _check_limit_args,
+    _lower_speed_limit,
+    _upper_speed_limit,
 )
 from carving.model.simulate import simulate_run
 
@@ -139,10 +140,11 @@ class TurnMap:
         beta_start, u_factor = turn_link(
             math.radians(setup.turn_end_deg), setup.transition.steering
         )
-        start_deg = math.degrees(beta_start)
-        hi = upper_speed_limit(setup.parameters, setup.balance, start_deg)
+        # Both limits take the same arguments: checked once (the error either would raise).
+        start_deg = _check_limit_args(setup.parameters, setup.balance, math.degrees(beta_start))
+        hi = _upper_speed_limit(setup.parameters, setup.balance, start_deg)
         if setup.root_policy is RootPolicy.PHYSICAL:
-            lo = lower_speed_limit(setup.parameters, setup.balance, start_deg)
+            lo = _lower_speed_limit(setup.parameters, setup.balance, start_deg)
         else:
             lo = 0.0
         return cls(
@@ -619,7 +621,8 @@ def _prepare(
             "must be < 180 [deg]: an asymptotic turn needs "
             f"linked turns, got {setup.turn_end_deg:g}",
         )
-    setup.transition.check_turn_end(setup.turn_end_deg)
+    if setup.turns == 1:  # a setup of linked turns has checked its own (RunSetup)
+        setup.transition.check_turn_end(setup.turn_end_deg)
     return TurnMap._of_checked(setup, solver), tolerance
 
 

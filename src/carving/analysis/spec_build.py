@@ -110,7 +110,7 @@ def build_run(
     if not shortest:
         # Named after the preset exactly when the shortest specification would be the
         # preset alone, i.e. when the run is the preset's own.
-        if spec.preset in RUN_PRESETS and (setup, solver) == _preset_run(str(spec.preset)):
+        if spec.preset in RUN_PRESETS and _is_preset_run(setup, solver, str(spec.preset)):
             setup = replace(setup, name=str(spec.preset))
         return BuiltRun(setup, solver, spec)
     short = _shortest(spec, (setup, solver), terrain)
@@ -128,6 +128,15 @@ def _given_options(spec: RunSpec) -> list[str]:
         if value is not False
         and not (name in OPTION_BY_NAME and value == OPTION_BY_NAME[name].default)
     ]
+
+
+def _is_preset_run(setup: RunSetup, solver: SolverOptions, preset: str) -> bool:
+    """``(setup, solver) == _preset_run(preset)``, the parameters compared first: the
+    comparison of the fields in order stops at the first that differs, and a sweep's
+    point differs from its preset there (the slope or μ), so the other thirteen fields
+    need not be gathered for it."""
+    run = _preset_run(preset)
+    return setup.parameters == run[0].parameters and (setup, solver) == run
 
 
 @functools.lru_cache(maxsize=len(RUN_PRESETS))

@@ -162,6 +162,9 @@ class ModelParameters:
         object.__setattr__(
             self, "sidecut_parameter", check_sidecut_parameter(self.sidecut_parameter)
         )
+        # tan α, read by the parameter vector and by both speed limits of every run (three
+        # times a sweep point): computed once, as the frozen fields it follows from.
+        object.__setattr__(self, "_tan_alpha", math.tan(math.radians(self.slope_deg)))
 
     @property
     def slope(self) -> float:
@@ -171,7 +174,7 @@ class ModelParameters:
     @property
     def tan_alpha(self) -> float:
         """tan α [-]."""
-        return math.tan(self.slope)
+        return self._tan_alpha  # type: ignore[no-any-return,attr-defined]
 
     @property
     def speed_ratio(self) -> float:

@@ -270,14 +270,17 @@ class RunSetup:
         law = self.balance if balance is None else balance
         if law is not self.balance or self.terrain is not None:
             return self._pack_core_parameters(right_turn, law)
-        # The run's own law on a plane: packed once per direction and copied.  The setup's
-        # own check of its initial state packs it, and so does every analysis of the run
-        # after it (the turn map of an asymptotic sweep's point: two packings a point).
+        return self._own_core_parameters(bool(right_turn)).copy()
+
+    def _own_core_parameters(self, right_turn: bool) -> np.ndarray:
+        """The parameter vector of the run's own law on a plane, packed once per direction
+        and kept: the setup's own check of its initial state packs it, and so does every
+        analysis of the run after it (the turn map of an asymptotic sweep's point).  The
+        array kept, not a copy: only to be read."""
         cache: dict[bool, np.ndarray] = self.__dict__.setdefault("_core_parameters", {})
-        key = bool(right_turn)
-        if key not in cache:
-            cache[key] = self._pack_core_parameters(key, law)
-        return cache[key].copy()
+        if right_turn not in cache:
+            cache[right_turn] = self._pack_core_parameters(right_turn, self.balance)
+        return cache[right_turn]
 
     def _pack_core_parameters(self, right_turn: bool, law: BalanceLaw) -> np.ndarray:
         from carving.core.system import pack_parameters  # the core loads numba: on use only
@@ -379,7 +382,11 @@ def lower_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg
     in [-720, 720] (a single turn reaches β_ini + 360°).  For a balance law that varies
     with β, the law at β.
     """
-    beta_deg = _check_limit_args(parameters, balance, beta_deg)
+    return _lower_speed_limit(parameters, balance, _check_limit_args(parameters, balance, beta_deg))
+
+
+def _lower_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
+    """:func:`lower_speed_limit` of arguments :func:`_check_limit_args` has passed."""
     balance = balance.at(beta_deg)  # a law that varies with β: the one that holds here
     u = math.cos(math.radians(beta_deg)) * parameters.tan_alpha
     u -= (balance.offset + balance.load) / balance.eta
@@ -394,7 +401,11 @@ def upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg
     the Lower-C, eq. cc2da in the Upper-C).  β [deg] in [-720, 720].  For a balance law
     that varies with β, the law at β.
     """
-    beta_deg = _check_limit_args(parameters, balance, beta_deg)
+    return _upper_speed_limit(parameters, balance, _check_limit_args(parameters, balance, beta_deg))
+
+
+def _upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_deg: float) -> float:
+    """:func:`upper_speed_limit` of arguments :func:`_check_limit_args` has passed."""
     balance = balance.at(beta_deg)  # a law that varies with β: the one that holds here
     bp = -balance.eta * math.cos(math.radians(beta_deg)) * parameters.tan_alpha + balance.offset
     m = min(bp, 0.0)
@@ -473,7 +484,10 @@ def _start_margins(beta: float, u: float, p: np.ndarray) -> list[float]:
     operations in the same order, so the same margins bit for bit, without a numpy scalar
     for every element read and every product (a sweep checks every point's start).
     """
-    from carving.core import events, system  # the core loads numba: on use only
+    # Imported as modules, not from the package (``from carving.core import ...`` runs
+    # importlib's Python-level fromlist handling on every call): on use only, as above.
+    import carving.core.events as events
+    import carving.core.system as system
 
     out = [0.0] * events.N_MARGINS
     vector = p.tolist() if p.shape == (system.N_PARAMETERS,) else p
@@ -483,13 +497,17 @@ def _start_margins(beta: float, u: float, p: np.ndarray) -> list[float]:
 
 def check_initial_state(setup: RunSetup) -> None:
     """Raise :class:`InitialStateError` if the run cannot start at its initial state."""
-    from carving.core import events as core_events  # the core loads numba: on use only
+    import carving.core.events as core_events  # on use only (see _start_margins)
 
     law = setup.balance_of(0)
-    p = setup.core_parameters(True, law)
     beta = math.radians(setup.initial_traverse_deg)
     if law.is_scheduled:
+        p = setup.core_parameters(True, law)
         _pin_first_segment(p, beta)
+    elif law is setup.balance and setup.terrain is None:
+        p = setup._own_core_parameters(True)  # only read here: no copy
+    else:
+        p = setup.core_parameters(True, law)
     v = setup.initial_speed
     out = _start_margins(beta, v * v, p)
     b0 = setup.initial_traverse_deg
