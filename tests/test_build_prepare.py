@@ -50,6 +50,9 @@ def _error(f: Any, *args: Any) -> tuple[str, str] | None:
     return None
 
 
+LAWS = (BalanceLaw(), BalanceLaw(eta=1.5, offset=0.1), BalanceLaw(load=0.2))
+
+
 def _setups(n: int, seed: int) -> list[RunSetup]:
     """Runs on both sides of the bounds of the turn map's checks: the turn's end against
     90° + Δβ/2 for one turn and for linked turns, ends at and past 180°, both root
@@ -74,8 +77,7 @@ def _setups(n: int, seed: int) -> list[RunSetup]:
                     turn_end_deg=end,
                     turns=rng.choice([1, 2, 20]),
                     transition=Transition(steering),
-                    balance=rng.choice([BalanceLaw(), BalanceLaw(eta=1.5, offset=0.1),
-                                        BalanceLaw(load=0.2)]),  # fmt: skip
+                    balance=rng.choice(LAWS),
                     root_policy=rng.choice(list(RootPolicy)),
                 )
             )
@@ -166,8 +168,14 @@ def _speed_cases() -> list[dict[str, Any]]:
             for v in (lower_speed_limit(p, law, beta0), upper_speed_limit(p, law, beta0)):
                 for speed in (v, math.nextafter(v, 0.0), math.nextafter(v, 2.0), 0.9 * v, 1.1 * v):
                     if speed > 0.0:
-                        out.append({"parameters": p, "balance": law,
-                                    "initial_traverse_deg": beta0, "initial_speed": speed})
+                        out.append(
+                            {
+                                "parameters": p,
+                                "balance": law,
+                                "initial_traverse_deg": beta0,
+                                "initial_speed": speed,
+                            }
+                        )
     return out
 
 

@@ -174,7 +174,7 @@ class ModelParameters:
     @property
     def tan_alpha(self) -> float:
         """tan α [-]."""
-        return self._tan_alpha  # type: ignore[no-any-return,attr-defined]
+        return self._tan_alpha  # type: ignore[attr-defined]
 
     @property
     def speed_ratio(self) -> float:
