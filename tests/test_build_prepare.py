@@ -250,3 +250,36 @@ def test_the_limits_checked_once_refuse_what_each_limit_refuses() -> None:
         want = _error(upper_speed_limit, p, BalanceLaw(), beta)
         assert want == _error(lower_speed_limit, p, BalanceLaw(), beta)
         assert want == _error(model_setup._check_limit_args, p, BalanceLaw(), beta)
+
+
+def _made(make: Any, fixed: RunSpec, names: tuple[str, ...], values: tuple[Any, ...]) -> Any:
+    """What the updater gives for ``values`` and what ``updated`` gives: spec or error."""
+    out = []
+    for f in (lambda: make(values), lambda: fixed.updated(dict(zip(names, values, strict=True)))):
+        try:
+            spec = f()
+        except ParameterError as err:
+            out.append(("error", type(err).__name__, str(err)))
+            continue
+        out.append(("ok", repr(spec.values), spec.preset))
+    return out
+
+
+def test_the_updater_parses_each_value_as_updated_does_to_the_sign_of_zero() -> None:
+    # The values of a point are kept by their floats and the sign of a zero: -0.0 and 0.0
+    # are equal floats that parse apart (a slope of -0 is refused as "got -0").
+    names = ("mu", "steering", "slope")
+    fixed = RunSpec.from_assignments(["turns=3"], partial=True)
+    make = fixed.updater(names)
+    floats = [0.0, -0.0, 5.0, math.nan, math.inf, -1.0, 12.0, 89.99, 90.0, math.nextafter(0.0, 1)]
+    others = [np.float64(-0.0), np.float64(5.0), 5, True, "5", "-0", None]
+    rng = random.Random(5)
+    for _ in range(400):  # each value seen many times, in every position and order
+        values = tuple(rng.choice(floats + others) for _ in names)
+        fast, slow = _made(make, fixed, names, values)
+        assert fast == slow, values
+    for first, second in ((0.0, -0.0), (-0.0, 0.0)):
+        make = fixed.updater(("slope",))
+        got = [_made(make, fixed, ("slope",), (x,)) for x in (first, second)]
+        assert all(fast == slow for fast, slow in got)
+        assert got[0][0] != got[1][0]  # refused as "got 0" and as "got -0"

@@ -11,6 +11,7 @@ see :func:`carving.analysis.spec_build.build_run`.
 
 from __future__ import annotations
 
+import math
 import urllib.parse
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -230,7 +231,7 @@ class _Updater:
             return self._one_by_one(values)
         parsed = []
         for name, memo, value in zip(self._names, self._parsed, values, strict=True):
-            key = (type(value).__name__, repr(value))  # repr tells -0.0 from 0.0
+            key = _memo_key(value)
             if key not in memo:
                 try:
                     memo[key] = _known(name).parse(value) if value is not None else None
@@ -254,6 +255,16 @@ class _Updater:
     def _one_by_one(self, values: Sequence[Any]) -> RunSpec:
         """:meth:`RunSpec.updated` itself (its checks and its errors)."""
         return self._spec.updated(dict(zip(self._names, values, strict=True)))
+
+
+def _memo_key(value: Any) -> tuple[Any, ...]:
+    """The key of a value among those :class:`_Updater` parsed: values with the same key
+    parse alike.  A float is its own key with the sign of a zero (-0.0 == 0.0 but it
+    parses to another value): equal keys are the same double (or the same object, a
+    NaN), without the repr of every point's value.  Anything else: its type and repr."""
+    if type(value) is float:
+        return (value, math.copysign(1.0, value))
+    return (type(value).__name__, repr(value))
 
 
 def _simple(names: Sequence[str]) -> bool:
