@@ -10,7 +10,8 @@ the general path computes it):
   ``TurnMap._of_checked`` checks the arguments of both speed limits once;
 - ``ModelParameters.tan_alpha`` is computed once, at construction;
 - ``check_initial_state`` reads the setup's own parameter vector without copying it;
-- ``spec_build._is_preset_run`` compares the parameters first.
+- ``spec_build._is_preset_run`` compares the parameters first;
+- ``RunSpec.updater`` keeps a float value it parsed by the float and its zero's sign.
 """
 
 from __future__ import annotations
