@@ -38,6 +38,12 @@ the times are inflated.  No time is asserted.  The last line of standard output 
 JSON object with every number.  ``--screenshot PNG`` also saves the page (the docs'
 screenshot, ``docs/web-explorer.png``, is made so).
 
+With ``--src DIR`` given twice or more (source trees, e.g. ``/work/main/src`` and
+``src``), each tree's ``carving serve`` runs in a process of its own and the browser
+changes alternate between them, in blocks of a few changes each, so that the load of
+the machine is shared alike: compare the trees' numbers of the same run (their ratio),
+not with other runs.  The server's CPU is then that process's.
+
 Run: ``.venv/bin/python benchmarks/web.py`` (``--quick``: fewer repeats).
 """
 
@@ -46,10 +52,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import platform
 import shutil
 import statistics
+import subprocess
 import sys
 import threading
 import time
@@ -100,31 +108,17 @@ def _sync_request(search: str) -> bytes:
 
     names = page_order()
     sliders = [n for n in names if n in SLIDERS]
-    outputs_after = ["state.data", "message.children", "pins.children", "trajectory.figure",
-                     "panels.figure", "summary.children", "download-json.href",
-                     "download-csv.href", "download-toml.href", "analysis.data",
-                     "terrain-example.value"]  # fmt: skip
-    output = (
-        '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'
-        '{"name":["ALL"],"type":"slider"}.value...' + "...".join(outputs_after) + ".."
-    )
-    single = [dict(zip(("id", "property"), o.split("."), strict=True)) for o in outputs_after]
+    outputs = ["state.data", "message.children", "pins.children", "trajectory.figure",
+               "panels.figure", "summary.children", "download-json.href",
+               "download-csv.href", "download-toml.href", "analysis.data",
+               "terrain-example.value"]  # fmt: skip
     payload = {
-        "output": output,
-        "outputs": [
-            {"id": "url", "property": "search"},
-            {"id": "url", "property": "hash"},
-            [{"id": {"name": n, "type": "opt"}, "property": "value"} for n in names],
-            [{"id": {"name": n, "type": "slider"}, "property": "value"} for n in sliders],
-            *single,
-        ],
+        "output": ".." + "...".join(outputs) + "..",
+        "outputs": [dict(zip(("id", "property"), o.split("."), strict=True)) for o in outputs],
         "inputs": [
             {"id": "url", "property": "search", "value": search},
             {"id": "url", "property": "hash", "value": ""},
-            [{"id": {"name": n, "type": "opt"}, "property": "value", "value": None}
-             for n in names],
-            [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
-             for n in sliders],
+            {"id": "edit", "property": "data", "value": None},
             *({"id": i, "property": "n_clicks", "value": None}
               for i in ("reset", "pin", "clear-pins")),
             [],
@@ -132,7 +126,13 @@ def _sync_request(search: str) -> bytes:
             {"id": "terrain-example", "property": "value", "value": None},
         ],
         "changedPropIds": ["url.search"],
-        "state": [{"id": "state", "property": "data", "value": None}],
+        "state": [
+            [{"id": {"name": n, "type": "opt"}, "property": "value", "value": None}
+             for n in names],
+            [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
+             for n in sliders],
+            {"id": "state", "property": "data", "value": None},
+        ],
     }  # fmt: skip
     return json.dumps(payload).encode()
 
@@ -238,9 +238,8 @@ def redraw_times(page: Any, slider: str, changes: int) -> Redraws:
 
 
 @contextlib.contextmanager
-def drawn_page(url: str) -> Iterator[Any]:
-    """The explorer at ``url`` in Debian's chromium, both views drawn; None without
-    Playwright or the browser."""
+def chromium() -> Iterator[Any]:
+    """Debian's chromium, headless, driven by Playwright; None without either."""
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
@@ -252,14 +251,27 @@ def drawn_page(url: str) -> Iterator[Any]:
         return
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=executable, args=["--no-sandbox"])
-        page = browser.new_page(viewport={"width": 1400, "height": 1000})
-        page.goto(url + "?slope=5")
-        for view in VIEWS:
-            page.wait_for_function(DRAWN, arg=[f"#{view}", "?"], timeout=120_000)
         try:
-            yield page
+            yield browser
         finally:
             browser.close()
+
+
+def open_drawn(browser: Any, url: str) -> Any:
+    """A new page of ``browser`` at ``url``, both views drawn."""
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page.goto(url + "?slope=5")
+    for view in VIEWS:
+        page.wait_for_function(DRAWN, arg=[f"#{view}", "?"], timeout=120_000)
+    return page
+
+
+@contextlib.contextmanager
+def drawn_page(url: str) -> Iterator[Any]:
+    """The explorer at ``url`` in Debian's chromium, both views drawn; None without
+    Playwright or the browser."""
+    with chromium() as browser:
+        yield None if browser is None else open_drawn(browser, url)
 
 
 def browser_times(url: str, repeats: int, screenshot: str | None) -> Redraws | None:
@@ -435,6 +447,108 @@ def plotly_levers(url: str, repeats: int) -> dict[str, list[float]] | None:
     return found
 
 
+#: Changes in each block of an alternating comparison (:func:`compare_sources`).
+BLOCK = 5
+
+
+@contextlib.contextmanager
+def source_server(src: str) -> Iterator[tuple[str, Any]]:
+    """``carving serve`` of the source tree ``src`` (its ``PYTHONPATH``) on a free loopback
+    port, in a process of its own: its address and the process (a ``psutil.Process`` when
+    psutil is there, for its CPU time)."""
+    env = {**os.environ, "PYTHONPATH": str(Path(src).resolve())}
+    code = "import sys; from carving.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, "serve", "--port", "0"],
+        env=env, stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        assert proc.stdout is not None
+        line = proc.stdout.readline()  # "carving explorer at http://...:N/ (Ctrl-C stops it)"
+        url = next((w for w in line.split() if w.startswith("http://")), None)
+        if url is None:
+            raise RuntimeError(f"the server of {src} did not start: {line!r}")
+        try:
+            import psutil
+
+            handle: Any = psutil.Process(proc.pid)
+        except ImportError:
+            handle = None
+        yield url, handle
+    finally:
+        proc.terminate()
+        proc.wait(30)
+
+
+def _server_cpu(handle: Any) -> float:
+    if handle is None:
+        return 0.0
+    cpu = handle.cpu_times()
+    return float(cpu.user + cpu.system)
+
+
+def compare_sources(sources: list[str], repeats: int) -> dict[str, dict[str, Any]] | None:
+    """Slider changes on each source tree's server, alternating in blocks of
+    :data:`BLOCK`, ``repeats`` (rounded up to blocks) each after two warm-up changes:
+    per tree, the median seconds per change, chromium's CPU per change (all its
+    processes and by kind) and its server process's CPU per change; None without a
+    browser."""
+    with contextlib.ExitStack() as stack:
+        servers = [stack.enter_context(source_server(s)) for s in sources]
+        browser = stack.enter_context(chromium())
+        if browser is None:
+            return None
+        # each page in a browser context of its own: no cache or history shared
+        pages = [open_drawn(browser, url) for url, _ in servers]
+        for page in pages:
+            redraw_times(page, "slope", 2)  # the warm-up
+        found: dict[str, dict[str, Any]] = {
+            s: {"seconds": [], "cpu": [], "by_process": {}, "server": []} for s in sources
+        }
+        for _ in range(math.ceil(repeats / BLOCK)):
+            for src, page, (_url, handle) in zip(sources, pages, servers, strict=True):
+                own0 = _server_cpu(handle)
+                block = redraw_times(page, "slope", BLOCK)
+                row = found[src]
+                row["seconds"] += block.seconds
+                row["server"].append((_server_cpu(handle) - own0) / BLOCK)
+                if block.browser_cpu is not None and block.by_process is not None:
+                    row["cpu"].append(block.browser_cpu)
+                    for k, v in block.by_process.items():
+                        row["by_process"].setdefault(k, []).append(v)
+    return {
+        src: {
+            "redraw_median_s": statistics.median(r["seconds"]),
+            "redraws_s": r["seconds"],
+            "browser_cpu_per_change_s": statistics.mean(r["cpu"]) if r["cpu"] else None,
+            "browser_cpu_by_block_s": r["cpu"],
+            "browser_cpu_by_process_s": {k: statistics.mean(v) for k, v in r["by_process"].items()},
+            "server_cpu_per_change_s": statistics.mean(r["server"]),
+        }
+        for src, r in found.items()
+    }
+
+
+def print_comparison(compared: dict[str, dict[str, Any]]) -> None:
+    """The trees' numbers side by side, and each one's ratio to the first tree's."""
+    first = next(iter(compared.values()))
+    for src, r in compared.items():
+        cpu = r["browser_cpu_per_change_s"]
+        ratio = (
+            ""
+            if cpu is None or not first["browser_cpu_per_change_s"]
+            else (f" ({cpu / first['browser_cpu_per_change_s']:.2f} of the first's)")
+        )
+        print(f"{src}: median {r['redraw_median_s'] * 1e3:.0f} ms "
+              f"({r['redraw_median_s'] / first['redraw_median_s']:.2f} of the first's); "
+              "chromium CPU per change "
+              + ("not measured" if cpu is None else f"{cpu * 1e3:.0f} ms{ratio}")
+              + " (" + ", ".join(f"{k} {v * 1e3:.0f}"
+                                 for k, v in sorted(r["browser_cpu_by_process_s"].items(),
+                                                    key=lambda kv: -kv[1]) if v > 0.0005)
+              + f"); server {r['server_cpu_per_change_s'] * 1e3:.0f} ms")  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats (5)")
@@ -447,8 +561,27 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--profile", action="store_true", help="also profile the page's CPU during changes"
     )
+    parser.add_argument(
+        "--src",
+        action="append",
+        metavar="DIR",
+        help="a source tree to compare (give two or more): their servers alternate",
+    )
     args = parser.parse_args(argv)
     repeats = 5 if args.quick else max(1, args.repeats)
+    if args.src:
+        if len(args.src) < 2:
+            parser.error("--src: give two source trees or more to compare")
+        compared = compare_sources(args.src, repeats)
+        report = {"compared": compared, "repeats": repeats, "block": BLOCK, "machine": machine()}
+        if not args.json_only:
+            print(f"machine: {report['machine']}")
+            if compared is None:
+                print("browser: not measured (needs Playwright and chromium)")
+            else:
+                print_comparison(compared)
+        print(json.dumps(report))
+        return 0
     url, server = _serve()
     try:
         srv = server_times(url, repeats)

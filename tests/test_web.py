@@ -235,30 +235,27 @@ def _sync_request(search: str, track: dict | None = None) -> dict:
     every control as the page has it before the URL sets it (empty)."""
     names = page_order()
     sliders = [n for n in names if n in SLIDERS]
-    outputs = [
-        {"id": "url", "property": "search"},
-        {"id": "url", "property": "hash"},
-        [{"id": {"name": n, "type": "opt"}, "property": "value"} for n in names],
-        [{"id": {"name": n, "type": "slider"}, "property": "value"} for n in sliders],
-        *({"id": i, "property": p} for i, p in SYNC_OUTPUTS),
-    ]
     inputs = [
         {"id": "url", "property": "search", "value": search},
         {"id": "url", "property": "hash", "value": ""},
-        [{"id": {"name": n, "type": "opt"}, "property": "value", "value": None} for n in names],
-        [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
-         for n in sliders],
+        {"id": "edit", "property": "data", "value": None},
         *({"id": i, "property": "n_clicks", "value": None} for i in ("reset", "pin", "clear-pins")),
         [],
         {"id": "track", "property": "data", "value": track},
         {"id": "terrain-example", "property": "value", "value": None},
     ]  # fmt: skip
+    state = [
+        [{"id": {"name": n, "type": "opt"}, "property": "value", "value": None} for n in names],
+        [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
+         for n in sliders],
+        {"id": "state", "property": "data", "value": None},
+    ]  # fmt: skip
     return {
         "output": SYNC_OUTPUT_TEXT,
-        "outputs": outputs,
+        "outputs": [{"id": i, "property": p} for i, p in SYNC_OUTPUTS],
         "inputs": inputs,
         "changedPropIds": ["url.search"],
-        "state": [{"id": "state", "property": "data", "value": None}],
+        "state": state,
     }
 
 
@@ -275,12 +272,7 @@ SYNC_OUTPUTS = [
     ("analysis", "data"),
     ("terrain-example", "value"),
 ]
-SYNC_OUTPUT_TEXT = (
-    '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'
-    '{"name":["ALL"],"type":"slider"}.value...'
-    + "...".join(f"{i}.{p}" for i, p in SYNC_OUTPUTS)
-    + ".."
-)
+SYNC_OUTPUT_TEXT = ".." + "...".join(f"{i}.{p}" for i, p in SYNC_OUTPUTS) + ".."
 
 
 def _post(url: str, payload: dict) -> dict:
@@ -469,7 +461,9 @@ def test_the_terrain_menu_writes_its_shape_into_the_url(server):
     request["inputs"][-1]["value"] = text
     request["changedPropIds"] = ["terrain-example.value"]
     response = _post(server.url, request)["response"]
-    assert response["url"]["search"] == "?preset=15deg&terrain=" + urllib.parse.quote(text, safe="")
+    state = response["state"]["data"]
+    assert state["query"] == "?preset=15deg&terrain=" + urllib.parse.quote(text, safe="")
+    assert state["set"]["opt"]["terrain"] == text  # the page sets the terrain box
     assert response["terrain-example"]["value"] is None  # ready for the next choice
 
 

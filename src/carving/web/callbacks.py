@@ -4,7 +4,9 @@
   and the summary, with the pinned runs overlaid (one callback, so that a change costs
   one round trip).  Loading (or reloading) a URL sets every control from it; moving a
   control changes that option in the URL's specification (dropping its alternatives, as
-  :meth:`RunSpec.updated` does).  It writes the state to a store, which the others read:
+  :meth:`RunSpec.updated` does).  It writes the state to a store, which the others read
+  (two scripts in the page, :data:`EDIT_SCRIPT` and :data:`APPLY_SCRIPT`, carry a
+  control's change to it and set the controls and the address from the state):
 - ``critical`` adds the critical slopes (slower, so apart, and only when they change);
 - ``critical_map`` starts and polls the α_c map.
 
@@ -26,7 +28,7 @@ from dash import ALL, Input, Output, State, html, no_update
 from carving.analysis.critical import SlopeSearch
 from carving.model.errors import ParameterError
 from carving.web import critical_map as cmap
-from carving.web.controls import TERRAIN_MENU, slider_text, slider_value
+from carving.web.controls import SLIDERS, TERRAIN_MENU, slider_text, slider_value
 from carving.web.figures import (
     KEY_SEPARATOR,
     fit_legend,
@@ -133,10 +135,6 @@ def register(app: dash.Dash) -> None:
     sld = {"type": "slider", "name": ALL}
 
     @app.callback(
-        Output("url", "search"),
-        Output("url", "hash"),
-        Output(opt, "value"),
-        Output(sld, "value"),
         Output("state", "data"),
         Output("message", "children"),
         Output("pins", "children"),
@@ -150,38 +148,39 @@ def register(app: dash.Dash) -> None:
         Output(TERRAIN_MENU, "value"),
         Input("url", "search"),
         Input("url", "hash"),
-        Input(opt, "value"),
-        Input(sld, "value"),
+        Input("edit", "data"),
         Input("reset", "n_clicks"),
         Input("pin", "n_clicks"),
         Input("clear-pins", "n_clicks"),
         Input({"type": "unpin", "index": ALL}, "n_clicks"),
         Input("track", "data"),
         Input(TERRAIN_MENU, "value"),
+        State(opt, "value"),
+        State(sld, "value"),
         State("state", "data"),
     )
-    @guarded(15, message_at=5)
-    def sync(search, hash_, values, slider_values, *rest):  # type: ignore[no-untyped-def]
+    @guarded(11, message_at=1)
+    def sync(search, hash_, edit, *rest):  # type: ignore[no-untyped-def]
         previous = rest[-1] or {}
-        track_data, terrain_choice = rest[-3], rest[-2]
+        values, slider_values = rest[-3], rest[-2]
+        unpins, track_data, terrain_choice = rest[3], rest[4], rest[5]
         ctx = dash.callback_context
         trigger = ctx.triggered_id
-        opt_names = _ids(ctx.inputs_list[2])
-        slider_names = _ids(ctx.inputs_list[3])
-        pins = pins_from_hash(hash_)
+        opt_names = _ids(ctx.states_list[0])
+        slider_names = _ids(ctx.states_list[1])
         note = ""
-        if trigger is None or trigger == "url":
+        if trigger is None or trigger == "url" or "query" not in previous:
+            # a page (re)loaded, or its address changed by hand: the address is the state
             state = resolve_search(search)
+            pins = pins_from_hash(hash_)
         else:
-            state = resolve_search(search)
+            # the address shows the last state (APPLY_SCRIPT writes it, not dcc.Location)
+            state = resolve_search(previous["query"])
+            pins = list(previous.get("pins") or [])
+        if trigger is not None and trigger != "url":
             pairs = state.pairs
-            if isinstance(trigger, dict) and trigger.get("type") == "opt":
-                name = trigger["name"]
-                pairs = changed(pairs, name, values[opt_names.index(name)])
-            elif isinstance(trigger, dict) and trigger.get("type") == "slider":
-                name = trigger["name"]
-                value = slider_values[slider_names.index(name)]
-                pairs = changed(pairs, name, None if value is None else slider_text(name, value))
+            if trigger == "edit":
+                pairs = changed(pairs, *_edited(edit))
             elif trigger == TERRAIN_MENU:
                 if not terrain_choice:
                     raise dash.exceptions.PreventUpdate  # the menu was only cleared
@@ -198,27 +197,31 @@ def register(app: dash.Dash) -> None:
             elif trigger == "clear-pins":
                 pins = []
             elif isinstance(trigger, dict) and trigger.get("type") == "unpin":
-                if not any(rest[3]):
+                if not any(unpins):
                     raise dash.exceptions.PreventUpdate  # the buttons were only redrawn
                 pins = [p for i, p in enumerate(pins) if i != trigger["index"]]
             state = resolve(pairs)
         shown = shown_values(state)
-        new_search = state.query
-        new_hash = hash_of(pins)
-        # Only the controls whose value changes are sent: each one sent is redrawn.
-        out_values = _changes([shown.get(n) for n in opt_names], values)
-        out_sliders = _changes([slider_value(n, shown.get(n)) for n in slider_names], slider_values)
-        if isinstance(trigger, dict) and trigger.get("type") == "slider":
-            out_sliders[slider_names.index(trigger["name"])] = no_update
-        last_valid = new_search if state.built is not None else previous.get("last_valid")
+        texts = {n: shown.get(n) for n in opt_names}
+        positions = {n: slider_value(n, shown.get(n)) for n in slider_names}
+        last_valid = state.query if state.built is not None else previous.get("last_valid")
         data = {
-            "query": new_search,
+            "query": state.query,
+            "hash": hash_of(pins),
             "valid": state.built is not None,
             "error": state.error,
             "pins": pins,
             "last_valid": last_valid,
             "track": _track_key(track_data),
-        }
+            # what every control shows, and the controls to set (those that show
+            # something else now): see controls_script
+            "shown": {"opt": texts, "slider": positions},
+            "set": {
+                "opt": _differing(texts, dict(zip(opt_names, values, strict=True))),
+                "slider": _differing(positions, dict(zip(slider_names, slider_values,
+                                                         strict=True))),
+            },
+        }  # fmt: skip
         shown_query = _shown_query(data)
         data["analysis"] = analysis_key(shown_query)
         if state.error:
@@ -229,10 +232,6 @@ def register(app: dash.Dash) -> None:
         else:
             message = _message(None, note or f"This run: {label_of(state)}")
         return (
-            new_search if new_search != (search or "") else no_update,
-            new_hash if new_hash != (hash_ or "") else no_update,
-            out_values,
-            out_sliders,
             data,
             message if _message_key(data) != _message_key(previous) or note else no_update,
             _pin_list(pins) if pins != previous.get("pins") else no_update,
@@ -243,6 +242,25 @@ def register(app: dash.Dash) -> None:
             else no_update,
             None if trigger == TERRAIN_MENU else no_update,  # the menu is a one-off choice
         )
+
+    # The controls are no outputs of ``sync``: each output of a callback is re-rendered
+    # twice per request (for its loading state), and ``sync`` runs on every change.  A
+    # control's change reaches ``sync`` through the ``edit`` store instead, and the
+    # controls ``sync`` changes are set in the page (see the two scripts).
+    app.clientside_callback(
+        EDIT_SCRIPT,
+        Output("edit", "data"),
+        Input(opt, "value"),
+        Input(sld, "value"),
+        State("state", "data"),
+        prevent_initial_call=True,
+    )
+    app.clientside_callback(
+        APPLY_SCRIPT,
+        Output("address", "data"),
+        Input("state", "data"),
+        prevent_initial_call=True,
+    )
 
     @app.callback(
         Output("track", "data"),
@@ -352,9 +370,56 @@ def analysis_key(query: str | None) -> str | None:
     return repr((search, None if skier is None else (skier.drag_length, skier.sidecut_radius)))
 
 
-def _changes(new: list[Any], old: list[Any]) -> list[Any]:
-    """``new`` with ``no_update`` where it equals ``old``."""
-    return [no_update if n == o else n for n, o in zip(new, old, strict=True)]
+#: The page's script run on a control's change (a clientside callback): the change as
+#: the ``edit`` store's ``{kind, name, value, at}``, unless the control only took the
+#: value that ``sync`` gave it (``state.shown``: then nothing changed).
+EDIT_SCRIPT = """function(texts, positions, state) {
+    const shown = (state || {}).shown || {opt: {}, slider: {}};
+    for (const t of dash_clientside.callback_context.triggered) {
+        const id = JSON.parse(t.prop_id.slice(0, t.prop_id.lastIndexOf('}') + 1));
+        const was = (shown[id.type] || {})[id.name];
+        const value = t.value === undefined ? null : t.value;
+        if ((value === null || value === '') && (was === null || was === undefined)) continue;
+        if (value !== was) {
+            return {kind: id.type, name: id.name, value: value, at: performance.now()};
+        }
+    }
+    return dash_clientside.no_update;
+}"""
+#: The page's script run on each new state (a clientside callback): it sets the controls
+#: that show something else now (``state.set``) and writes the state into the address
+#: (``history.replaceState``: the address holds the state, and a change adds no history
+#: entry, which would cost the browser more than drawing the views' legends).
+APPLY_SCRIPT = """function(state) {
+    for (const kind of ['opt', 'slider']) {
+        for (const [name, value] of Object.entries((state.set || {})[kind] || {})) {
+            dash_clientside.set_props({type: kind, name: name}, {value: value});
+        }
+    }
+    const address = window.location.pathname + state.query + state.hash;
+    if (address !== window.location.pathname + window.location.search + window.location.hash) {
+        window.history.replaceState(null, '', address);
+    }
+    return address;
+}"""
+
+
+def _edited(edit: Any) -> tuple[str, str | None]:
+    """The option and its new text of an ``edit`` (see :data:`EDIT_SCRIPT`): a slider's
+    position as its option's text."""
+    if not isinstance(edit, dict) or not isinstance(edit.get("name"), str):
+        raise dash.exceptions.PreventUpdate  # not an edit the page sends
+    name, value, kind = edit["name"], edit.get("value"), edit.get("kind")
+    if kind == "slider":
+        if name not in SLIDERS or not isinstance(value, int | float | None):
+            raise dash.exceptions.PreventUpdate
+        return name, None if value is None else slider_text(name, value)
+    return name, None if value is None else str(value)
+
+
+def _differing(new: dict[str, Any], old: dict[str, Any]) -> dict[str, Any]:
+    """The entries of ``new`` that differ from ``old``'s."""
+    return {k: v for k, v in new.items() if v != old.get(k)}
 
 
 def _message_key(data: dict[str, Any]) -> tuple[Any, ...]:

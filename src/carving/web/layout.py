@@ -138,6 +138,8 @@ def page(version: str) -> html.Div:
         [
             dcc.Location(id="url", refresh=False),
             dcc.Store(id="state"),
+            dcc.Store(id="edit"),  # the last change of a control (callbacks.EDIT_SCRIPT)
+            dcc.Store(id="address"),  # the address written (callbacks.APPLY_SCRIPT)
             dcc.Store(id="critical-shown"),
             dcc.Store(id="map-shown"),
             dcc.Store(id="track"),
