@@ -89,7 +89,7 @@ def machine() -> dict[str, Any]:
     }
 
 
-def _serve() -> tuple[str, Any]:
+def _serve(dev_bundles: bool = False) -> tuple[str, Any]:
     import logging
 
     from werkzeug.serving import make_server
@@ -97,7 +97,12 @@ def _serve() -> tuple[str, Any]:
     from carving.web.app import create_app
 
     logging.getLogger("werkzeug").setLevel(logging.WARNING)
-    server = make_server("127.0.0.1", 0, create_app().server, threaded=True)
+    app = create_app()
+    if dev_bundles:  # the scripts unminified, so that a profile names their functions
+        app.enable_dev_tools(debug=False, dev_tools_serve_dev_bundles=True,
+                             dev_tools_hot_reload=False, dev_tools_ui=False,
+                             dev_tools_props_check=False)  # fmt: skip
+    server = make_server("127.0.0.1", 0, app.server, threaded=True)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     return f"http://127.0.0.1:{server.server_port}/", server
 
@@ -109,7 +114,7 @@ def _sync_request(search: str) -> bytes:
     names = page_order()
     sliders = [n for n in names if n in SLIDERS]
     outputs = ["state.data", "message.children", "pins.children", "trajectory.figure",
-               "panels.figure", "summary.children", "download-json.href",
+               "panels.figure", "summary-data.data", "download-json.href",
                "download-csv.href", "download-toml.href", "analysis.data",
                "terrain-example.value"]  # fmt: skip
     payload = {
@@ -296,7 +301,8 @@ def browser_times(url: str, repeats: int, screenshot: str | None) -> Redraws | N
 #: The kinds of script a profile's samples are put in: (kind, a text in the script's URL).
 SCRIPTS = (
     ("plotly.js", "plotly"), ("Graph (dcc)", "async-graph"), ("Dash renderer", "dash_renderer"),
-    ("React", "react-dom"), ("React", "react@"), ("summary Markdown", "async-markdown"),
+    ("React", "react-dom"), ("React", "react@"), ("Dash renderer", "dash-renderer"),
+    ("summary Markdown", "async-markdown"),
     ("sliders", "async-slider"), ("dcc components", "dash_core_components"),
     ("dcc components", "async-"), ("polyfills", "polyfill"),
 )  # fmt: skip
@@ -562,6 +568,11 @@ def main(argv: list[str] | None = None) -> int:
         "--profile", action="store_true", help="also profile the page's CPU during changes"
     )
     parser.add_argument(
+        "--dev-bundles",
+        action="store_true",
+        help="serve Dash's unminified scripts (slower: for --profile's function names only)",
+    )
+    parser.add_argument(
         "--src",
         action="append",
         metavar="DIR",
@@ -582,7 +593,7 @@ def main(argv: list[str] | None = None) -> int:
                 print_comparison(compared)
         print(json.dumps(report))
         return 0
-    url, server = _serve()
+    url, server = _serve(args.dev_bundles)
     try:
         srv = server_times(url, repeats)
         web = browser_times(url, repeats, args.screenshot)

@@ -265,7 +265,7 @@ SYNC_OUTPUTS = [
     ("pins", "children"),
     ("trajectory", "figure"),
     ("panels", "figure"),
-    ("summary", "children"),
+    ("summary-data", "data"),
     ("download-json", "href"),
     ("download-csv", "href"),
     ("download-toml", "href"),
@@ -304,7 +304,7 @@ def test_fifty_concurrent_updates_are_all_answered_correctly(server):
         assert response["trajectory"]["figure"]["layout"]["datarevision"] == built.spec.to_query()
         v_end = simulate_run(built.setup, built.solver).final_speed
         assert f"{v_end:.4g} V_sc" in json.dumps(
-            response["summary"]["children"], ensure_ascii=False
+            response["summary-data"]["data"], ensure_ascii=False
         )
         assert response["download-json"]["href"] == "/download/run.json?" + built.spec.to_query()
 
@@ -489,7 +489,7 @@ def test_finite_transitions_are_drawn_and_instantaneous_ones_are_not():
         assert np.isin(piece, exact).all()  # the path's own points
     assert by_name[SKID_NAME]["line"]["color"] == SKID_PHASE_COLOUR
     assert [t["name"] for t in panels["data"]].count(TRANSITION_NAME) == 1
-    assert "Transitions and flight" in json.dumps([s.children for s in summary])
+    assert "Transitions and flight" in json.dumps(summary)
     plain, plain_panels, *_ = draw_state("turns=4", [])
     names = {t["name"] for t in plain["data"] + plain_panels["data"]}
     assert TRANSITION_NAME not in names and SKID_NAME not in names
@@ -503,7 +503,7 @@ def test_a_flight_is_drawn_from_take_off_to_landing():
     assert len(flight) == 1
     assert flight[0]["x"] == [result.takeoff.s_m, result.landing.s_m]
     assert flight[0]["y"] == [result.takeoff.across_m, result.landing.across_m]
-    text = json.dumps([s.children for s in summary], ensure_ascii=False)
+    text = json.dumps(summary, ensure_ascii=False)
     assert f"s = {result.takeoff.s_m:.2f} m" in text and f"s = {result.landing.s_m:.2f} m" in text
     plain, *_ = draw_state("turns=2&slope=30&v0=0.3&beta0=35&root=squared", [])
     assert not [t for t in plain["data"] if t["name"].startswith("airborne")]

@@ -38,7 +38,7 @@ from carving.web.figures import (
     trajectory_figure,
     views,
 )
-from carving.web.layout import section_table
+from carving.web.layout import section_data, section_table
 from carving.web.messages import plain_message
 from carving.web.runs import (
     asymptotic_of,
@@ -140,7 +140,7 @@ def register(app: dash.Dash) -> None:
         Output("pins", "children"),
         Output("trajectory", "figure"),
         Output("panels", "figure"),
-        Output("summary", "children"),
+        Output("summary-data", "data"),
         Output("download-json", "href"),
         Output("download-csv", "href"),
         Output("download-toml", "href"),
@@ -253,6 +253,12 @@ def register(app: dash.Dash) -> None:
         Input(opt, "value"),
         Input(sld, "value"),
         State("state", "data"),
+        prevent_initial_call=True,
+    )
+    app.clientside_callback(
+        SUMMARY_SCRIPT,
+        Output("summary-drawn", "data"),
+        Input("summary-data", "data"),
         prevent_initial_call=True,
     )
     app.clientside_callback(
@@ -404,6 +410,40 @@ APPLY_SCRIPT = """function(state) {
 }"""
 
 
+#: The page's script that draws the summary's sections (``layout.section_data``) into
+#: ``#summary`` as tables, their text as text (never as markup).
+SUMMARY_SCRIPT = """function(sections) {
+    const box = document.getElementById('summary');
+    if (!box || !Array.isArray(sections)) return dash_clientside.no_update;
+    const element = (tag, text) => {
+        const e = document.createElement(tag);
+        if (text !== undefined) e.textContent = text;
+        return e;
+    };
+    box.replaceChildren(...sections.map(section => {
+        const div = element('div');
+        div.className = 'summary-section';
+        div.appendChild(element('h3', section.title));
+        if (section.note) div.appendChild(element('p', section.note));
+        if (section.rows.length) {
+            const table = element('table');
+            const head = table.createTHead().insertRow();
+            for (const title of ['quantity', 'value', 'in everyday units']) {
+                head.appendChild(element('th', title));
+            }
+            const body = table.createTBody();
+            for (const row of section.rows) {
+                const tr = body.insertRow();
+                for (const text of row) tr.insertCell().textContent = text;
+            }
+            div.appendChild(table);
+        }
+        return div;
+    }));
+    return sections.length;
+}"""
+
+
 def _edited(edit: Any) -> tuple[str, str | None]:
     """The option and its new text of an ``edit`` (see :data:`EDIT_SCRIPT`): a slider's
     position as its option's text."""
@@ -483,7 +523,7 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
     return (
         trajectory,
         panels,
-        [section_table(s) for s in sections],
+        [section_data(s) for s in sections],
         f"/download/run.json{link}",
         f"/download/run.csv{link}",
         f"/download/run.toml{link}",

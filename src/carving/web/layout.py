@@ -8,6 +8,7 @@ updates them together.
 from __future__ import annotations
 
 import re
+from typing import Any
 
 from dash import dcc, html
 
@@ -39,7 +40,8 @@ header .version { font-size: 13px; opacity: 0.85; }
                    min-width: 280px; flex: 1; }
 .summary h3 { margin: 2px 0 4px 0; font-size: 14px; }
 .summary td, .summary th { padding: 1px 6px; }
-.summary th { font-weight: normal; color: #666; font-size: 12px; }
+.summary th { font-weight: normal; color: #666; font-size: 12px; text-align: left; }
+.summary td + td, .summary th + th { text-align: right; }
 .summary td { font-variant-numeric: tabular-nums; }
 .downloads a { margin-right: 12px; }
 .pins li { margin: 2px 0; }
@@ -71,6 +73,17 @@ def section_table(section: Section) -> dcc.Markdown:
         lines += [f"| {_md(r.quantity)} | {_md(r.value)} | {_md(r.dimensional)} |"
                   for r in section.rows]  # fmt: skip
     return dcc.Markdown("\n".join(lines), className="summary-section")
+
+
+def section_data(section: Section) -> dict[str, Any]:
+    """A summary section as the page's script draws it (``callbacks.SUMMARY_SCRIPT``):
+    its title, its sentence and its rows (quantity, value, dimensional value).
+
+    The summary changes on every change of the run, so it is drawn by a script, not as
+    components or Markdown: React and Dash would re-check the components (a hundred table
+    cells) and Markdown would be parsed anew on each change (a tenth of the page's work).
+    """
+    return {"title": section.title, "note": section.note, "rows": [list(r) for r in section.rows]}
 
 
 def _buttons() -> html.Div:
@@ -140,6 +153,8 @@ def page(version: str) -> html.Div:
             dcc.Store(id="state"),
             dcc.Store(id="edit"),  # the last change of a control (callbacks.EDIT_SCRIPT)
             dcc.Store(id="address"),  # the address written (callbacks.APPLY_SCRIPT)
+            dcc.Store(id="summary-data"),  # the summary's sections (section_data)
+            dcc.Store(id="summary-drawn"),  # sections drawn (callbacks.SUMMARY_SCRIPT)
             dcc.Store(id="critical-shown"),
             dcc.Store(id="map-shown"),
             dcc.Store(id="track"),
