@@ -145,10 +145,10 @@ def _slider(opt: Option) -> Any:
 
 def control(opt: Option) -> html.Div:
     """The labelled control of one option (with its slider, if it has one)."""
-    parts: list[Any] = [
-        html.Label(label_text(opt), title=hint(opt), className="opt-label"),
-        _field(opt),
-    ]
+    # The label is the box's own text, not a component: every component of the page is
+    # re-checked by Dash's renderer on each of the dozens of updates of its store that a
+    # change makes, and the labels were a quarter of the page's components.
+    parts: list[Any] = [label_text(opt), _field(opt)]
     if opt.name in SLIDERS:
         parts.append(_slider(opt))
     return html.Div(parts, className="opt", title=hint(opt), id=f"control-{opt.name}")

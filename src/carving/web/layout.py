@@ -27,9 +27,10 @@ header .version { font-size: 13px; opacity: 0.85; }
 .views { flex: 1; min-width: 0; }
 .opt-group { border: 1px solid #ddd; border-radius: 4px; margin-bottom: 6px; padding: 4px 8px; }
 .opt-group summary { font-weight: bold; cursor: pointer; }
-.opt { margin: 6px 0; }
+.opt { margin: 6px 0; font-size: 12px; color: #444; }
 .opt-label { display: block; font-size: 12px; color: #444; }
-.opt-text { width: 95%; font-size: 13px; padding: 2px 4px; }
+.opt-text { display: block; width: 95%; font-size: 13px; padding: 2px 4px; color: #222; }
+.opt-menu { font-size: 13px; color: #222; }
 .opt-slider { padding: 2px 0 0 0; }
 .buttons button, .map-controls button { margin: 2px 4px 2px 0; }
 .message { padding: 8px 12px; border-radius: 4px; margin-bottom: 8px; font-size: 14px; }
