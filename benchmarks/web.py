@@ -114,8 +114,7 @@ def _sync_request(search: str) -> bytes:
     names = page_order()
     sliders = [n for n in names if n in SLIDERS]
     outputs = ["state.data", "message.children", "pins.children", "trajectory.figure",
-               "panels.figure", "summary-data.data", "download-json.href",
-               "download-csv.href", "download-toml.href", "analysis.data",
+               "panels.figure", "drawn.data", "analysis.data",
                "terrain-example.value"]  # fmt: skip
     payload = {
         "output": ".." + "...".join(outputs) + "..",

@@ -265,10 +265,7 @@ SYNC_OUTPUTS = [
     ("pins", "children"),
     ("trajectory", "figure"),
     ("panels", "figure"),
-    ("summary-data", "data"),
-    ("download-json", "href"),
-    ("download-csv", "href"),
-    ("download-toml", "href"),
+    ("drawn", "data"),
     ("analysis", "data"),
     ("terrain-example", "value"),
 ]
@@ -304,9 +301,10 @@ def test_fifty_concurrent_updates_are_all_answered_correctly(server):
         assert response["trajectory"]["figure"]["layout"]["datarevision"] == built.spec.to_query()
         v_end = simulate_run(built.setup, built.solver).final_speed
         assert f"{v_end:.4g} V_sc" in json.dumps(
-            response["summary-data"]["data"], ensure_ascii=False
+            response["drawn"]["data"]["sections"], ensure_ascii=False
         )
-        assert response["download-json"]["href"] == "/download/run.json?" + built.spec.to_query()
+        links = response["drawn"]["data"]["links"]
+        assert links["json"] == "/download/run.json?" + built.spec.to_query()
 
 
 def test_the_map_agrees_with_the_critical_gradient():

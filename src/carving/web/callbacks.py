@@ -38,7 +38,7 @@ from carving.web.figures import (
     trajectory_figure,
     views,
 )
-from carving.web.layout import section_data, section_table
+from carving.web.layout import DOWNLOADS, section_data, section_table
 from carving.web.messages import plain_message
 from carving.web.runs import (
     asymptotic_of,
@@ -140,10 +140,7 @@ def register(app: dash.Dash) -> None:
         Output("pins", "children"),
         Output("trajectory", "figure"),
         Output("panels", "figure"),
-        Output("summary-data", "data"),
-        Output("download-json", "href"),
-        Output("download-csv", "href"),
-        Output("download-toml", "href"),
+        Output("drawn", "data"),
         Output("analysis", "data"),
         Output(TERRAIN_MENU, "value"),
         Input("url", "search"),
@@ -159,7 +156,7 @@ def register(app: dash.Dash) -> None:
         State(sld, "value"),
         State("state", "data"),
     )
-    @guarded(11, message_at=1)
+    @guarded(8, message_at=1)
     def sync(search, hash_, edit, *rest):  # type: ignore[no-untyped-def]
         previous = rest[-1] or {}
         values, slider_values = rest[-3], rest[-2]
@@ -256,15 +253,10 @@ def register(app: dash.Dash) -> None:
         prevent_initial_call=True,
     )
     app.clientside_callback(
-        SUMMARY_SCRIPT,
-        Output("summary-drawn", "data"),
-        Input("summary-data", "data"),
-        prevent_initial_call=True,
-    )
-    app.clientside_callback(
         APPLY_SCRIPT,
         Output("address", "data"),
         Input("state", "data"),
+        Input("drawn", "data"),
         prevent_initial_call=True,
     )
 
@@ -334,17 +326,18 @@ def register(app: dash.Dash) -> None:
 def _views(
     data: dict[str, Any], previous: dict[str, Any], track: dict[str, Any] | None = None
 ) -> tuple[Any, ...]:
-    """The trajectory, panels, summary and download links for the store ``data``: the
+    """The trajectory, the panels, and the summary with the download links for the
+    store ``data``: the
     state's run if valid, else the last valid run's (unchanged when already shown), else
     figures saying why there is nothing to draw."""
     query = data["query"] if data["valid"] else data.get("last_valid")
     if query is None:
         text = f"Nothing to draw: {data.get('error')}"
-        return (message_figure(text), message_figure(text), [], "", "", "")
+        return (message_figure(text), message_figure(text), _drawn([], ""))
     drawn = (previous.get("query") if previous.get("valid") else previous.get("last_valid"),
              previous.get("pins"), previous.get("track"))  # fmt: skip
     if (query, data.get("pins"), data.get("track")) == drawn:
-        return (no_update,) * 6
+        return (no_update,) * 3
     return draw_state(query, data.get("pins", []), track)
 
 
@@ -392,55 +385,59 @@ EDIT_SCRIPT = """function(texts, positions, state) {
     }
     return dash_clientside.no_update;
 }"""
-#: The page's script run on each new state (a clientside callback): it sets the controls
-#: that show something else now (``state.set``) and writes the state into the address
-#: (``history.replaceState``: the address holds the state, and a change adds no history
-#: entry, which would cost the browser more than drawing the views' legends).
-APPLY_SCRIPT = """function(state) {
-    for (const kind of ['opt', 'slider']) {
-        for (const [name, value] of Object.entries((state.set || {})[kind] || {})) {
-            dash_clientside.set_props({type: kind, name: name}, {value: value});
+#: The page's script run on each new state and each newly drawn run (a clientside
+#: callback):
+#:
+#: - for a new state, it sets the controls that show something else now (``state.set``)
+#:   and writes the state into the address (``history.replaceState``: the address holds
+#:   the state, and a change adds no entry to the browser's history);
+#: - for a new run drawn (:func:`_drawn`), it draws the summary's sections into
+#:   ``#summary`` as tables (their text as text, never as markup) and sets the download
+#:   links.  The summary changes with every run, so it is no component: Dash and React
+#:   would re-check its hundred table cells, or parse its Markdown, on every change.
+APPLY_SCRIPT = """function(state, drawn) {
+    const changed = dash_clientside.callback_context.triggered.map(t => t.prop_id);
+    if (state && changed.includes('state.data')) {
+        for (const kind of ['opt', 'slider']) {
+            for (const [name, value] of Object.entries((state.set || {})[kind] || {})) {
+                dash_clientside.set_props({type: kind, name: name}, {value: value});
+            }
+        }
+        const address = window.location.pathname + state.query + state.hash;
+        const now = window.location.pathname + window.location.search + window.location.hash;
+        if (address !== now) window.history.replaceState(null, '', address);
+    }
+    if (drawn && changed.includes('drawn.data')) {
+        const element = (tag, text) => {
+            const e = document.createElement(tag);
+            if (text !== undefined) e.textContent = text;
+            return e;
+        };
+        document.getElementById('summary').replaceChildren(...drawn.sections.map(section => {
+            const div = element('div');
+            div.className = 'summary-section';
+            div.appendChild(element('h3', section.title));
+            if (section.note) div.appendChild(element('p', section.note));
+            if (section.rows.length) {
+                const table = element('table');
+                const head = table.createTHead().insertRow();
+                for (const title of ['quantity', 'value', 'in everyday units']) {
+                    head.appendChild(element('th', title));
+                }
+                const body = table.createTBody();
+                for (const row of section.rows) {
+                    const tr = body.insertRow();
+                    for (const text of row) tr.insertCell().textContent = text;
+                }
+                div.appendChild(table);
+            }
+            return div;
+        }));
+        for (const [kind, href] of Object.entries(drawn.links)) {
+            document.getElementById('download-' + kind).setAttribute('href', href);
         }
     }
-    const address = window.location.pathname + state.query + state.hash;
-    if (address !== window.location.pathname + window.location.search + window.location.hash) {
-        window.history.replaceState(null, '', address);
-    }
-    return address;
-}"""
-
-
-#: The page's script that draws the summary's sections (``layout.section_data``) into
-#: ``#summary`` as tables, their text as text (never as markup).
-SUMMARY_SCRIPT = """function(sections) {
-    const box = document.getElementById('summary');
-    if (!box || !Array.isArray(sections)) return dash_clientside.no_update;
-    const element = (tag, text) => {
-        const e = document.createElement(tag);
-        if (text !== undefined) e.textContent = text;
-        return e;
-    };
-    box.replaceChildren(...sections.map(section => {
-        const div = element('div');
-        div.className = 'summary-section';
-        div.appendChild(element('h3', section.title));
-        if (section.note) div.appendChild(element('p', section.note));
-        if (section.rows.length) {
-            const table = element('table');
-            const head = table.createTHead().insertRow();
-            for (const title of ['quantity', 'value', 'in everyday units']) {
-                head.appendChild(element('th', title));
-            }
-            const body = table.createTBody();
-            for (const row of section.rows) {
-                const tr = body.insertRow();
-                for (const text of row) tr.insertCell().textContent = text;
-            }
-            div.appendChild(table);
-        }
-        return div;
-    }));
-    return sections.length;
+    return window.location.pathname + window.location.search + window.location.hash;
 }"""
 
 
@@ -484,8 +481,9 @@ def _pin_list(pins: list[str]) -> list[html.Li]:
 
 
 def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None) -> tuple[Any, ...]:
-    """The trajectory, panels, summary and download links of a valid state with pins
-    (and the measured ``track`` overlaid, see :mod:`carving.web.track_overlay`)."""
+    """The trajectory, the panels, and the summary with the download links
+    (:func:`_drawn`) of a valid state with pins (and the measured ``track`` overlaid, see
+    :mod:`carving.web.track_overlay`)."""
     state = resolve_search(query)
     if state.built is None:  # pragma: no cover - the store holds valid queries here
         raise dash.exceptions.PreventUpdate
@@ -493,7 +491,7 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
         result = run_of(state.built)
     except ParameterError as err:
         text = f"Nothing to draw: {plain_message(err)}"
-        return (message_figure(text), message_figure(text), [], "", "", "")
+        return (message_figure(text), message_figure(text), _drawn([], ""))
     entries = [(key_of(state.built), f"this run: {label_of(state)}", result)]
     for i, pin in enumerate(pins):
         pinned = resolve_search(pin)
@@ -520,14 +518,17 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
         for fig in (trajectory, panels):
             fig["layout"]["datarevision"] += f"{KEY_SEPARATOR}track:{track['key']}"
             fit_legend(fig)
-    return (
-        trajectory,
-        panels,
-        [section_data(s) for s in sections],
-        f"/download/run.json{link}",
-        f"/download/run.csv{link}",
-        f"/download/run.toml{link}",
-    )
+    return trajectory, panels, _drawn([section_data(s) for s in sections], link)
+
+
+def _drawn(sections: list[dict[str, Any]], link: str) -> dict[str, Any]:
+    """What the page's script draws beside the views (:data:`APPLY_SCRIPT`): the
+    summary's ``sections`` and the download links of the query ``link`` (none when
+    empty)."""
+    return {
+        "sections": sections,
+        "links": {kind: f"/download/run.{kind}{link}" if link else "" for kind in DOWNLOADS},
+    }
 
 
 class MapView(NamedTuple):

@@ -77,7 +77,7 @@ def section_table(section: Section) -> dcc.Markdown:
 
 
 def section_data(section: Section) -> dict[str, Any]:
-    """A summary section as the page's script draws it (``callbacks.SUMMARY_SCRIPT``):
+    """A summary section as the page's script draws it (``callbacks.APPLY_SCRIPT``):
     its title, its sentence and its rows (quantity, value, dimensional value).
 
     The summary changes on every change of the run, so it is drawn by a script, not as
@@ -98,10 +98,15 @@ def _buttons() -> html.Div:
     )
 
 
+#: The files the page offers: (kind, the link's text); the page's script sets each
+#: link ``#download-KIND`` to the run drawn (``callbacks.APPLY_SCRIPT``).
+DOWNLOADS = {"json": "JSON", "csv": "CSV", "toml": "spec (TOML)"}
+
+
 def _downloads() -> html.Div:
     links = [
         html.A(text, id=f"download-{kind}", href="", download="", target="_blank")
-        for kind, text in (("json", "JSON"), ("csv", "CSV"), ("toml", "spec (TOML)"))
+        for kind, text in DOWNLOADS.items()
     ]
     return html.Div(["Download this run: ", *links], className="downloads")
 
@@ -154,8 +159,7 @@ def page(version: str) -> html.Div:
             dcc.Store(id="state"),
             dcc.Store(id="edit"),  # the last change of a control (callbacks.EDIT_SCRIPT)
             dcc.Store(id="address"),  # the address written (callbacks.APPLY_SCRIPT)
-            dcc.Store(id="summary-data"),  # the summary's sections (section_data)
-            dcc.Store(id="summary-drawn"),  # sections drawn (callbacks.SUMMARY_SCRIPT)
+            dcc.Store(id="drawn"),  # the summary's sections and the download links
             dcc.Store(id="critical-shown"),
             dcc.Store(id="map-shown"),
             dcc.Store(id="track"),
