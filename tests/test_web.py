@@ -605,3 +605,59 @@ def test_the_benchmark_profile_puts_native_calls_with_the_script_that_made_them(
     assert found["by_script"] == {"plotly.js": 2.5, "(program)": 2.5}
     assert found["top"]["getBoundingClientRect (native)"] == 1.5
     assert found["top"]["draw (plotly.min.js)"] == 1.0
+
+
+def _edit_request(previous: dict, edit: object) -> dict:
+    """The request of a page showing the state ``previous`` (its controls as it set
+    them) when a control changes: the ``edit`` store's new value."""
+    request = _sync_request("")
+    request["inputs"][2]["value"] = edit
+    request["changedPropIds"] = ["edit.data"]
+    texts, sliders, state = request["state"]
+    for item in texts:
+        item["value"] = previous["shown"]["opt"][item["id"]["name"]]
+    for item in sliders:
+        item["value"] = previous["shown"]["slider"][item["id"]["name"]]
+    if isinstance(edit, dict) and edit.get("kind") in ("opt", "slider"):
+        for item in texts if edit["kind"] == "opt" else sliders:
+            if item["id"]["name"] == edit.get("name"):
+                item["value"] = edit.get("value")  # the control shows what was set
+    state["value"] = previous
+    return request
+
+
+def test_a_slider_change_sets_only_the_controls_it_changes(server):
+    """The controls are set by the page from ``state.set``: after a slope slider change,
+    the slope's text box and the speed in km/h (V_sc depends on the slope), not the
+    slider that moved nor any other control; the state is the changed specification."""
+    loaded = _post(server.url, _sync_request("?preset=GS&v0=0.5"))["response"]["state"]["data"]
+    assert loaded["set"]["opt"]["preset"] == "GS" and loaded["set"]["slider"]["slope"] > 0
+    edit = {"kind": "slider", "name": "slope", "value": 17.5, "at": 1.0}
+    state = _post(server.url, _edit_request(loaded, edit))["response"]["state"]["data"]
+    assert state["query"] == "?" + RunSpec.from_query("preset=GS&v0=0.5&slope=17.5").to_query()
+    assert state["set"] == {"opt": {"slope": "17.5", "v0_kmh": state["shown"]["opt"]["v0_kmh"]},
+                            "slider": {}}  # fmt: skip
+    assert state["shown"]["opt"]["v0_kmh"] != loaded["shown"]["opt"]["v0_kmh"]
+    typed = {"kind": "opt", "name": "turns", "value": "7", "at": 2.0}
+    state = _post(server.url, _edit_request(state, typed))["response"]["state"]["data"]
+    assert "turns=7" in state["query"] and "slope=17.5" in state["query"]
+    assert state["set"] == {"opt": {}, "slider": {"turns": 7.0}}  # the box shows it already
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [None, "slope", {"name": 3}, {"kind": "slider", "name": "K", "value": 1.0},
+     {"kind": "slider", "name": "slope", "value": "steep"}],
+)  # fmt: skip
+def test_a_malformed_edit_changes_nothing_and_the_server_keeps_answering(server, edit):
+    """The ``edit`` store comes from the page: one the page never sends (no option name, a
+    slider that does not exist, a position that is no number) is ignored."""
+    loaded = _post(server.url, _sync_request("?slope=12"))["response"]["state"]["data"]
+    request = urllib.request.Request(
+        server.url + "_dash-update-component",
+        data=json.dumps(_edit_request(loaded, edit)).encode(),
+        headers={"Content-Type": "application/json"},
+    )
+    with urllib.request.urlopen(request, timeout=120) as r:
+        assert r.status == 204  # no update
+    assert get(server.url)[0] == 200
