@@ -4,9 +4,10 @@
   and the summary, with the pinned runs overlaid (one callback, so that a change costs
   one round trip).  Loading (or reloading) a URL sets every control from it; moving a
   control changes that option in the URL's specification (dropping its alternatives, as
-  :meth:`RunSpec.updated` does).  It writes the state to a store, which the others read
-  (two scripts in the page, :data:`EDIT_SCRIPT` and :data:`APPLY_SCRIPT`, carry a
-  control's change to it and set the controls and the address from the state):
+  :meth:`RunSpec.updated` does).  Two scripts in the page carry a control's change to
+  it (:data:`EDIT_SCRIPT`) and set the controls, the address, the summary and the
+  download links from its answer (:data:`APPLY_SCRIPT`), so that no control is an output
+  of it.  It writes the state to a store, which the others read:
 - ``critical`` adds the critical slopes (slower, so apart, and only when they change);
 - ``critical_map`` starts and polls the α_c map.
 
