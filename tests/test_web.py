@@ -235,30 +235,27 @@ def _sync_request(search: str, track: dict | None = None) -> dict:
     every control as the page has it before the URL sets it (empty)."""
     names = page_order()
     sliders = [n for n in names if n in SLIDERS]
-    outputs = [
-        {"id": "url", "property": "search"},
-        {"id": "url", "property": "hash"},
-        [{"id": {"name": n, "type": "opt"}, "property": "value"} for n in names],
-        [{"id": {"name": n, "type": "slider"}, "property": "value"} for n in sliders],
-        *({"id": i, "property": p} for i, p in SYNC_OUTPUTS),
-    ]
     inputs = [
         {"id": "url", "property": "search", "value": search},
         {"id": "url", "property": "hash", "value": ""},
-        [{"id": {"name": n, "type": "opt"}, "property": "value", "value": None} for n in names],
-        [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
-         for n in sliders],
+        {"id": "edit", "property": "data", "value": None},
         *({"id": i, "property": "n_clicks", "value": None} for i in ("reset", "pin", "clear-pins")),
         [],
         {"id": "track", "property": "data", "value": track},
         {"id": "terrain-example", "property": "value", "value": None},
     ]  # fmt: skip
+    state = [
+        [{"id": {"name": n, "type": "opt"}, "property": "value", "value": None} for n in names],
+        [{"id": {"name": n, "type": "slider"}, "property": "value", "value": None}
+         for n in sliders],
+        {"id": "state", "property": "data", "value": None},
+    ]  # fmt: skip
     return {
         "output": SYNC_OUTPUT_TEXT,
-        "outputs": outputs,
+        "outputs": [{"id": i, "property": p} for i, p in SYNC_OUTPUTS],
         "inputs": inputs,
         "changedPropIds": ["url.search"],
-        "state": [{"id": "state", "property": "data", "value": None}],
+        "state": state,
     }
 
 
@@ -268,19 +265,11 @@ SYNC_OUTPUTS = [
     ("pins", "children"),
     ("trajectory", "figure"),
     ("panels", "figure"),
-    ("summary", "children"),
-    ("download-json", "href"),
-    ("download-csv", "href"),
-    ("download-toml", "href"),
+    ("drawn", "data"),
     ("analysis", "data"),
     ("terrain-example", "value"),
 ]
-SYNC_OUTPUT_TEXT = (
-    '..url.search...url.hash...{"name":["ALL"],"type":"opt"}.value...'
-    '{"name":["ALL"],"type":"slider"}.value...'
-    + "...".join(f"{i}.{p}" for i, p in SYNC_OUTPUTS)
-    + ".."
-)
+SYNC_OUTPUT_TEXT = ".." + "...".join(f"{i}.{p}" for i, p in SYNC_OUTPUTS) + ".."
 
 
 def _post(url: str, payload: dict) -> dict:
@@ -312,9 +301,10 @@ def test_fifty_concurrent_updates_are_all_answered_correctly(server):
         assert response["trajectory"]["figure"]["layout"]["datarevision"] == built.spec.to_query()
         v_end = simulate_run(built.setup, built.solver).final_speed
         assert f"{v_end:.4g} V_sc" in json.dumps(
-            response["summary"]["children"], ensure_ascii=False
+            response["drawn"]["data"]["sections"], ensure_ascii=False
         )
-        assert response["download-json"]["href"] == "/download/run.json?" + built.spec.to_query()
+        links = response["drawn"]["data"]["links"]
+        assert links["json"] == "/download/run.json?" + built.spec.to_query()
 
 
 def test_the_map_agrees_with_the_critical_gradient():
@@ -469,7 +459,9 @@ def test_the_terrain_menu_writes_its_shape_into_the_url(server):
     request["inputs"][-1]["value"] = text
     request["changedPropIds"] = ["terrain-example.value"]
     response = _post(server.url, request)["response"]
-    assert response["url"]["search"] == "?preset=15deg&terrain=" + urllib.parse.quote(text, safe="")
+    state = response["state"]["data"]
+    assert state["query"] == "?preset=15deg&terrain=" + urllib.parse.quote(text, safe="")
+    assert state["set"]["opt"]["terrain"] == text  # the page sets the terrain box
     assert response["terrain-example"]["value"] is None  # ready for the next choice
 
 
@@ -495,7 +487,7 @@ def test_finite_transitions_are_drawn_and_instantaneous_ones_are_not():
         assert np.isin(piece, exact).all()  # the path's own points
     assert by_name[SKID_NAME]["line"]["color"] == SKID_PHASE_COLOUR
     assert [t["name"] for t in panels["data"]].count(TRANSITION_NAME) == 1
-    assert "Transitions and flight" in json.dumps([s.children for s in summary])
+    assert "Transitions and flight" in json.dumps(summary)
     plain, plain_panels, *_ = draw_state("turns=4", [])
     names = {t["name"] for t in plain["data"] + plain_panels["data"]}
     assert TRANSITION_NAME not in names and SKID_NAME not in names
@@ -509,7 +501,7 @@ def test_a_flight_is_drawn_from_take_off_to_landing():
     assert len(flight) == 1
     assert flight[0]["x"] == [result.takeoff.s_m, result.landing.s_m]
     assert flight[0]["y"] == [result.takeoff.across_m, result.landing.across_m]
-    text = json.dumps([s.children for s in summary], ensure_ascii=False)
+    text = json.dumps(summary, ensure_ascii=False)
     assert f"s = {result.takeoff.s_m:.2f} m" in text and f"s = {result.landing.s_m:.2f} m" in text
     plain, *_ = draw_state("turns=2&slope=30&v0=0.3&beta0=35&root=squared", [])
     assert not [t for t in plain["data"] if t["name"].startswith("airborne")]
@@ -613,3 +605,59 @@ def test_the_benchmark_profile_puts_native_calls_with_the_script_that_made_them(
     assert found["by_script"] == {"plotly.js": 2.5, "(program)": 2.5}
     assert found["top"]["getBoundingClientRect (native)"] == 1.5
     assert found["top"]["draw (plotly.min.js)"] == 1.0
+
+
+def _edit_request(previous: dict, edit: object) -> dict:
+    """The request of a page showing the state ``previous`` (its controls as it set
+    them) when a control changes: the ``edit`` store's new value."""
+    request = _sync_request("")
+    request["inputs"][2]["value"] = edit
+    request["changedPropIds"] = ["edit.data"]
+    texts, sliders, state = request["state"]
+    for item in texts:
+        item["value"] = previous["shown"]["opt"][item["id"]["name"]]
+    for item in sliders:
+        item["value"] = previous["shown"]["slider"][item["id"]["name"]]
+    if isinstance(edit, dict) and edit.get("kind") in ("opt", "slider"):
+        for item in texts if edit["kind"] == "opt" else sliders:
+            if item["id"]["name"] == edit.get("name"):
+                item["value"] = edit.get("value")  # the control shows what was set
+    state["value"] = previous
+    return request
+
+
+def test_a_slider_change_sets_only_the_controls_it_changes(server):
+    """The controls are set by the page from ``state.set``: after a slope slider change,
+    the slope's text box and the speed in km/h (V_sc depends on the slope), not the
+    slider that moved nor any other control; the state is the changed specification."""
+    loaded = _post(server.url, _sync_request("?preset=GS&v0=0.5"))["response"]["state"]["data"]
+    assert loaded["set"]["opt"]["preset"] == "GS" and loaded["set"]["slider"]["slope"] > 0
+    edit = {"kind": "slider", "name": "slope", "value": 17.5, "at": 1.0}
+    state = _post(server.url, _edit_request(loaded, edit))["response"]["state"]["data"]
+    assert state["query"] == "?" + RunSpec.from_query("preset=GS&v0=0.5&slope=17.5").to_query()
+    assert state["set"] == {"opt": {"slope": "17.5", "v0_kmh": state["shown"]["opt"]["v0_kmh"]},
+                            "slider": {}}  # fmt: skip
+    assert state["shown"]["opt"]["v0_kmh"] != loaded["shown"]["opt"]["v0_kmh"]
+    typed = {"kind": "opt", "name": "turns", "value": "7", "at": 2.0}
+    state = _post(server.url, _edit_request(state, typed))["response"]["state"]["data"]
+    assert "turns=7" in state["query"] and "slope=17.5" in state["query"]
+    assert state["set"] == {"opt": {}, "slider": {"turns": 7.0}}  # the box shows it already
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [None, "slope", {"name": 3}, {"kind": "slider", "name": "K", "value": 1.0},
+     {"kind": "slider", "name": "slope", "value": "steep"}],
+)  # fmt: skip
+def test_a_malformed_edit_changes_nothing_and_the_server_keeps_answering(server, edit):
+    """The ``edit`` store comes from the page: one the page never sends (no option name, a
+    slider that does not exist, a position that is no number) is ignored."""
+    loaded = _post(server.url, _sync_request("?slope=12"))["response"]["state"]["data"]
+    request = urllib.request.Request(
+        server.url + "_dash-update-component",
+        data=json.dumps(_edit_request(loaded, edit)).encode(),
+        headers={"Content-Type": "application/json"},
+    )
+    with urllib.request.urlopen(request, timeout=120) as r:
+        assert r.status == 204  # no update
+    assert get(server.url)[0] == 200

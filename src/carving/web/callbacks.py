@@ -4,7 +4,10 @@
   and the summary, with the pinned runs overlaid (one callback, so that a change costs
   one round trip).  Loading (or reloading) a URL sets every control from it; moving a
   control changes that option in the URL's specification (dropping its alternatives, as
-  :meth:`RunSpec.updated` does).  It writes the state to a store, which the others read:
+  :meth:`RunSpec.updated` does).  Two scripts in the page carry a control's change to
+  it (:data:`EDIT_SCRIPT`) and set the controls, the address, the summary and the
+  download links from its answer (:data:`APPLY_SCRIPT`), so that no control is an output
+  of it.  It writes the state to a store, which the others read:
 - ``critical`` adds the critical slopes (slower, so apart, and only when they change);
 - ``critical_map`` starts and polls the α_c map.
 
@@ -26,7 +29,7 @@ from dash import ALL, Input, Output, State, html, no_update
 from carving.analysis.critical import SlopeSearch
 from carving.model.errors import ParameterError
 from carving.web import critical_map as cmap
-from carving.web.controls import TERRAIN_MENU, slider_text, slider_value
+from carving.web.controls import SLIDERS, TERRAIN_MENU, slider_text, slider_value
 from carving.web.figures import (
     KEY_SEPARATOR,
     fit_legend,
@@ -36,7 +39,7 @@ from carving.web.figures import (
     trajectory_figure,
     views,
 )
-from carving.web.layout import section_table
+from carving.web.layout import DOWNLOADS, section_data, section_table
 from carving.web.messages import plain_message
 from carving.web.runs import (
     asymptotic_of,
@@ -133,55 +136,49 @@ def register(app: dash.Dash) -> None:
     sld = {"type": "slider", "name": ALL}
 
     @app.callback(
-        Output("url", "search"),
-        Output("url", "hash"),
-        Output(opt, "value"),
-        Output(sld, "value"),
         Output("state", "data"),
         Output("message", "children"),
         Output("pins", "children"),
         Output("trajectory", "figure"),
         Output("panels", "figure"),
-        Output("summary", "children"),
-        Output("download-json", "href"),
-        Output("download-csv", "href"),
-        Output("download-toml", "href"),
+        Output("drawn", "data"),
         Output("analysis", "data"),
         Output(TERRAIN_MENU, "value"),
         Input("url", "search"),
         Input("url", "hash"),
-        Input(opt, "value"),
-        Input(sld, "value"),
+        Input("edit", "data"),
         Input("reset", "n_clicks"),
         Input("pin", "n_clicks"),
         Input("clear-pins", "n_clicks"),
         Input({"type": "unpin", "index": ALL}, "n_clicks"),
         Input("track", "data"),
         Input(TERRAIN_MENU, "value"),
+        State(opt, "value"),
+        State(sld, "value"),
         State("state", "data"),
     )
-    @guarded(15, message_at=5)
-    def sync(search, hash_, values, slider_values, *rest):  # type: ignore[no-untyped-def]
+    @guarded(8, message_at=1)
+    def sync(search, hash_, edit, *rest):  # type: ignore[no-untyped-def]
         previous = rest[-1] or {}
-        track_data, terrain_choice = rest[-3], rest[-2]
+        values, slider_values = rest[-3], rest[-2]
+        unpins, track_data, terrain_choice = rest[3], rest[4], rest[5]
         ctx = dash.callback_context
         trigger = ctx.triggered_id
-        opt_names = _ids(ctx.inputs_list[2])
-        slider_names = _ids(ctx.inputs_list[3])
-        pins = pins_from_hash(hash_)
+        opt_names = _ids(ctx.states_list[0])
+        slider_names = _ids(ctx.states_list[1])
         note = ""
-        if trigger is None or trigger == "url":
+        if trigger is None or trigger == "url" or "query" not in previous:
+            # a page (re)loaded, or its address changed by hand: the address is the state
             state = resolve_search(search)
+            pins = pins_from_hash(hash_)
         else:
-            state = resolve_search(search)
+            # the address shows the last state (APPLY_SCRIPT writes it, not dcc.Location)
+            state = resolve_search(previous["query"])
+            pins = list(previous.get("pins") or [])
+        if trigger is not None and trigger != "url":
             pairs = state.pairs
-            if isinstance(trigger, dict) and trigger.get("type") == "opt":
-                name = trigger["name"]
-                pairs = changed(pairs, name, values[opt_names.index(name)])
-            elif isinstance(trigger, dict) and trigger.get("type") == "slider":
-                name = trigger["name"]
-                value = slider_values[slider_names.index(name)]
-                pairs = changed(pairs, name, None if value is None else slider_text(name, value))
+            if trigger == "edit":
+                pairs = changed(pairs, *_edited(edit))
             elif trigger == TERRAIN_MENU:
                 if not terrain_choice:
                     raise dash.exceptions.PreventUpdate  # the menu was only cleared
@@ -198,27 +195,31 @@ def register(app: dash.Dash) -> None:
             elif trigger == "clear-pins":
                 pins = []
             elif isinstance(trigger, dict) and trigger.get("type") == "unpin":
-                if not any(rest[3]):
+                if not any(unpins):
                     raise dash.exceptions.PreventUpdate  # the buttons were only redrawn
                 pins = [p for i, p in enumerate(pins) if i != trigger["index"]]
             state = resolve(pairs)
         shown = shown_values(state)
-        new_search = state.query
-        new_hash = hash_of(pins)
-        # Only the controls whose value changes are sent: each one sent is redrawn.
-        out_values = _changes([shown.get(n) for n in opt_names], values)
-        out_sliders = _changes([slider_value(n, shown.get(n)) for n in slider_names], slider_values)
-        if isinstance(trigger, dict) and trigger.get("type") == "slider":
-            out_sliders[slider_names.index(trigger["name"])] = no_update
-        last_valid = new_search if state.built is not None else previous.get("last_valid")
+        texts = {n: shown.get(n) for n in opt_names}
+        positions = {n: slider_value(n, shown.get(n)) for n in slider_names}
+        last_valid = state.query if state.built is not None else previous.get("last_valid")
         data = {
-            "query": new_search,
+            "query": state.query,
+            "hash": hash_of(pins),
             "valid": state.built is not None,
             "error": state.error,
             "pins": pins,
             "last_valid": last_valid,
             "track": _track_key(track_data),
-        }
+            # what every control shows, and the controls to set (those that show
+            # something else now): see controls_script
+            "shown": {"opt": texts, "slider": positions},
+            "set": {
+                "opt": _differing(texts, dict(zip(opt_names, values, strict=True))),
+                "slider": _differing(positions, dict(zip(slider_names, slider_values,
+                                                         strict=True))),
+            },
+        }  # fmt: skip
         shown_query = _shown_query(data)
         data["analysis"] = analysis_key(shown_query)
         if state.error:
@@ -229,10 +230,6 @@ def register(app: dash.Dash) -> None:
         else:
             message = _message(None, note or f"This run: {label_of(state)}")
         return (
-            new_search if new_search != (search or "") else no_update,
-            new_hash if new_hash != (hash_ or "") else no_update,
-            out_values,
-            out_sliders,
             data,
             message if _message_key(data) != _message_key(previous) or note else no_update,
             _pin_list(pins) if pins != previous.get("pins") else no_update,
@@ -243,6 +240,26 @@ def register(app: dash.Dash) -> None:
             else no_update,
             None if trigger == TERRAIN_MENU else no_update,  # the menu is a one-off choice
         )
+
+    # The controls are no outputs of ``sync``: each output of a callback is re-rendered
+    # twice per request (for its loading state), and ``sync`` runs on every change.  A
+    # control's change reaches ``sync`` through the ``edit`` store instead, and the
+    # controls ``sync`` changes are set in the page (see the two scripts).
+    app.clientside_callback(
+        EDIT_SCRIPT,
+        Output("edit", "data"),
+        Input(opt, "value"),
+        Input(sld, "value"),
+        State("state", "data"),
+        prevent_initial_call=True,
+    )
+    app.clientside_callback(
+        APPLY_SCRIPT,
+        Output("address", "data"),
+        Input("state", "data"),
+        Input("drawn", "data"),
+        prevent_initial_call=True,
+    )
 
     @app.callback(
         Output("track", "data"),
@@ -310,17 +327,18 @@ def register(app: dash.Dash) -> None:
 def _views(
     data: dict[str, Any], previous: dict[str, Any], track: dict[str, Any] | None = None
 ) -> tuple[Any, ...]:
-    """The trajectory, panels, summary and download links for the store ``data``: the
+    """The trajectory, the panels, and the summary with the download links for the
+    store ``data``: the
     state's run if valid, else the last valid run's (unchanged when already shown), else
     figures saying why there is nothing to draw."""
     query = data["query"] if data["valid"] else data.get("last_valid")
     if query is None:
         text = f"Nothing to draw: {data.get('error')}"
-        return (message_figure(text), message_figure(text), [], "", "", "")
+        return (message_figure(text), message_figure(text), _drawn([], ""))
     drawn = (previous.get("query") if previous.get("valid") else previous.get("last_valid"),
              previous.get("pins"), previous.get("track"))  # fmt: skip
     if (query, data.get("pins"), data.get("track")) == drawn:
-        return (no_update,) * 6
+        return (no_update,) * 3
     return draw_state(query, data.get("pins", []), track)
 
 
@@ -352,9 +370,94 @@ def analysis_key(query: str | None) -> str | None:
     return repr((search, None if skier is None else (skier.drag_length, skier.sidecut_radius)))
 
 
-def _changes(new: list[Any], old: list[Any]) -> list[Any]:
-    """``new`` with ``no_update`` where it equals ``old``."""
-    return [no_update if n == o else n for n, o in zip(new, old, strict=True)]
+#: The page's script run on a control's change (a clientside callback): the change as
+#: the ``edit`` store's ``{kind, name, value, at}``, unless the control only took the
+#: value that ``sync`` gave it (``state.shown``: then nothing changed).
+EDIT_SCRIPT = """function(texts, positions, state) {
+    const shown = (state || {}).shown || {opt: {}, slider: {}};
+    for (const t of dash_clientside.callback_context.triggered) {
+        const id = JSON.parse(t.prop_id.slice(0, t.prop_id.lastIndexOf('}') + 1));
+        const was = (shown[id.type] || {})[id.name];
+        const value = t.value === undefined ? null : t.value;
+        if ((value === null || value === '') && (was === null || was === undefined)) continue;
+        if (value !== was) {
+            return {kind: id.type, name: id.name, value: value, at: performance.now()};
+        }
+    }
+    return dash_clientside.no_update;
+}"""
+#: The page's script run on each new state and each newly drawn run (a clientside
+#: callback):
+#:
+#: - for a new state, it sets the controls that show something else now (``state.set``)
+#:   and writes the state into the address (``history.replaceState``: the address holds
+#:   the state, and a change adds no entry to the browser's history);
+#: - for a new run drawn (:func:`_drawn`), it draws the summary's sections into
+#:   ``#summary`` as tables (their text as text, never as markup) and sets the download
+#:   links.  The summary changes with every run, so it is no component: Dash and React
+#:   would re-check its hundred table cells, or parse its Markdown, on every change.
+APPLY_SCRIPT = """function(state, drawn) {
+    const changed = dash_clientside.callback_context.triggered.map(t => t.prop_id);
+    if (state && changed.includes('state.data')) {
+        for (const kind of ['opt', 'slider']) {
+            for (const [name, value] of Object.entries((state.set || {})[kind] || {})) {
+                dash_clientside.set_props({type: kind, name: name}, {value: value});
+            }
+        }
+        const address = window.location.pathname + state.query + state.hash;
+        const now = window.location.pathname + window.location.search + window.location.hash;
+        if (address !== now) window.history.replaceState(null, '', address);
+    }
+    if (drawn && changed.includes('drawn.data')) {
+        const element = (tag, text) => {
+            const e = document.createElement(tag);
+            if (text !== undefined) e.textContent = text;
+            return e;
+        };
+        document.getElementById('summary').replaceChildren(...drawn.sections.map(section => {
+            const div = element('div');
+            div.className = 'summary-section';
+            div.appendChild(element('h3', section.title));
+            if (section.note) div.appendChild(element('p', section.note));
+            if (section.rows.length) {
+                const table = element('table');
+                const head = table.createTHead().insertRow();
+                for (const title of ['quantity', 'value', 'in everyday units']) {
+                    head.appendChild(element('th', title));
+                }
+                const body = table.createTBody();
+                for (const row of section.rows) {
+                    const tr = body.insertRow();
+                    for (const text of row) tr.insertCell().textContent = text;
+                }
+                div.appendChild(table);
+            }
+            return div;
+        }));
+        for (const [kind, href] of Object.entries(drawn.links)) {
+            document.getElementById('download-' + kind).setAttribute('href', href);
+        }
+    }
+    return window.location.pathname + window.location.search + window.location.hash;
+}"""
+
+
+def _edited(edit: Any) -> tuple[str, str | None]:
+    """The option and its new text of an ``edit`` (see :data:`EDIT_SCRIPT`): a slider's
+    position as its option's text."""
+    if not isinstance(edit, dict) or not isinstance(edit.get("name"), str):
+        raise dash.exceptions.PreventUpdate  # not an edit the page sends
+    name, value, kind = edit["name"], edit.get("value"), edit.get("kind")
+    if kind == "slider":
+        if name not in SLIDERS or not isinstance(value, int | float | None):
+            raise dash.exceptions.PreventUpdate
+        return name, None if value is None else slider_text(name, value)
+    return name, None if value is None else str(value)
+
+
+def _differing(new: dict[str, Any], old: dict[str, Any]) -> dict[str, Any]:
+    """The entries of ``new`` that differ from ``old``'s."""
+    return {k: v for k, v in new.items() if v != old.get(k)}
 
 
 def _message_key(data: dict[str, Any]) -> tuple[Any, ...]:
@@ -379,8 +482,9 @@ def _pin_list(pins: list[str]) -> list[html.Li]:
 
 
 def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None) -> tuple[Any, ...]:
-    """The trajectory, panels, summary and download links of a valid state with pins
-    (and the measured ``track`` overlaid, see :mod:`carving.web.track_overlay`)."""
+    """The trajectory, the panels, and the summary with the download links
+    (:func:`_drawn`) of a valid state with pins (and the measured ``track`` overlaid, see
+    :mod:`carving.web.track_overlay`)."""
     state = resolve_search(query)
     if state.built is None:  # pragma: no cover - the store holds valid queries here
         raise dash.exceptions.PreventUpdate
@@ -388,7 +492,7 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
         result = run_of(state.built)
     except ParameterError as err:
         text = f"Nothing to draw: {plain_message(err)}"
-        return (message_figure(text), message_figure(text), [], "", "", "")
+        return (message_figure(text), message_figure(text), _drawn([], ""))
     entries = [(key_of(state.built), f"this run: {label_of(state)}", result)]
     for i, pin in enumerate(pins):
         pinned = resolve_search(pin)
@@ -415,14 +519,17 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
         for fig in (trajectory, panels):
             fig["layout"]["datarevision"] += f"{KEY_SEPARATOR}track:{track['key']}"
             fit_legend(fig)
-    return (
-        trajectory,
-        panels,
-        [section_table(s) for s in sections],
-        f"/download/run.json{link}",
-        f"/download/run.csv{link}",
-        f"/download/run.toml{link}",
-    )
+    return trajectory, panels, _drawn([section_data(s) for s in sections], link)
+
+
+def _drawn(sections: list[dict[str, Any]], link: str) -> dict[str, Any]:
+    """What the page's script draws beside the views (:data:`APPLY_SCRIPT`): the
+    summary's ``sections`` and the download links of the query ``link`` (none when
+    empty)."""
+    return {
+        "sections": sections,
+        "links": {kind: f"/download/run.{kind}{link}" if link else "" for kind in DOWNLOADS},
+    }
 
 
 class MapView(NamedTuple):

@@ -8,6 +8,7 @@ updates them together.
 from __future__ import annotations
 
 import re
+from typing import Any
 
 from dash import dcc, html
 
@@ -26,9 +27,10 @@ header .version { font-size: 13px; opacity: 0.85; }
 .views { flex: 1; min-width: 0; }
 .opt-group { border: 1px solid #ddd; border-radius: 4px; margin-bottom: 6px; padding: 4px 8px; }
 .opt-group summary { font-weight: bold; cursor: pointer; }
-.opt { margin: 6px 0; }
+.opt { margin: 6px 0; font-size: 12px; color: #444; }
 .opt-label { display: block; font-size: 12px; color: #444; }
-.opt-text { width: 95%; font-size: 13px; padding: 2px 4px; }
+.opt-text { display: block; width: 95%; font-size: 13px; padding: 2px 4px; color: #222; }
+.opt-menu { font-size: 13px; color: #222; }
 .opt-slider { padding: 2px 0 0 0; }
 .buttons button, .map-controls button { margin: 2px 4px 2px 0; }
 .message { padding: 8px 12px; border-radius: 4px; margin-bottom: 8px; font-size: 14px; }
@@ -39,7 +41,8 @@ header .version { font-size: 13px; opacity: 0.85; }
                    min-width: 280px; flex: 1; }
 .summary h3 { margin: 2px 0 4px 0; font-size: 14px; }
 .summary td, .summary th { padding: 1px 6px; }
-.summary th { font-weight: normal; color: #666; font-size: 12px; }
+.summary th { font-weight: normal; color: #666; font-size: 12px; text-align: left; }
+.summary td + td, .summary th + th { text-align: right; }
 .summary td { font-variant-numeric: tabular-nums; }
 .downloads a { margin-right: 12px; }
 .pins li { margin: 2px 0; }
@@ -73,6 +76,17 @@ def section_table(section: Section) -> dcc.Markdown:
     return dcc.Markdown("\n".join(lines), className="summary-section")
 
 
+def section_data(section: Section) -> dict[str, Any]:
+    """A summary section as the page's script draws it (``callbacks.APPLY_SCRIPT``):
+    its title, its sentence and its rows (quantity, value, dimensional value).
+
+    The summary changes on every change of the run, so it is drawn by a script, not as
+    components or Markdown: React and Dash would re-check the components (a hundred table
+    cells) and Markdown would be parsed anew on each change (a tenth of the page's work).
+    """
+    return {"title": section.title, "note": section.note, "rows": [list(r) for r in section.rows]}
+
+
 def _buttons() -> html.Div:
     return html.Div(
         [
@@ -84,10 +98,15 @@ def _buttons() -> html.Div:
     )
 
 
+#: The files the page offers: (kind, the link's text); the page's script sets each
+#: link ``#download-KIND`` to the run drawn (``callbacks.APPLY_SCRIPT``).
+DOWNLOADS = {"json": "JSON", "csv": "CSV", "toml": "spec (TOML)"}
+
+
 def _downloads() -> html.Div:
     links = [
         html.A(text, id=f"download-{kind}", href="", download="", target="_blank")
-        for kind, text in (("json", "JSON"), ("csv", "CSV"), ("toml", "spec (TOML)"))
+        for kind, text in DOWNLOADS.items()
     ]
     return html.Div(["Download this run: ", *links], className="downloads")
 
@@ -138,6 +157,9 @@ def page(version: str) -> html.Div:
         [
             dcc.Location(id="url", refresh=False),
             dcc.Store(id="state"),
+            dcc.Store(id="edit"),  # the last change of a control (callbacks.EDIT_SCRIPT)
+            dcc.Store(id="address"),  # the address written (callbacks.APPLY_SCRIPT)
+            dcc.Store(id="drawn"),  # the summary's sections and the download links
             dcc.Store(id="critical-shown"),
             dcc.Store(id="map-shown"),
             dcc.Store(id="track"),
