@@ -79,6 +79,18 @@ EXPORTS: dict[str, Export] = {
     "carving.core.transition_phase.skid_phase": Export(
         "skid_phase", ("f8",) * 10 + ("i8", _V), "UniTuple(i8, 2)"
     ),
+    # The serial kernels a worker of an asymptotic sweep's pool runs (carving.studies.chunks
+    # WORKER_KERNELS): with them here a worker imports no numba and loads no cache.
+    "carving.core.fixed_point.asymptotic_kernel_serial": Export(
+        "asymptotic_kernel_serial",
+        (_M, _M, "f8", "f8", "f8", "f8", "i8", _V, _M, "i8"),
+        f"Tuple(({_M}, {_M}, {_T}))",
+    ),
+    "carving.core.fixed_point.scan_kernel_serial": Export(
+        "scan_kernel_serial",
+        (_M, _M, _M, "f8", "i8", "f8", "f8", "f8", "i8", _V),
+        f"Tuple(({_M}, i8[:, ::1], {_M}, {_M}))",
+    ),
 }
 
 #: The extension's module name.

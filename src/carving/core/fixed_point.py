@@ -55,13 +55,13 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from carving.core.batch import run_in
 from carving.core.borrowed import borrowed
 from carving.core.events import COMPLETED
 from carving.core.jit import internal, jit, jit_parallel
+from carving.core.jit import lazy_numba as numba  # numba only when used
 from carving.core.sampling import MAX_G_FORCE, MAX_TAN_PHI, MIN_RADIUS, extremum
 from carving.core.system import N_FULL, N_STATE, S_U
 from carving.core.turn import integrate_turn_in, turn_work
