@@ -159,12 +159,34 @@ N_RUN_COLUMNS = 6
 @internal
 def work_set() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The arrays one turn of the map is integrated in: its state (``N_STATE``) and the
-    work arrays of :func:`carving.core.turn.turn_work`.  A run allocates them once and
-    integrates every turn of its map in them (:func:`carving.core.batch.run_in`), instead
+    work arrays of :func:`carving.core.turn.turn_work`.  A kernel allocates them once and
+    integrates every turn of its maps in them (:func:`carving.core.batch.run_in`), instead
     of allocating them anew for each turn (:func:`carving.core.batch.run_one`): the same
     turns, to the last bit, without the allocations."""
     work, marg = turn_work(N_STATE)
     return np.empty(N_STATE), work, marg
+
+
+@internal
+def borrowed_set(
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The arrays of a work set as views that compiled code does not reference-count
+    (:func:`carving.core.borrowed.borrowed`; the caller holds the work set)."""
+    y, work, marg = ws
+    return borrowed(y), borrowed(work), borrowed(marg)
+
+
+@internal
+def run_work() -> tuple[
+    tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray
+]:
+    """The arrays :func:`_one_run` works in: the work set of the map's turns
+    (:func:`work_set`), that of the asymptotic turn with its quadratures (state of
+    ``N_FULL``) and the orbit.  Every entry is written before it is read, so one set
+    serves any number of runs in turn (the serial kernel allocates one for all)."""
+    work, marg = turn_work(N_FULL)
+    return work_set(), (np.empty(N_FULL), work, marg), np.empty(ORBIT_CAP)
 
 
 @internal
@@ -422,17 +444,31 @@ def _one_run(
     scalars: np.ndarray,
     end_state: np.ndarray,
     extrema: np.ndarray,
+    work: tuple[
+        tuple[np.ndarray, np.ndarray, np.ndarray],
+        tuple[np.ndarray, np.ndarray, np.ndarray],
+        np.ndarray,
+    ],
 ) -> None:
-    """The asymptotic turn of the run ``r`` (module docstring, steps 1–5), into the outputs."""
+    """The asymptotic turn of the run ``r`` (module docstring, steps 1–5), into the
+    outputs, in the arrays ``work`` (:func:`run_work`)."""
+    # The caller holds every array for the call: views without reference counts (numba's
+    # counts are atomic operations, a few thousand a run on the arrays it hands down, and
+    # the threads of the parallel loop would contend for the counts of the shared arrays).
+    p = borrowed(p)
+    r = borrowed(r)
+    tight = borrowed(tight)
+    loose = borrowed(loose)
+    scalars = borrowed(scalars)
+    end_state = borrowed(end_state)
+    extrema = borrowed(extrema)
+    map_work, full_work, orbit = work
+    ws = borrowed_set(map_work)
+    y, turn_w, turn_marg = borrowed_set(full_work)
+    orbit = borrowed(orbit)
     scalars[K_OUTCOME] = UNDECIDED
     scalars[K_INTEGRATED] = 0.0
     scalars[K_TIGHT] = 0.0
-    # The caller holds p and r for the call: views without reference counts (the threads
-    # of the parallel loop would otherwise contend for the counts of the shared arrays).
-    p = borrowed(p)
-    r = borrowed(r)
-    ws = work_set()
-    orbit = np.empty(ORBIT_CAP)
     n = _orbit(p, r, tolerance, v_cap, loose[L_ORBIT], max_steps, orbit, scalars, ws)
     if n == 0:
         return
@@ -454,8 +490,6 @@ def _one_run(
     star = math.nan
     f_x = math.nan
     c = math.sqrt(r[R_U_FACTOR])
-    y = np.zeros(N_FULL)
-    work, marg = turn_work(N_FULL)
     for _ in range(MAX_NEWTON_STEPS):
         if not (x > 0.0 and x <= v_cap):
             return
@@ -464,8 +498,8 @@ def _one_run(
             y[j] = 0.0
         y[S_U] = start * start
         out = integrate_turn_in(p, r[R_BETA_TURN], y, r[R_BETA_END], tight[O_RTOL],
-                                tight[O_ATOL], tight[O_H_MAX], max_steps, True, work,
-                                marg)  # fmt: skip
+                                tight[O_ATOL], tight[O_H_MAX], max_steps, True, turn_w,
+                                turn_marg)  # fmt: skip
         _spent(scalars, 1, 1)
         if out.status != COMPLETED:
             return
@@ -488,10 +522,7 @@ def _one_run(
         return
     for j in range(N_FULL):
         end_state[j] = out.y[j]
-    for which in (MIN_RADIUS, MAX_TAN_PHI, MAX_G_FORCE):
-        extrema[which, 0], extrema[which, 1] = extremum(
-            out.nodes_beta, out.nodes_y, out.dense, p, which
-        )
+    _extrema(out.nodes_beta, out.nodes_y, out.dense, p, extrema)
     scalars[K_OUTCOME] = FOUND
     scalars[K_V_STAR] = star
     scalars[K_MULTIPLIER] = mult
@@ -499,6 +530,21 @@ def _one_run(
     scalars[K_BETA_START] = r[R_BETA_TURN]
     scalars[K_BETA_END] = out.beta
     scalars[K_STATUS] = out.status
+
+
+@internal
+def _extrema(
+    nodes_beta: np.ndarray, nodes_y: np.ndarray, dense: np.ndarray, p: np.ndarray,
+    extrema: np.ndarray,
+) -> None:  # fmt: skip
+    """The extrema of R, tan Φ and the g-force on a stored turn's steps into ``extrema``
+    (:func:`carving.core.sampling.extremum`), on views without reference counts (the
+    caller holds the turn's arrays)."""
+    nodes_beta = borrowed(nodes_beta)
+    nodes_y = borrowed(nodes_y)
+    dense = borrowed(dense)
+    for which in (MIN_RADIUS, MAX_TAN_PHI, MAX_G_FORCE):
+        extrema[which, 0], extrema[which, 1] = extremum(nodes_beta, nodes_y, dense, p, which)
 
 
 @internal
@@ -522,9 +568,10 @@ def asymptotic_kernel_serial(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`asymptotic_kernel` on one thread (for one worker process of a pool)."""
     scalars, ends, extrema = _outputs(params.shape[0])
+    work = run_work()  # one set for every run, in turn
     for i in range(params.shape[0]):
         _one_run(params[i], runs[i], tolerance, v_cap, xtol, xrtol, max_turns, tight, loose,
-                 max_steps, scalars[i], ends[i], extrema[i])  # fmt: skip
+                 max_steps, scalars[i], ends[i], extrema[i], work)  # fmt: skip
     return scalars, ends, extrema
 
 
@@ -545,7 +592,7 @@ def _asymptotic_kernel_parallel(
     scalars, ends, extrema = _outputs(params.shape[0])
     for i in numba.prange(params.shape[0]):
         _one_run(params[i], runs[i], tolerance, v_cap, xtol, xrtol, max_turns, tight, loose,
-                 max_steps, scalars[i], ends[i], extrema[i])  # fmt: skip
+                 max_steps, scalars[i], ends[i], extrema[i], run_work())  # fmt: skip
     return scalars, ends, extrema
 
 
@@ -830,13 +877,22 @@ def _scan_one(
     codes: np.ndarray,
     ends: np.ndarray,
     out: np.ndarray,
+    work: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> None:
     """The scan of one run's map on the grid ``v`` and the signs at grid and edges (when
     the three ``loose`` options are given: the grid first at them, :func:`_settle_grid`,
-    and the edges' signs from coarse brackets where they decide, :func:`_edge_sign`)."""
+    and the edges' signs from coarse brackets where they decide, :func:`_edge_sign`), in
+    the work set ``work`` (:func:`work_set`)."""
     n = v.shape[0]
-    p = borrowed(p)  # the caller holds it (see _one_run)
-    ws = work_set()
+    # the caller holds every array (see _one_run)
+    p = borrowed(p)
+    v = borrowed(v)
+    loose = borrowed(loose)
+    f = borrowed(f)
+    codes = borrowed(codes)
+    ends = borrowed(ends)
+    out = borrowed(out)
+    ws = borrowed_set(work)
     if loose.shape[0] == 3:
         for i in range(n):
             _scan_point(p, beta_start, u_factor, beta_end, v, i, loose[O_RTOL], loose[O_ATOL],
@@ -898,7 +954,8 @@ def _scan_kernel_parallel(
     f, codes, ends, out = _scan_outputs(v.shape[0], v.shape[1])
     for i in numba.prange(v.shape[0]):
         _scan_one(params[i], links[i, 0], links[i, 1], links[i, 2], v[i], v_cap, max_iter,
-                  rtol, atol, h_max, max_steps, loose, f[i], codes[i], ends[i], out[i])  # fmt: skip
+                  rtol, atol, h_max, max_steps, loose, f[i], codes[i], ends[i], out[i],
+                  work_set())  # fmt: skip
     return f, codes, ends, out
 
 
@@ -917,9 +974,11 @@ def scan_kernel_serial(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`scan_kernel` on one thread."""
     f, codes, ends, out = _scan_outputs(v.shape[0], v.shape[1])
+    work = work_set()  # one set for every run, in turn
     for i in range(v.shape[0]):
         _scan_one(params[i], links[i, 0], links[i, 1], links[i, 2], v[i], v_cap, max_iter,
-                  rtol, atol, h_max, max_steps, loose, f[i], codes[i], ends[i], out[i])  # fmt: skip
+                  rtol, atol, h_max, max_steps, loose, f[i], codes[i], ends[i], out[i],
+                  work)  # fmt: skip
     return f, codes, ends, out
 
 

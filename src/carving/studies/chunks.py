@@ -17,7 +17,9 @@ from carving.studies.points import asymptotic_points, compute_point, variables
 from carving.studies.study import Study
 
 #: The compiled functions a pool's worker runs for a kind of computation (numba's names,
-#: as :func:`carving.core.jit.cached_functions` lists them): the serial batch kernels.
+#: as :func:`carving.core.jit.cached_functions` lists them, in the package
+#: ``carving.core``): the serial batch kernels.  The compiled extension holds them too
+#: (:data:`carving.core.aot.EXPORTS`): when it is current, a worker imports no numba.
 WORKER_KERNELS = {
     "asymptotic": ("fixed_point.asymptotic_kernel_serial", "fixed_point.scan_kernel_serial"),
 }
@@ -109,6 +111,14 @@ def _compute_points(
     return out
 
 
+def in_extension(kernel: str) -> bool:
+    """Whether the compiled extension holds the worker kernel ``kernel`` (a name of
+    :data:`WORKER_KERNELS`) and is current (:func:`carving.core.aot.compiled_function`)."""
+    from carving.core.aot import compiled_function
+
+    return compiled_function(f"carving.core.{kernel}") is not None
+
+
 def warm_up(study: Study, turns: int = 1) -> bool:
     """Compile here, once, what the workers of a local pool will run on ``study``'s chunks
     when numba's cache does not hold it (the first sweep after an install or an edit of
@@ -119,16 +129,18 @@ def warm_up(study: Study, turns: int = 1) -> bool:
     compile notice is written as for any first compile.  numba writes each cache file
     whole (a temporary file renamed into place), so a worker that starts while another
     process writes the cache reads either the old index or the new one, never a torn
-    file.  Returns True when it computed anything: False when the cache already holds
-    every worker kernel (loading them here too would only delay the workers), or when
-    there is no cache to fill.
+    file.  Returns True when it computed anything: False when the compiled extension
+    (current) or the cache already holds every worker kernel (loading them here too
+    would only delay the workers), or when there is no cache to fill.
     """
     from carving.core.jit import cached_functions
 
+    wanted = WORKER_KERNELS.get(study.compute, ())
+    if wanted and all(in_extension(name) for name in wanted):
+        return False  # the workers run the extension's kernels: nothing to compile
     cached = cached_functions()
     if cached is None:
         return False
-    wanted = WORKER_KERNELS.get(study.compute, ())
     if cached and all(name in cached for name in wanted):
         return False
     specs = study.specs(sorted({0, study.size - 1}))
