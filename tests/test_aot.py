@@ -198,6 +198,53 @@ def test_extension_and_jit_give_the_same_numbers(built, tmp_path):
     assert differ == []
 
 
+#: A sweep's grid with asymptotic turns, runs without one (μ = 0: the scan kernel decides
+#: them) and points the analysis refuses (β_fin = 180°), computed as a pool's worker
+#: computes it (started by ``start_worker``, then its points on one thread: the serial
+#: kernels) or, with ``parallel``, by the kernels' parallel loops; writes every variable
+#: to an .npz file and prints the extension's state and whether numba was imported.
+SWEEP_DUMP = """
+import json, sys
+import numpy as np
+from carving.studies import chunks
+from carving.studies.study import study_from_options
+vary = json.loads(sys.argv[2])
+parallel = sys.argv[3] == "parallel"
+study = study_from_options(vary, [], "asymptotic")
+if not parallel:
+    chunks.start_worker(study)
+specs = [*study.specs(range(study.size)), chunks.NO_ASYMPTOTIC_TURN]
+np.savez(sys.argv[1], **chunks._compute_points(study, specs, 1, parallel))
+from carving.core import aot
+print(json.dumps({"state": aot.extension().state, "numba": "numba" in sys.modules}))
+"""
+SWEEP_GRID = ["slope=6,11,16", "mu=0,0.05", "beta_end=150,180"]
+
+
+@pytest.mark.slow
+def test_a_sweep_worker_runs_the_extension_alone_and_its_numbers_are_the_jits(built, tmp_path):
+    """A worker of an asymptotic sweep's pool (its start and its points) imports no numba
+    when the extension is current, and its store's every variable is, to the last bit,
+    what numba's JIT gives (``CARVING_AOT=0``: what a stale or absent extension falls
+    back to; its parallel loops, which give the serial loops' bits,
+    tests/test_core_python_paths.py)."""
+    results = {}
+    for mode, how, settings in (("aot", "serial", {}), ("jit", "parallel", {"CARVING_AOT": "0"})):
+        out = tmp_path / f"{mode}.npz"
+        proc = _python(SWEEP_DUMP, str(out), json.dumps(SWEEP_GRID), how, **settings)
+        assert proc.returncode == 0, proc.stderr
+        results[mode] = (json.loads(proc.stdout.strip().splitlines()[-1]), np.load(out))
+    (aot_info, aot_arrays), (jit_info, jit_arrays) = results["aot"], results["jit"]
+    assert aot_info == {"state": "used", "numba": False}
+    assert jit_info == {"state": "off", "numba": True}
+    assert sorted(aot_arrays.files) == sorted(jit_arrays.files)
+    exists, reason = aot_arrays["exists"], aot_arrays["reason"]
+    assert exists.any() and not exists.all()  # found, and decided by the scan
+    assert (reason == 100).any()  # refused points (beta_end = 180)
+    differ = [k for k in aot_arrays.files if not np.array_equal(aot_arrays[k], jit_arrays[k], True)]
+    assert differ == []
+
+
 RUN_CHECK = """
 import sys
 from carving.cli.main import main

@@ -225,6 +225,7 @@ def test_the_parent_compiles_the_workers_kernels_only_when_the_cache_lacks_them(
     computed = []
     monkeypatch.setattr(chunks, "_compute_points", lambda s, specs, t, parallel: computed.append(
         (len(specs), parallel)))  # fmt: skip
+    monkeypatch.setattr(chunks, "in_extension", lambda name: False)  # no compiled extension
     every = frozenset(chunks.WORKER_KERNELS["asymptotic"]) | {"turn.integrate_turn_in"}
     for cached, expected in ((None, False), (every, False), (frozenset(), True),
                              (every - {"fixed_point.scan_kernel_serial"}, True)):  # fmt: skip
@@ -233,6 +234,34 @@ def test_the_parent_compiles_the_workers_kernels_only_when_the_cache_lacks_them(
         assert chunks.warm_up(study) is expected
         # the first and last points and a run without an asymptotic turn, on one thread
         assert computed == ([(3, False)] if expected else [])
+
+
+def test_the_parent_compiles_nothing_when_the_extension_holds_the_workers_kernels(monkeypatch):
+    """A current compiled extension holds both worker kernels: the workers run them (no
+    numba, no cache), so an empty cache is no reason to compute anything first; an
+    extension that holds only one of them is (the other is compiled)."""
+    from carving.core import jit
+    from carving.studies import chunks
+
+    study = study_from_options(["slope=8,12"], [], "asymptotic")
+    computed = []
+    monkeypatch.setattr(chunks, "_compute_points", lambda s, specs, t, parallel: computed.append(
+        (len(specs), parallel)))  # fmt: skip
+    monkeypatch.setattr(jit, "cached_functions", frozenset)  # an empty cache
+    monkeypatch.setattr(chunks, "in_extension", lambda name: True)
+    assert chunks.warm_up(study) is False and computed == []
+    monkeypatch.setattr(chunks, "in_extension", lambda name: name.endswith("scan_kernel_serial"))
+    assert chunks.warm_up(study) is True and computed == [(3, False)]
+
+
+def test_the_worker_kernels_are_exports_of_the_compiled_extension():
+    """Each worker kernel is an entry point the extension holds, under its own name."""
+    from carving.core import aot
+    from carving.studies import chunks
+
+    for kernel in chunks.WORKER_KERNELS["asymptotic"]:
+        spec = aot.EXPORTS[f"carving.core.{kernel}"]
+        assert spec.name == kernel.rsplit(".", 1)[1]
 
 
 class _FakePool:

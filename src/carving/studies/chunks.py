@@ -94,21 +94,29 @@ def _compute_points(
     """The arrays of the points ``specs`` of ``study``."""
     table = variables(study.compute)
     n = len(specs)
-    out: dict[str, np.ndarray] = {}
-    for v in table:
-        shape = (n, turns) if v.per_turn else (n,)
-        dtype = {"f8": np.float64, "bool": np.bool_, "i2": np.int16}[v.dtype]
-        out[v.name] = np.full(shape, v.missing, dtype=dtype)
     if study.compute == "asymptotic":
         # The chunk's asymptotic turns are computed together, in the parallel batch core.
         points = asymptotic_points(specs, parallel=parallel)
     else:
         points = [compute_point(study.compute, spec, turns) for spec in specs]
-    for row, got in enumerate(points):
-        for v in table:
-            if v.name in got:
-                out[v.name][row] = got[v.name]
+    out: dict[str, np.ndarray] = {}
+    for v in table:
+        dtype = _DTYPES[v.dtype]
+        if v.per_turn:
+            column = np.full((n, turns), v.missing, dtype=dtype)
+            for row, got in enumerate(points):
+                if v.name in got:
+                    column[row] = got[v.name]
+        else:
+            # one conversion of the whole column: the values a row at a time would give
+            missing, name = v.missing, v.name
+            column = np.array([got.get(name, missing) for got in points], dtype=dtype)
+        out[v.name] = column
     return out
+
+
+#: numpy's type of each :attr:`~carving.studies.points.Variable.dtype`.
+_DTYPES = {"f8": np.float64, "bool": np.bool_, "i2": np.int16}
 
 
 def in_extension(kernel: str) -> bool:
