@@ -102,6 +102,7 @@ def _compute_points(
     out: dict[str, np.ndarray] = {}
     for v in table:
         dtype = _DTYPES[v.dtype]
+        column: np.ndarray
         if v.per_turn:
             column = np.full((n, turns), v.missing, dtype=dtype)
             for row, got in enumerate(points):
