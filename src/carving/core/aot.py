@@ -60,7 +60,8 @@ _V = "f8[::1]"  # a vector (1-D C-contiguous float64 array)
 _M = "f8[:, ::1]"  # a matrix
 _T = "f8[:, :, ::1]"  # a 3-D array
 
-#: The compiled entry points a ``carving run`` calls from Python (serial code only:
+#: The compiled entry points a ``carving run`` and a worker of an asymptotic sweep's pool
+#: call from Python (serial code only:
 #: numba cannot compile ``parallel=True`` code ahead of time), by the qualified name of
 #: the core's function.  Every argument list is the function's own (the build checks
 #: the names against it).
