@@ -17,7 +17,9 @@ from carving.studies.points import asymptotic_points, compute_point, variables
 from carving.studies.study import Study
 
 #: The compiled functions a pool's worker runs for a kind of computation (numba's names,
-#: as :func:`carving.core.jit.cached_functions` lists them): the serial batch kernels.
+#: as :func:`carving.core.jit.cached_functions` lists them, in the package
+#: ``carving.core``): the serial batch kernels.  The compiled extension holds them too
+#: (:data:`carving.core.aot.EXPORTS`): when it is current, a worker imports no numba.
 WORKER_KERNELS = {
     "asymptotic": ("fixed_point.asymptotic_kernel_serial", "fixed_point.scan_kernel_serial"),
 }
@@ -92,21 +94,38 @@ def _compute_points(
     """The arrays of the points ``specs`` of ``study``."""
     table = variables(study.compute)
     n = len(specs)
-    out: dict[str, np.ndarray] = {}
-    for v in table:
-        shape = (n, turns) if v.per_turn else (n,)
-        dtype = {"f8": np.float64, "bool": np.bool_, "i2": np.int16}[v.dtype]
-        out[v.name] = np.full(shape, v.missing, dtype=dtype)
     if study.compute == "asymptotic":
         # The chunk's asymptotic turns are computed together, in the parallel batch core.
         points = asymptotic_points(specs, parallel=parallel)
     else:
         points = [compute_point(study.compute, spec, turns) for spec in specs]
-    for row, got in enumerate(points):
-        for v in table:
-            if v.name in got:
-                out[v.name][row] = got[v.name]
+    out: dict[str, np.ndarray] = {}
+    for v in table:
+        dtype = _DTYPES[v.dtype]
+        column: np.ndarray
+        if v.per_turn:
+            column = np.full((n, turns), v.missing, dtype=dtype)
+            for row, got in enumerate(points):
+                if v.name in got:
+                    column[row] = got[v.name]
+        else:
+            # one conversion of the whole column: the values a row at a time would give
+            missing, name = v.missing, v.name
+            column = np.array([got.get(name, missing) for got in points], dtype=dtype)
+        out[v.name] = column
     return out
+
+
+#: numpy's type of each :attr:`~carving.studies.points.Variable.dtype`.
+_DTYPES = {"f8": np.float64, "bool": np.bool_, "i2": np.int16}
+
+
+def in_extension(kernel: str) -> bool:
+    """Whether the compiled extension holds the worker kernel ``kernel`` (a name of
+    :data:`WORKER_KERNELS`) and is current (:func:`carving.core.aot.compiled_function`)."""
+    from carving.core.aot import compiled_function
+
+    return compiled_function(f"carving.core.{kernel}") is not None
 
 
 def warm_up(study: Study, turns: int = 1) -> bool:
@@ -119,16 +138,18 @@ def warm_up(study: Study, turns: int = 1) -> bool:
     compile notice is written as for any first compile.  numba writes each cache file
     whole (a temporary file renamed into place), so a worker that starts while another
     process writes the cache reads either the old index or the new one, never a torn
-    file.  Returns True when it computed anything: False when the cache already holds
-    every worker kernel (loading them here too would only delay the workers), or when
-    there is no cache to fill.
+    file.  Returns True when it computed anything: False when the compiled extension
+    (current) or the cache already holds every worker kernel (loading them here too
+    would only delay the workers), or when there is no cache to fill.
     """
     from carving.core.jit import cached_functions
 
+    wanted = WORKER_KERNELS.get(study.compute, ())
+    if wanted and all(in_extension(name) for name in wanted):
+        return False  # the workers run the extension's kernels: nothing to compile
     cached = cached_functions()
     if cached is None:
         return False
-    wanted = WORKER_KERNELS.get(study.compute, ())
     if cached and all(name in cached for name in wanted):
         return False
     specs = study.specs(sorted({0, study.size - 1}))
