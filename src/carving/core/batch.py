@@ -5,6 +5,20 @@ Each element is a run of ``turns`` linked turns: the first starts at
 (eqs. str1, str2; Δβ = 0 is the ideal transition; :func:`start_of_turn`, which
 :func:`carving.simulate_run` uses too).  Only the state at the end is kept, so
 nothing is stored per step.
+
+The batch loops take two runs at a time and step their turns in lockstep (the "lanes",
+:func:`run_lanes`): a step of a turn (:func:`carving.core.dop853.step4`) is a chain of
+twelve stages, each waiting for the square roots and divisions of the one before, so
+the processor idles while one turn steps.  Two turns in progress, each with its own
+state (:data:`carving.core.turn.N_TURN`), work arrays and run, take their steps together
+(:func:`carving.core.dop853.step4x2`, which interleaves the two chains); each lane then
+judges its own step (:func:`carving.core.turn.turn_after_step`: rejection, events, the
+next step size).  When a lane's turn ends it starts the run's next turn, or the next run;
+when no run is left for one lane the other finishes alone.  Every turn goes through the
+functions of :func:`carving.core.turn.integrate_turn_in` and every lane's step is
+:func:`~carving.core.dop853.step4`'s operations in the same order, so each run gives the
+bits :func:`run_in` gives.  A run with a balance schedule (which pins segments in its own
+copy of the parameters) runs through :func:`run_in` itself.
 """
 
 from __future__ import annotations
@@ -14,11 +28,27 @@ import math
 import numpy as np
 
 from carving.core.borrowed import borrowed
-from carving.core.events import COMPLETED
+from carving.core.dop853 import N_DENSE, N_EXTENDED, step4, step4x2
+from carving.core.events import COMPLETED, N_MARGINS
 from carving.core.jit import formula, internal, jit, jit_parallel
 from carving.core.jit import lazy_numba as numba  # numba only when used
-from carving.core.system import N_STATE, S_U
-from carving.core.turn import integrate_turn_in, turn_work
+from carving.core.system import N_STATE, P_SCHEDULE, S_U
+from carving.core.turn import (
+    ENDED,
+    N_MARGIN_ROWS,
+    N_TURN,
+    N_WORK,
+    T_BETA,
+    T_COS,
+    T_H,
+    T_SIN,
+    T_STATUS,
+    integrate_turn_in,
+    turn_after_step,
+    turn_before_step,
+    turn_begin,
+    turn_work,
+)
 
 
 @formula
@@ -123,6 +153,199 @@ SERIAL_BELOW = 256
 CHUNK = 16
 
 
+# --- Two runs at a time in lockstep (the lanes) ------------------------------------------
+#: Rows of a lane's work array: the stages (row 0 of the next step's f), the continuous
+#: extension, a scratch state, and the step's end state ``ynew``.
+_YNEW = N_EXTENDED + N_DENSE + 1
+
+
+@internal
+def _finish(
+    i: int,
+    st: int,
+    beta: float,
+    n_done: int,
+    y: np.ndarray,
+    u_end: np.ndarray,
+    status: np.ndarray,
+    beta_end: np.ndarray,
+    done: np.ndarray,
+) -> None:
+    """The outputs of run i, as :func:`run_in` returns them."""
+    u_end[i] = y[S_U]
+    status[i] = st
+    beta_end[i] = beta
+    done[i] = n_done
+
+
+@internal
+def _advance(
+    i: int,
+    n_done: int,
+    nxt: int,
+    hi: int,
+    params: np.ndarray,
+    beta_ini: np.ndarray,
+    u_ini: np.ndarray,
+    beta_fin: np.ndarray,
+    steering: np.ndarray,
+    turns: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    u_end: np.ndarray,
+    status: np.ndarray,
+    beta_end: np.ndarray,
+    done: np.ndarray,
+    y: np.ndarray,
+    work: np.ndarray,
+    marg: np.ndarray,
+    ts: np.ndarray,
+) -> tuple[int, int, int]:
+    """Give a lane its next turn: ``(run, turns done in it, next run to take)``, run −1
+    when none is left.
+
+    ``i`` is the lane's run (−1: none yet) whose turn in ``ts`` has just ended.  The run
+    goes on with its next turn (:func:`start_of_turn`) if that one
+    completed and turns are left; otherwise its outputs are written and the lane takes the
+    next run, ``nxt``.  Turns that end at their start are passed over the same way.
+    """
+    while True:
+        if i >= 0:
+            st = int(ts[T_STATUS])
+            if st == COMPLETED:
+                n_done += 1
+            if st != COMPLETED or n_done == turns:
+                _finish(i, st, ts[T_BETA], n_done, y, u_end, status, beta_end, done)
+                i = -1
+        if i < 0:
+            while nxt < hi and int(params[nxt, P_SCHEDULE]) != 0:
+                u_end[nxt], status[nxt], beta_end[nxt], done[nxt] = run_in(
+                    params[nxt], beta_ini[nxt], u_ini[nxt], beta_fin[nxt], steering[nxt],
+                    turns, rtol, atol, h_max, max_steps, y, work, marg,
+                )  # fmt: skip
+                nxt += 1
+            if nxt >= hi:
+                return -1, 0, nxt
+            i, n_done, nxt = nxt, 0, nxt + 1
+            for j in range(N_STATE):
+                y[j] = 0.0
+            y[S_U] = u_ini[i]
+            if turns <= 0:
+                _finish(i, COMPLETED, beta_ini[i], 0, y, u_end, status, beta_end, done)
+                i = -1
+                continue
+        beta = start_of_turn(n_done, beta_ini[i], beta_fin[i], steering[i], y)
+        if turn_begin(
+            ts, params[i], beta, y, beta_fin[i], rtol, atol, h_max, work, marg, 0, 0.0, np.inf
+        ):
+            return i, n_done, nxt
+
+
+@internal
+def _step_alone(
+    ts: np.ndarray,
+    p: np.ndarray,
+    y: np.ndarray,
+    work: np.ndarray,
+    marg: np.ndarray,
+    beta_end: float,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+) -> bool:
+    """One step of one lane on its own (:func:`carving.core.dop853.step4`); whether its
+    turn has ended."""
+    if not turn_before_step(ts, beta_end, max_steps):
+        return True
+    k = work[0:N_EXTENDED]
+    cos_end, sin_end = step4(ts[T_BETA], ts[T_COS], ts[T_SIN], y, ts[T_H], p, k, work[_YNEW])
+    flags = turn_after_step(
+        ts, p, y, work, marg, cos_end, sin_end, beta_end, rtol, atol, h_max, False
+    )
+    return flags & ENDED != 0
+
+
+@internal
+def run_lanes(
+    lo: int,
+    hi: int,
+    params: np.ndarray,
+    beta_ini: np.ndarray,
+    u_ini: np.ndarray,
+    beta_fin: np.ndarray,
+    steering: np.ndarray,
+    turns: int,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    u_end: np.ndarray,
+    status: np.ndarray,
+    beta_end: np.ndarray,
+    done: np.ndarray,
+    y: np.ndarray,
+    work: np.ndarray,
+    marg: np.ndarray,
+    ts: np.ndarray,
+) -> None:
+    """Runs ``lo`` to ``hi − 1`` of a batch into the outputs, two at a time in lockstep.
+
+    The arguments are those of :func:`carving.core.batch.run_many` and its outputs, then
+    the two lanes' arrays, each with a leading axis of 2: states ``y`` (2, ``N_STATE``),
+    work arrays ``work`` and ``marg`` (:func:`carving.core.turn.turn_work`) and turn
+    states ``ts`` (2, :data:`carving.core.turn.N_TURN`).  The caller holds all of them for
+    the call: the lanes work on views that compiled code does not reference-count
+    (:mod:`carving.core.borrowed`).
+    """
+    params = borrowed(params)
+    ya, yb = borrowed(y[0]), borrowed(y[1])
+    wa, wb = borrowed(work[0]), borrowed(work[1])
+    ma, mb = borrowed(marg[0]), borrowed(marg[1])
+    sa, sb = borrowed(ts[0]), borrowed(ts[1])
+    ka, kb = wa[0:N_EXTENDED], wb[0:N_EXTENDED]
+    na, nb = wa[_YNEW], wb[_YNEW]
+    # The arguments every call of _advance shares (one star-unpacked tuple).
+    batch = (params, beta_ini, u_ini, beta_fin, steering, turns, rtol, atol, h_max, max_steps,
+             u_end, status, beta_end, done)  # fmt: skip
+    ia, da, nxt = _advance(-1, 0, lo, hi, *batch, ya, wa, ma, sa)
+    ib, db, nxt = _advance(-1, 0, nxt, hi, *batch, yb, wb, mb, sb)
+    while ia >= 0 and ib >= 0:
+        pa, pb = params[ia], params[ib]
+        ea = not turn_before_step(sa, beta_fin[ia], max_steps)
+        eb = not turn_before_step(sb, beta_fin[ib], max_steps)
+        if not ea and not eb:
+            c_a, s_a, c_b, s_b = step4x2(
+                sa[T_BETA], sa[T_COS], sa[T_SIN], ya, sa[T_H], pa, ka, na,
+                sb[T_BETA], sb[T_COS], sb[T_SIN], yb, sb[T_H], pb, kb, nb,
+            )  # fmt: skip
+            fa = turn_after_step(
+                sa, pa, ya, wa, ma, c_a, s_a, beta_fin[ia], rtol, atol, h_max, False
+            )
+            fb = turn_after_step(
+                sb, pb, yb, wb, mb, c_b, s_b, beta_fin[ib], rtol, atol, h_max, False
+            )
+            ea = fa & ENDED != 0
+            eb = fb & ENDED != 0
+        elif not ea:  # lane b has just ended: lane a steps alone this once
+            ea = _step_alone(sa, pa, ya, wa, ma, beta_fin[ia], rtol, atol, h_max, max_steps)
+        elif not eb:
+            eb = _step_alone(sb, pb, yb, wb, mb, beta_fin[ib], rtol, atol, h_max, max_steps)
+        if ea:
+            ia, da, nxt = _advance(ia, da, nxt, hi, *batch, ya, wa, ma, sa)
+        if eb:
+            ib, db, nxt = _advance(ib, db, nxt, hi, *batch, yb, wb, mb, sb)
+    # No run left for one lane: the other finishes its runs alone.
+    while ia >= 0:
+        if _step_alone(sa, params[ia], ya, wa, ma, beta_fin[ia], rtol, atol, h_max, max_steps):
+            ia, da, nxt = _advance(ia, da, nxt, hi, *batch, ya, wa, ma, sa)
+    while ib >= 0:
+        if _step_alone(sb, params[ib], yb, wb, mb, beta_fin[ib], rtol, atol, h_max, max_steps):
+            ib, db, nxt = _advance(ib, db, nxt, hi, *batch, yb, wb, mb, sb)
+
+
 @internal
 def _run_chunk(
     c: int,
@@ -142,14 +365,13 @@ def _run_chunk(
     done: np.ndarray,
 ) -> None:
     """Runs ``c·CHUNK`` to ``(c + 1)·CHUNK − 1`` of a batch into the outputs (the body of
-    both batch loops), in one set of work arrays."""
-    y = np.empty(N_STATE)
-    work, marg = turn_work(N_STATE)
-    for i in range(c * CHUNK, min((c + 1) * CHUNK, params.shape[0])):
-        u_end[i], status[i], beta_end[i], done[i] = run_in(
-            params[i], beta_ini[i], u_ini[i], beta_fin[i], steering[i], turns, rtol, atol,
-            h_max, max_steps, y, work, marg,
-        )  # fmt: skip
+    both batch loops), two at a time (:func:`run_lanes`) in one set of work arrays."""
+    run_lanes(
+        c * CHUNK, min((c + 1) * CHUNK, params.shape[0]), params, beta_ini, u_ini, beta_fin,
+        steering, turns, rtol, atol, h_max, max_steps, u_end, status, beta_end, done,
+        np.empty((2, N_STATE)), np.empty((2, N_WORK, N_STATE)),
+        np.empty((2, N_MARGIN_ROWS, N_MARGINS)), np.empty((2, N_TURN)),
+    )  # fmt: skip
 
 
 @internal

@@ -513,6 +513,29 @@ def step4(
     _, k10 = _stage4(10, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, z, z, c_end, s_end)
     _, k11 = _stage4(11, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, z, c_end, s_end)
     yn, k12 = _stage4(12, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, c_end, s_end)
+    _store4(k, ynew, yn, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12)
+    return c_end, s_end
+
+
+@inlined
+def _store4(
+    k: np.ndarray,
+    ynew: np.ndarray,
+    yn: tuple[float, float, float, float],
+    k1: tuple[float, float, float, float],
+    k2: tuple[float, float, float, float],
+    k3: tuple[float, float, float, float],
+    k4: tuple[float, float, float, float],
+    k5: tuple[float, float, float, float],
+    k6: tuple[float, float, float, float],
+    k7: tuple[float, float, float, float],
+    k8: tuple[float, float, float, float],
+    k9: tuple[float, float, float, float],
+    k10: tuple[float, float, float, float],
+    k11: tuple[float, float, float, float],
+    k12: tuple[float, float, float, float],
+) -> None:
+    """Write a step held in registers out: ``ynew`` and rows 1..12 of ``k``."""
     for i in range(N_STATE):
         ynew[i] = yn[i]
         k[1, i] = k1[i]
@@ -527,7 +550,77 @@ def step4(
         k[10, i] = k10[i]
         k[11, i] = k11[i]
         k[12, i] = k12[i]
-    return c_end, s_end
+
+
+@internal
+def step4x2(
+    beta_a: float,
+    cb_a: float,
+    sb_a: float,
+    y_a: np.ndarray,
+    h_a: float,
+    p_a: np.ndarray,
+    k_a: np.ndarray,
+    ynew_a: np.ndarray,
+    beta_b: float,
+    cb_b: float,
+    sb_b: float,
+    y_b: np.ndarray,
+    h_b: float,
+    p_b: np.ndarray,
+    k_b: np.ndarray,
+    ynew_b: np.ndarray,
+) -> tuple[float, float, float, float]:
+    """:func:`step4` of two independent steps ("lanes" a and b) in lockstep: stage s of
+    one, then stage s of the other, all in registers.
+
+    Each stage of a step waits for the previous one (its square roots and divisions:
+    the stages are latency-bound); two independent chains leave the processor the other
+    one to work on meanwhile.  Each lane's operations are those of :func:`step4`, in the
+    same order (the same :func:`_stage4`), so each gives :func:`step4`'s bits.  The
+    parameters are :func:`step4`'s, once for each lane.
+
+    Returns
+    -------
+    tuple of float
+        ``(cos(β_a + h_a), sin(β_a + h_a), cos(β_b + h_b), sin(β_b + h_b))``.
+    """
+    ca = math.cos(beta_a + h_a)
+    sa = math.sin(beta_a + h_a)
+    cb = math.cos(beta_b + h_b)
+    sb = math.sin(beta_b + h_b)
+    z = (0.0, 0.0, 0.0, 0.0)  # the rows a stage does not use
+    a0 = (k_a[0, 0], k_a[0, 1], k_a[0, 2], k_a[0, 3])
+    b0 = (k_b[0, 0], k_b[0, 1], k_b[0, 2], k_b[0, 3])
+    a = (beta_a, cb_a, sb_a, (y_a[0], y_a[1], y_a[2], y_a[3]), h_a, p_a)
+    b = (beta_b, cb_b, sb_b, (y_b[0], y_b[1], y_b[2], y_b[3]), h_b, p_b)
+    _, a1 = _stage4(1, *a, a0, z, z, z, z, z, z, z, z, z, z, z, ca, sa)
+    _, b1 = _stage4(1, *b, b0, z, z, z, z, z, z, z, z, z, z, z, cb, sb)
+    _, a2 = _stage4(2, *a, a0, a1, z, z, z, z, z, z, z, z, z, z, ca, sa)
+    _, b2 = _stage4(2, *b, b0, b1, z, z, z, z, z, z, z, z, z, z, cb, sb)
+    _, a3 = _stage4(3, *a, a0, a1, a2, z, z, z, z, z, z, z, z, z, ca, sa)
+    _, b3 = _stage4(3, *b, b0, b1, b2, z, z, z, z, z, z, z, z, z, cb, sb)
+    _, a4 = _stage4(4, *a, a0, a1, a2, a3, z, z, z, z, z, z, z, z, ca, sa)
+    _, b4 = _stage4(4, *b, b0, b1, b2, b3, z, z, z, z, z, z, z, z, cb, sb)
+    _, a5 = _stage4(5, *a, a0, a1, a2, a3, a4, z, z, z, z, z, z, z, ca, sa)
+    _, b5 = _stage4(5, *b, b0, b1, b2, b3, b4, z, z, z, z, z, z, z, cb, sb)
+    _, a6 = _stage4(6, *a, a0, a1, a2, a3, a4, a5, z, z, z, z, z, z, ca, sa)
+    _, b6 = _stage4(6, *b, b0, b1, b2, b3, b4, b5, z, z, z, z, z, z, cb, sb)
+    _, a7 = _stage4(7, *a, a0, a1, a2, a3, a4, a5, a6, z, z, z, z, z, ca, sa)
+    _, b7 = _stage4(7, *b, b0, b1, b2, b3, b4, b5, b6, z, z, z, z, z, cb, sb)
+    _, a8 = _stage4(8, *a, a0, a1, a2, a3, a4, a5, a6, a7, z, z, z, z, ca, sa)
+    _, b8 = _stage4(8, *b, b0, b1, b2, b3, b4, b5, b6, b7, z, z, z, z, cb, sb)
+    _, a9 = _stage4(9, *a, a0, a1, a2, a3, a4, a5, a6, a7, a8, z, z, z, ca, sa)
+    _, b9 = _stage4(9, *b, b0, b1, b2, b3, b4, b5, b6, b7, b8, z, z, z, cb, sb)
+    _, a10 = _stage4(10, *a, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, z, z, ca, sa)
+    _, b10 = _stage4(10, *b, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, z, z, cb, sb)
+    _, a11 = _stage4(11, *a, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, z, ca, sa)
+    _, b11 = _stage4(11, *b, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, z, cb, sb)
+    ya, a12 = _stage4(12, *a, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, ca, sa)
+    yb, b12 = _stage4(12, *b, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, cb, sb)
+    _store4(k_a, ynew_a, ya, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12)
+    _store4(k_b, ynew_b, yb, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, b12)
+    return ca, sa, cb, sb
 
 
 @internal

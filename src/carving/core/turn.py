@@ -545,6 +545,263 @@ def integrate_turn_compiled(
     )
 
 
+# --- A turn in progress, one step at a time ------------------------------------------------
+# The loop of a turn is split into three parts over the turn's state (one row of floats,
+# :data:`N_TURN`): :func:`turn_begin` (the checks at the start and the first step size),
+# :func:`turn_before_step` (the step size cut to land on β_fin or a breakpoint) and
+# :func:`turn_after_step` (error norm, acceptance, events, the next step size).  The step
+# itself lies between the last two, so that a driver may take the steps of several turns
+# together (the two lanes of the batch core, :mod:`carving.core.lanes`) while each turn
+# keeps its own decisions: every turn is the same sequence of operations whichever way it
+# is driven, so it gives the same bits.  Counts and flags are held as floats (exact).
+T_BETA = 0  #: β at the start of the next step [rad]
+T_H = 1  #: the step to try; after turn_before_step, the step taken [rad]
+T_H_PREV = 2  #: the previous accepted step (0: none, the next step is screened) [rad]
+T_COS = 3  #: cos β at the start of the next step
+T_SIN = 4  #: sin β at the start of the next step
+T_STEPS = 5  #: accepted steps
+T_RHS = 6  #: right-hand-side evaluations
+T_REJECTED = 7  #: rejected steps
+T_COUNTER = 8  #: β-length with a' + b' < 0 so far [rad]
+T_LOW0 = 9  #: raw lower margin at the start of the next step
+T_TRACK = 10  #: 1 where the counter-inclined part is measured (the squared root policy)
+T_PREVIOUS_REJECTED = 11  #: 1 after a rejected step
+T_STATUS = 12  #: termination code once the turn has ended
+T_LAST = 13  #: 1 when the step taken lands on β_fin
+T_AT_BREAK = 14  #: 1 when the step taken lands on a breakpoint of a balance schedule
+T_H_WANTED = 15  #: the step before the cut to a breakpoint [rad]
+T_SEGMENT = 16  #: segment of the balance schedule stepped in
+T_BASE = 17  #: its base (carving.core.schedule.first_segment)
+T_NEXT_BREAK = 18  #: the next breakpoint (inf: none) [rad]
+T_BREAK_TOL = 19  #: a breakpoint this close to β_fin is the turn's end itself [rad]
+N_TURN = 20  #: length of a turn's state
+
+#: Flags of :func:`turn_after_step`: the step was accepted; the turn has ended.
+ACCEPTED = 1
+ENDED = 2
+
+
+@internal
+def turn_begin(
+    ts: np.ndarray,
+    p: np.ndarray,
+    beta: float,
+    y: np.ndarray,
+    beta_end: float,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    work: np.ndarray,
+    marg: np.ndarray,
+    segment: int,
+    base: float,
+    next_break: float,
+) -> bool:
+    """Start a turn at β with the state ``y``: fill its state ``ts`` (:data:`N_TURN`).
+
+    Checks the margins at the start, evaluates f(β, y) into row 0 of the stages and
+    estimates the first step.  ``segment``, ``base`` and ``next_break`` are the balance
+    schedule's (0, 0 and inf without one).  Returns whether the turn steps: False when
+    it ended at its start (the code is ``ts[T_STATUS]``).
+    """
+    k = work[0:N_EXTENDED]
+    ytmp = work[N_EXTENDED + N_DENSE]
+    for j in range(N_TURN):
+        ts[j] = 0.0
+    ts[T_BETA] = beta
+    ts[T_SEGMENT] = segment
+    ts[T_BASE] = base
+    ts[T_NEXT_BREAK] = next_break
+    ts[T_BREAK_TOL] = 1e-12 * max(1.0, abs(beta_end))
+    status = _start_event(beta, y, p, marg[2])
+    ts[T_STATUS] = status
+    if status != COMPLETED:
+        return False
+    ts[T_LOW0] = raw_lower_margin_local(math.cos(beta), math.sin(beta), y[S_U], y[S_Y], p)
+    ts[T_TRACK] = 1.0 if p[P_PHYSICAL] == 0.0 else 0.0
+    rhs(beta, y, p, k[0])
+    h = initial_step(beta, y, k[0], 1.0, p, rtol, atol, ytmp, k[1])
+    ts[T_RHS] = 2.0
+    ts[T_H] = min(h, h_max)
+    # cos β and sin β at the start of the step: the stages take theirs from these.
+    ts[T_COS] = math.cos(beta)
+    ts[T_SIN] = math.sin(beta)
+    return True
+
+
+@inlined
+def turn_before_step(ts: np.ndarray, beta_end: float, max_steps: int) -> bool:
+    """Cut the next step of a turn to land on β_fin or on the next breakpoint of a balance
+    schedule (``ts[T_H]`` is then the step to take).  Returns whether it steps: False when
+    it has taken ``max_steps`` steps (the code is then ``STEP_LIMIT``)."""
+    if ts[T_STEPS] >= max_steps:
+        ts[T_STATUS] = STEP_LIMIT
+        return False
+    beta = ts[T_BETA]
+    h = ts[T_H]
+    remaining = beta_end - beta
+    last = h >= remaining * (1.0 - 1e-12)
+    if last:
+        h = remaining
+    # Cut the step to land on the next breakpoint of a balance schedule, as on β_fin.
+    ts[T_H_WANTED] = h
+    at_break = False
+    next_break = ts[T_NEXT_BREAK]
+    if next_break < beta_end - ts[T_BREAK_TOL]:
+        to_break = next_break - beta
+        if h >= to_break * (1.0 - 1e-12):
+            h = to_break
+            at_break = True
+            last = False
+    ts[T_H] = h
+    ts[T_LAST] = 1.0 if last else 0.0
+    ts[T_AT_BREAK] = 1.0 if at_break else 0.0
+    return True
+
+
+@internal
+def turn_after_step(
+    ts: np.ndarray,
+    p: np.ndarray,
+    y: np.ndarray,
+    work: np.ndarray,
+    marg: np.ndarray,
+    cos_end: float,
+    sin_end: float,
+    beta_end: float,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    store: bool,
+) -> int:
+    """Judge the step just taken (its stages in ``work``, its end state in ``ynew``, cos and
+    sin of its end β given): reject it and shrink the next one, or accept it, locate the
+    earliest event inside it (see :func:`_first_event`), advance ``y`` and β, and choose
+    the next step.  With ``store`` (or where an event or a screen needs it) the step's
+    continuous extension is left in ``work``.  Returns the flags :data:`ACCEPTED` and
+    :data:`ENDED` (the code is then ``ts[T_STATUS]``).
+    """
+    k = work[0:N_EXTENDED]
+    rc = work[N_EXTENDED : N_EXTENDED + N_DENSE]
+    ytmp = work[N_EXTENDED + N_DENSE]
+    ynew = work[N_EXTENDED + N_DENSE + 1]
+    m_end = marg[0]
+    scratch = marg[1]
+    m_start = marg[2]
+    m_mid = marg[3]
+    m_prev = marg[4]
+    beta = ts[T_BETA]
+    h = ts[T_H]
+    ts[T_RHS] += N_STAGES
+    err = error_norm(y, ynew, k, h, rtol, atol)
+    if not err <= 1.0:  # also catches NaN
+        factor = MIN_FACTOR
+        if err < math.inf:
+            factor = max(MIN_FACTOR, SAFETY * err ** (-1.0 / (ERROR_ORDER + 1)))
+        h *= factor
+        ts[T_H] = h
+        ts[T_REJECTED] += 1.0
+        ts[T_PREVIOUS_REJECTED] = 1.0
+        if not h >= 1e-13 * max(1.0, abs(beta)):  # also catches a NaN step
+            ts[T_STATUS] = STEP_UNDERFLOW
+            return ENDED
+        return 0
+
+    # Accepted step: locate the earliest event inside it (see _first_event).
+    cb = ts[T_COS]
+    sb = ts[T_SIN]
+    last = ts[T_LAST] != 0.0
+    at_break = ts[T_AT_BREAK] != 0.0
+    beta_new = beta_end if last else (ts[T_NEXT_BREAK] if at_break else beta + h)
+    margins_local(cos_end, sin_end, ynew[S_U], ynew[S_Y], p, m_end)
+    screen = _needs_screen(m_prev, m_start, m_end, ts[T_H_PREV], h)
+    need_rc = store or screen
+    for j in range(N_MARGINS):
+        need_rc = need_rc or m_end[j] < 0.0
+    if need_rc:
+        dense_coefficients(beta, cb, sb, y, ynew, k, h, p, ytmp, rc)
+        ts[T_RHS] += DENSE_STAGES
+    theta_event, code = 2.0, COMPLETED
+    if need_rc:
+        theta_event, code = _first_event(beta, h, rc, p, screen, m_start, m_mid, m_end, scratch)
+    theta_stop = min(theta_event, 1.0)
+
+    if ts[T_TRACK] != 0.0:
+        low0 = ts[T_LOW0]
+        if theta_stop < 1.0:
+            low1 = _event_value(-1, beta, h, rc, theta_stop, p, scratch)
+        else:
+            low1 = raw_lower_margin_local(cos_end, sin_end, ynew[S_U], ynew[S_Y], p)
+        if (low0 < 0.0) != (low1 < 0.0) and not need_rc:
+            dense_coefficients(beta, cb, sb, y, ynew, k, h, p, ytmp, rc)
+            ts[T_RHS] += DENSE_STAGES
+        ts[T_COUNTER] += _counter_inclined_part(beta, h, rc, p, theta_stop, low0, low1)
+        ts[T_LOW0] = low1
+
+    if code != COMPLETED:
+        dense_state(rc, theta_event, ynew)
+        truncate_dense(rc, theta_event)
+        beta_new = beta + theta_event * h
+        ts[T_STATUS] = code
+    ts[T_STEPS] += 1.0
+    _copy_1d(y, ynew)
+    ts[T_BETA] = beta_new
+    if code != COMPLETED or last:
+        return ACCEPTED | ENDED
+    _copy_row(k, 0, N_STAGES)
+    ts[T_COS] = cos_end
+    ts[T_SIN] = sin_end
+    _copy_1d(m_prev, m_start)
+    _copy_1d(m_start, m_end)
+    ts[T_H_PREV] = h
+    ts[T_H] = _next_step(h, err, ts[T_PREVIOUS_REJECTED] != 0.0, h_max)
+    ts[T_PREVIOUS_REJECTED] = 0.0
+    if at_break and not _onto_next_segment(ts, p, y, work, marg, rtol, atol, h_max):
+        return ACCEPTED | ENDED
+    return ACCEPTED
+
+
+@internal
+def _onto_next_segment(
+    ts: np.ndarray,
+    p: np.ndarray,
+    y: np.ndarray,
+    work: np.ndarray,
+    marg: np.ndarray,
+    rtol: float,
+    atol: float,
+    h_max: float,
+) -> bool:
+    """On a breakpoint: step on with the next segment's law.  Returns whether the turn
+    goes on (False: no balance with the new law here, the code in ``ts[T_STATUS]``).
+
+    Where the law jumps (a per-phase switch) R jumps too: the margins are checked anew
+    with the new law, and a law with no balance here ends the turn here; the derivative
+    is evaluated anew and the next step screened (h_prev = 0), its size no larger than
+    the step wanted before the cut or the start-up estimate here.
+    """
+    k = work[0:N_EXTENDED]
+    ytmp = work[N_EXTENDED + N_DENSE]
+    beta = ts[T_BETA]
+    sched = int(p[P_SCHEDULE])
+    seg, base = next_segment(p, sched, int(ts[T_SEGMENT]), ts[T_BASE])
+    pin_segment(p, sched, seg)
+    ts[T_SEGMENT] = seg
+    ts[T_BASE] = base
+    ts[T_NEXT_BREAK] = segment_end(p, sched, seg, base)
+    status = _start_event(beta, y, p, marg[2])
+    ts[T_STATUS] = status
+    if status != COMPLETED:
+        return False
+    ts[T_LOW0] = raw_lower_margin_local(ts[T_COS], ts[T_SIN], y[S_U], y[S_Y], p)
+    rhs(beta, y, p, k[0])
+    h_start = initial_step(beta, y, k[0], 1.0, p, rtol, atol, ytmp, k[1])
+    ts[T_RHS] += 2.0
+    ts[T_H] = min(ts[T_H_WANTED], h_start, h_max)
+    ts[T_H_PREV] = 0.0
+    return True
+
+
 @internal
 def integrate_turn_in(
     p: np.ndarray,
@@ -573,12 +830,7 @@ def integrate_turn_in(
     rc = work[N_EXTENDED : N_EXTENDED + N_DENSE]
     ytmp = work[N_EXTENDED + N_DENSE]
     ynew = work[N_EXTENDED + N_DENSE + 1]
-    m_end = marg[0]
-    scratch = marg[1]
-    m_start = marg[2]
-    m_mid = marg[3]
-    m_prev = marg[4]
-    h_prev = 0.0  # no previous step yet: the first step is always screened
+    ts = np.empty(N_TURN)  # a turn's own: counted references, but never shared
 
     if store:
         cap = 64
@@ -595,158 +847,57 @@ def integrate_turn_in(
         nodes_y = work[:1]
         dense = work[:0].reshape((0, N_DENSE, n))
 
-    n_steps = 0
-    n_rhs = 0
-    n_rejected = 0
-    counter = 0.0
-    beta = beta0
-
     # A balance schedule (carving.core.schedule): the integrator works on its own copy of
     # p, in which it pins the segment of the law it steps in, and lands on every
-    # breakpoint (``next_break``) where the law jumps or has a kink.
+    # breakpoint where the law jumps or has a kink.
     sched = int(p[P_SCHEDULE])
     seg, base = 0, 0.0
     next_break = math.inf
     if sched != 0:
         p = p.copy()
         if lands_on_breakpoints(p, sched):
-            seg, base = first_segment(p, sched, beta)
+            seg, base = first_segment(p, sched, beta0)
             pin_segment(p, sched, seg)
             next_break = segment_end(p, sched, seg, base)
-    # A breakpoint this close to β_fin is the turn's end itself.
-    break_tol = 1e-12 * max(1.0, abs(beta_end))
 
-    status = _start_event(beta, y, p, m_start)
-    if status != COMPLETED:
-        return TurnOutcome(status, beta, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0)
-    low0 = raw_lower_margin_local(math.cos(beta), math.sin(beta), y[S_U], y[S_Y], p)
-    track_counter = p[P_PHYSICAL] == 0.0
-
-    rhs(beta, y, p, k[0])
-    n_rhs += 1
-    h = initial_step(beta, y, k[0], 1.0, p, rtol, atol, ytmp, k[1])
-    n_rhs += 1
-    h = min(h, h_max)
-    previous_rejected = False
-    # cos β and sin β at the start of the step: the stages take theirs from these.
-    cb = math.cos(beta)
-    sb = math.sin(beta)
-
-    while True:
-        if n_steps >= max_steps:
-            status = STEP_LIMIT
-            break
-        remaining = beta_end - beta
-        last = h >= remaining * (1.0 - 1e-12)
-        if last:
-            h = remaining
-        # Cut the step to land on the next breakpoint of a balance schedule, as on β_fin.
-        h_wanted = h
-        at_break = False
-        if next_break < beta_end - break_tol:
-            to_break = next_break - beta
-            if h >= to_break * (1.0 - 1e-12):
-                h = to_break
-                at_break = True
-                last = False
+    if not turn_begin(
+        ts, p, beta0, y, beta_end, rtol, atol, h_max, work, marg, seg, base, next_break
+    ):
+        return TurnOutcome(
+            int(ts[T_STATUS]), beta0, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0
+        )
+    while turn_before_step(ts, beta_end, max_steps):
+        beta, h, cb, sb = ts[T_BETA], ts[T_H], ts[T_COS], ts[T_SIN]
         if n == N_STATE:  # no quadratures: the stages in registers (the same bits)
             cos_end, sin_end = step4(beta, cb, sb, y, h, p, k, ynew)
         else:
             cos_end, sin_end = step(beta, cb, sb, y, h, p, k, ytmp, ynew)
-        n_rhs += N_STAGES
-        err = error_norm(y, ynew, k, h, rtol, atol)
-        if not err <= 1.0:  # also catches NaN
-            factor = MIN_FACTOR
-            if err < math.inf:
-                factor = max(MIN_FACTOR, SAFETY * err ** (-1.0 / (ERROR_ORDER + 1)))
-            h *= factor
-            n_rejected += 1
-            previous_rejected = True
-            if not h >= 1e-13 * max(1.0, abs(beta)):  # also catches a NaN step
-                status = STEP_UNDERFLOW
-                break
-            continue
-
-        # Accepted step: locate the earliest event inside it (see _first_event).
-        beta_new = beta_end if last else (next_break if at_break else beta + h)
-        margins_local(cos_end, sin_end, ynew[S_U], ynew[S_Y], p, m_end)
-        screen = _needs_screen(m_prev, m_start, m_end, h_prev, h)
-        need_rc = store or screen
-        for j in range(N_MARGINS):
-            need_rc = need_rc or m_end[j] < 0.0
-        if need_rc:
-            dense_coefficients(beta, cb, sb, y, ynew, k, h, p, ytmp, rc)
-            n_rhs += DENSE_STAGES
-        theta_event, code = 2.0, COMPLETED
-        if need_rc:
-            theta_event, code = _first_event(beta, h, rc, p, screen, m_start, m_mid, m_end, scratch)
-        theta_stop = min(theta_event, 1.0)
-
-        if track_counter:
-            if theta_stop < 1.0:
-                low1 = _event_value(-1, beta, h, rc, theta_stop, p, scratch)
-            else:
-                low1 = raw_lower_margin_local(cos_end, sin_end, ynew[S_U], ynew[S_Y], p)
-            if (low0 < 0.0) != (low1 < 0.0) and not need_rc:
-                dense_coefficients(beta, cb, sb, y, ynew, k, h, p, ytmp, rc)
-                n_rhs += DENSE_STAGES
-            counter += _counter_inclined_part(beta, h, rc, p, theta_stop, low0, low1)
-            low0 = low1
-
-        if code != COMPLETED:
-            dense_state(rc, theta_event, ynew)
-            truncate_dense(rc, theta_event)
-            beta_new = beta + theta_event * h
-            status = code
-        if store:
-            if n_steps + 1 > dense.shape[0]:
-                nodes_beta, nodes_y, dense = _grown(nodes_beta, nodes_y, dense, n_steps)
-            _copy_2d(dense[n_steps], rc)
-            nodes_beta[n_steps + 1] = beta_new
-            _copy_1d(nodes_y[n_steps + 1], ynew)
-        n_steps += 1
-        _copy_1d(y, ynew)
-        beta = beta_new
-        if code != COMPLETED or last:
+        flags = turn_after_step(
+            ts, p, y, work, marg, cos_end, sin_end, beta_end, rtol, atol, h_max, store
+        )
+        if store and flags & ACCEPTED:
+            n_steps = int(ts[T_STEPS])
+            if n_steps > dense.shape[0]:
+                nodes_beta, nodes_y, dense = _grown(nodes_beta, nodes_y, dense, n_steps - 1)
+            _copy_2d(dense[n_steps - 1], rc)
+            nodes_beta[n_steps] = ts[T_BETA]
+            _copy_1d(nodes_y[n_steps], y)
+        if flags & ENDED:
             break
-        _copy_row(k, 0, N_STAGES)
-        cb, sb = cos_end, sin_end
-        _copy_1d(m_prev, m_start)
-        _copy_1d(m_start, m_end)
-        h_prev = h
-        h = _next_step(h, err, previous_rejected, h_max)
-        previous_rejected = False
-        if at_break:
-            # On a breakpoint: step on with the next segment's law.  Where the law jumps
-            # (a per-phase switch) R jumps too: the margins are checked anew with the new
-            # law, and a law with no balance here ends the turn here; the derivative is
-            # evaluated anew and the next step screened (h_prev = 0), its size no larger
-            # than the step wanted before the cut or the start-up estimate here.
-            seg, base = next_segment(p, sched, seg, base)
-            pin_segment(p, sched, seg)
-            next_break = segment_end(p, sched, seg, base)
-            status = _start_event(beta, y, p, m_start)
-            if status != COMPLETED:
-                break
-            low0 = raw_lower_margin_local(cb, sb, y[S_U], y[S_Y], p)
-            rhs(beta, y, p, k[0])
-            h_start = initial_step(beta, y, k[0], 1.0, p, rtol, atol, ytmp, k[1])
-            n_rhs += 2
-            h = min(h_wanted, h_start, h_max)
-            h_prev = 0.0
 
+    n_steps = int(ts[T_STEPS])
     kept = n_steps if store else -1
     return TurnOutcome(
-        status,
-        beta,
+        int(ts[T_STATUS]),
+        ts[T_BETA],
         y,
         n_steps,
         nodes_beta[: kept + 1],
         nodes_y[: kept + 1],
         dense[: max(kept, 0)],
-        counter,
-        n_rhs,
-        n_rejected,
+        ts[T_COUNTER],
+        int(ts[T_RHS]),
+        int(ts[T_REJECTED]),
     )
 
 
