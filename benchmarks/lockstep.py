@@ -13,13 +13,14 @@ processor a second chain to work on while one waits.  This script times, for fix
 the paper's 15° run (the chains are dependent from step to step, as in a turn):
 
 * ``sequential``: two turns, one after the other, through :func:`carving.core.dop853.step4`;
-* ``interleaved``: the same two turns with stage s of one, then of the other, all in
-  registers (the same stage function, so the same operations and the same bits per turn).
+* ``interleaved``: the same two turns through :func:`carving.core.dop853.step4x2`, stage s
+  of one, then of the other, all in registers (the same stage function, so the same
+  operations and the same bits per turn).
 
 It checks that both give the same end states, bit for bit, and prints the time per step of
 one turn and the ratio, measured in the same process.  It never asserts a time.  The last
-line of stdout is one JSON object.  (The batch core does not step in lockstep yet: see
-benchmarks/README.md.)
+line of stdout is one JSON object.  (The batch core steps two runs this way:
+:func:`carving.core.batch.run_lanes`.)
 """
 
 from __future__ import annotations
@@ -47,59 +48,35 @@ from carving.core.jit import load_numba
 from carving.core.system import N_STATE, pack_parameters, rhs
 
 load_numba()  # the core's compiled functions in place, for the kernels below
-_stage = dop853._stage4
 _step4 = dop853.step4
+_step4x2 = dop853.step4x2
 
 
 @numba.njit(cache=False)
 def interleaved(
     steps: int, beta: np.ndarray, y: np.ndarray, h: float, p: np.ndarray, k0: np.ndarray
 ) -> np.ndarray:
-    """Two turns of ``steps`` fixed steps, stage by stage in lockstep; their end states."""
-    z = (0.0, 0.0, 0.0, 0.0)
+    """The same two turns stepped together through ``step4x2``; their end states."""
+    ks = np.empty((2, dop853.N_EXTENDED, N_STATE))
+    ys = np.empty((2, N_STATE))
+    yn = np.empty((2, N_STATE))
+    for lane in range(2):
+        for i in range(N_STATE):
+            ys[lane, i] = y[lane, i]
+            ks[lane, 0, i] = k0[lane, i]
     ba, bb = beta[0], beta[1]
-    ya = (y[0, 0], y[0, 1], y[0, 2], y[0, 3])
-    yb = (y[1, 0], y[1, 1], y[1, 2], y[1, 3])
-    a0 = (k0[0, 0], k0[0, 1], k0[0, 2], k0[0, 3])
-    b0 = (k0[1, 0], k0[1, 1], k0[1, 2], k0[1, 3])
     ca, sa, cb, sb = math.cos(ba), math.sin(ba), math.cos(bb), math.sin(bb)
     for _ in range(steps):
-        ea, fa = math.cos(ba + h), math.sin(ba + h)
-        eb, fb = math.cos(bb + h), math.sin(bb + h)
-        A = (ba, ca, sa, ya, h, p)
-        B = (bb, cb, sb, yb, h, p)
-        _, a1 = _stage(1, *A, a0, z, z, z, z, z, z, z, z, z, z, z, ea, fa)
-        _, b1 = _stage(1, *B, b0, z, z, z, z, z, z, z, z, z, z, z, eb, fb)
-        _, a2 = _stage(2, *A, a0, a1, z, z, z, z, z, z, z, z, z, z, ea, fa)
-        _, b2 = _stage(2, *B, b0, b1, z, z, z, z, z, z, z, z, z, z, eb, fb)
-        _, a3 = _stage(3, *A, a0, a1, a2, z, z, z, z, z, z, z, z, z, ea, fa)
-        _, b3 = _stage(3, *B, b0, b1, b2, z, z, z, z, z, z, z, z, z, eb, fb)
-        _, a4 = _stage(4, *A, a0, a1, a2, a3, z, z, z, z, z, z, z, z, ea, fa)
-        _, b4 = _stage(4, *B, b0, b1, b2, b3, z, z, z, z, z, z, z, z, eb, fb)
-        _, a5 = _stage(5, *A, a0, a1, a2, a3, a4, z, z, z, z, z, z, z, ea, fa)
-        _, b5 = _stage(5, *B, b0, b1, b2, b3, b4, z, z, z, z, z, z, z, eb, fb)
-        _, a6 = _stage(6, *A, a0, a1, a2, a3, a4, a5, z, z, z, z, z, z, ea, fa)
-        _, b6 = _stage(6, *B, b0, b1, b2, b3, b4, b5, z, z, z, z, z, z, eb, fb)
-        _, a7 = _stage(7, *A, a0, a1, a2, a3, a4, a5, a6, z, z, z, z, z, ea, fa)
-        _, b7 = _stage(7, *B, b0, b1, b2, b3, b4, b5, b6, z, z, z, z, z, eb, fb)
-        _, a8 = _stage(8, *A, a0, a1, a2, a3, a4, a5, a6, a7, z, z, z, z, ea, fa)
-        _, b8 = _stage(8, *B, b0, b1, b2, b3, b4, b5, b6, b7, z, z, z, z, eb, fb)
-        _, a9 = _stage(9, *A, a0, a1, a2, a3, a4, a5, a6, a7, a8, z, z, z, ea, fa)
-        _, b9 = _stage(9, *B, b0, b1, b2, b3, b4, b5, b6, b7, b8, z, z, z, eb, fb)
-        _, a10 = _stage(10, *A, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, z, z, ea, fa)
-        _, b10 = _stage(10, *B, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, z, z, eb, fb)
-        _, a11 = _stage(11, *A, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, z, ea, fa)
-        _, b11 = _stage(11, *B, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, z, eb, fb)
-        ya, a0 = _stage(12, *A, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, ea, fa)
-        yb, b0 = _stage(12, *B, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, eb, fb)
+        ca, sa, cb, sb = _step4x2(
+            ba, ca, sa, ys[0], h, p, ks[0], yn[0], bb, cb, sb, ys[1], h, p, ks[1], yn[1]
+        )
+        for lane in range(2):
+            for i in range(N_STATE):
+                ys[lane, i] = yn[lane, i]
+                ks[lane, 0, i] = ks[lane, dop853.N_STAGES, i]
         ba += h
         bb += h
-        ca, sa, cb, sb = ea, fa, eb, fb
-    out = np.empty((2, N_STATE))
-    for i in range(N_STATE):
-        out[0, i] = ya[i]
-        out[1, i] = yb[i]
-    return out
+    return ys.copy()
 
 
 @numba.njit(cache=False)

@@ -18,7 +18,7 @@ when no run is left for one lane the other finishes alone.  Every turn goes thro
 functions of :func:`carving.core.turn.integrate_turn_in` and every lane's step is
 :func:`~carving.core.dop853.step4`'s operations in the same order, so each run gives the
 bits :func:`run_in` gives.  A run with a balance schedule (which pins segments in its own
-copy of the parameters) runs through :func:`run_in` itself.
+copy of the parameters) or on a terrain runs through :func:`run_in` itself.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from carving.core.dop853 import N_DENSE, N_EXTENDED, step4, step4x2
 from carving.core.events import COMPLETED, N_MARGINS
 from carving.core.jit import formula, internal, jit, jit_parallel
 from carving.core.jit import lazy_numba as numba  # numba only when used
-from carving.core.system import N_STATE, P_SCHEDULE, S_U
+from carving.core.system import N_STATE, P_SCHEDULE, P_TERRAIN, S_U
 from carving.core.turn import (
     ENDED,
     N_MARGIN_ROWS,
@@ -160,6 +160,13 @@ _YNEW = N_EXTENDED + N_DENSE + 1
 
 
 @internal
+def _plane(p: np.ndarray) -> bool:
+    """Whether a run's parameters describe a plane slope with a constant balance law (what
+    :func:`carving.core.dop853.step4x2` takes: :data:`carving.core.system.PLANE`)."""
+    return p[P_TERRAIN] == 0.0 and p[P_SCHEDULE] == 0.0
+
+
+@internal
 def _finish(
     i: int,
     st: int,
@@ -209,7 +216,9 @@ def _advance(
     ``i`` is the lane's run (−1: none yet) whose turn in ``ts`` has just ended.  The run
     goes on with its next turn (:func:`start_of_turn`) if that one
     completed and turns are left; otherwise its outputs are written and the lane takes the
-    next run, ``nxt``.  Turns that end at their start are passed over the same way.
+    next run, ``nxt``.  Turns that end at their start are passed over the same way.  Runs
+    on a terrain or with a balance schedule (not :func:`_plane`) are run on the spot,
+    through :func:`run_in`, in the lane's arrays.
     """
     while True:
         if i >= 0:
@@ -220,7 +229,7 @@ def _advance(
                 _finish(i, st, ts[T_BETA], n_done, y, u_end, status, beta_end, done)
                 i = -1
         if i < 0:
-            while nxt < hi and int(params[nxt, P_SCHEDULE]) != 0:
+            while nxt < hi and not _plane(params[nxt]):
                 u_end[nxt], status[nxt], beta_end[nxt], done[nxt] = run_in(
                     params[nxt], beta_ini[nxt], u_ini[nxt], beta_fin[nxt], steering[nxt],
                     turns, rtol, atol, h_max, max_steps, y, work, marg,

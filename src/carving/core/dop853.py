@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from carving.core.jit import inlined, internal
-from carving.core.system import N_STATE, S_U, S_Y, rhs, rhs_trig, state_rates
+from carving.core.system import N_STATE, PLANE, S_U, S_Y, rhs, rhs_trig, state_rates
 
 N_STAGES = 12  #: stages of a step (the right-hand side evaluations of a step)
 N_EXTENDED = 16  #: with the FSAL stage and the three stages of the continuous extension
@@ -423,6 +423,7 @@ def _stage4(
     y: tuple[float, float, float, float],
     h: float,
     p: np.ndarray,
+    general: bool | None,
     k0: tuple[float, float, float, float],
     k1: tuple[float, float, float, float],
     k2: tuple[float, float, float, float],
@@ -439,7 +440,8 @@ def _stage4(
     s_end: float,
 ) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
     """:func:`stage` on a four-component state held in registers: ``(argument, rates)``
-    of stage s, the argument being ``ynew`` for s = 12."""
+    of stage s, the argument being ``ynew`` for s = 12 (``general``: see
+    :data:`carving.core.system.PLANE`)."""
     t = (
         tableau_row(s, y[0], h, k0[0], k1[0], k2[0], k3[0], k4[0], k5[0], k6[0], k7[0],
                     k8[0], k9[0], k10[0], k11[0]),
@@ -454,7 +456,9 @@ def _stage4(
         c, s_ = c_end, s_end
     else:
         c, s_ = offset_trig(cb, sb, beta, NODES[s] * h)
-    du, dx, dy, dt, _R, _roc, _friction, _v, _drive, _normal = state_rates(c, s_, t[S_U], t[S_Y], p)
+    du, dx, dy, dt, _R, _roc, _friction, _v, _drive, _normal = state_rates(
+        c, s_, t[S_U], t[S_Y], p, general
+    )
     return t, (du, dx, dy, dt)
 
 
@@ -500,7 +504,7 @@ def step4(
     y4 = (y[0], y[1], y[2], y[3])
     z = (0.0, 0.0, 0.0, 0.0)  # the rows a stage does not use
     k0 = (k[0, 0], k[0, 1], k[0, 2], k[0, 3])
-    a = (beta, cb, sb, y4, h, p)
+    a = (beta, cb, sb, y4, h, p, True)
     _, k1 = _stage4(1, *a, k0, z, z, z, z, z, z, z, z, z, z, z, c_end, s_end)
     _, k2 = _stage4(2, *a, k0, k1, z, z, z, z, z, z, z, z, z, z, c_end, s_end)
     _, k3 = _stage4(3, *a, k0, k1, k2, z, z, z, z, z, z, z, z, z, c_end, s_end)
@@ -552,7 +556,7 @@ def _store4(
         k[12, i] = k12[i]
 
 
-@internal
+@inlined
 def step4x2(
     beta_a: float,
     cb_a: float,
@@ -578,7 +582,10 @@ def step4x2(
     the stages are latency-bound); two independent chains leave the processor the other
     one to work on meanwhile.  Each lane's operations are those of :func:`step4`, in the
     same order (the same :func:`_stage4`), so each gives :func:`step4`'s bits.  The
-    parameters are :func:`step4`'s, once for each lane.
+    parameters are :func:`step4`'s, once for each lane; both must describe a plane slope
+    with a constant balance law (:data:`carving.core.system.PLANE`: the stages are then
+    straight-line code; on a terrain or a schedule they would be wrong).  Inlined, so that
+    the caller's lanes stay in one block of code.
 
     Returns
     -------
@@ -592,8 +599,8 @@ def step4x2(
     z = (0.0, 0.0, 0.0, 0.0)  # the rows a stage does not use
     a0 = (k_a[0, 0], k_a[0, 1], k_a[0, 2], k_a[0, 3])
     b0 = (k_b[0, 0], k_b[0, 1], k_b[0, 2], k_b[0, 3])
-    a = (beta_a, cb_a, sb_a, (y_a[0], y_a[1], y_a[2], y_a[3]), h_a, p_a)
-    b = (beta_b, cb_b, sb_b, (y_b[0], y_b[1], y_b[2], y_b[3]), h_b, p_b)
+    a = (beta_a, cb_a, sb_a, (y_a[0], y_a[1], y_a[2], y_a[3]), h_a, p_a, PLANE)
+    b = (beta_b, cb_b, sb_b, (y_b[0], y_b[1], y_b[2], y_b[3]), h_b, p_b, PLANE)
     _, a1 = _stage4(1, *a, a0, z, z, z, z, z, z, z, z, z, z, z, ca, sa)
     _, b1 = _stage4(1, *b, b0, z, z, z, z, z, z, z, z, z, z, z, cb, sb)
     _, a2 = _stage4(2, *a, a0, a1, z, z, z, z, z, z, z, z, z, z, ca, sa)

@@ -208,9 +208,18 @@ def coefficients_cos(cos_beta: float, u: float, p: np.ndarray) -> tuple[float, f
     return ap, bp, -cos_beta * p[P_TAN_ALPHA]
 
 
+#: The ``general`` argument of :func:`local_coefficients`, :func:`local_closure` and
+#: :func:`state_rates` that promises a plane slope with a constant balance law (``P_TERRAIN``
+#: and ``P_SCHEDULE`` 0): compiled code specialised on it (``None`` has a type of its own)
+#: leaves out the tests of those two slots, which then change nothing (the same bits), so
+#: that the stages of two turns in lockstep (:func:`carving.core.dop853.step4x2`) are
+#: straight-line code the processor can overlap.
+PLANE = None
+
+
 @formula
 def local_coefficients(
-    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray
+    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray, general: bool | None = True
 ) -> tuple[float, float, float, float, float, float]:
     """``(a', b', a, b, drive, normal)`` at a point of a turn: the closure's coefficients
     where the slope and the balance law may vary along the turn.
@@ -225,14 +234,14 @@ def local_coefficients(
     """
     eta = p[P_ETA]
     offset = p[P_OFFSET]
-    if p[P_SCHEDULE] != 0.0:
+    if general is not None and p[P_SCHEDULE] != 0.0:
         # Angulation that varies through the turn (carving.core.schedule).
         eta, offset = scheduled_balance(cb, sb, p, int(p[P_SCHEDULE]))
     a = u
     ta = p[P_TAN_ALPHA]
     drive = ta
     normal = p[P_COS_ALPHA]
-    if p[P_TERRAIN] != 0.0:
+    if general is not None and p[P_TERRAIN] != 0.0:
         # A profile varying down the fall line (carving.core.terrain, docs/terrain.md).
         a, ta, drive, normal = terrain_point(cb, sb, u, y_fall, p)
     ap, bp = effective_coefficients(a, cb, ta, eta, offset, p[P_LOAD])
@@ -241,11 +250,11 @@ def local_coefficients(
 
 @formula
 def local_closure(
-    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray
+    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray, general: bool | None = True
 ) -> tuple[float, float, float, float, float]:
     """``(R, R tan Φ, R / cos Φ, drive, normal)`` at a point of a turn
-    (see :func:`local_coefficients` and :func:`closure_cos`)."""
-    ap, bp, a, b, drive, normal = local_coefficients(cb, sb, u, y_fall, p)
+    (see :func:`local_coefficients` and :func:`closure_cos`; ``general``: :data:`PLANE`)."""
+    ap, bp, a, b, drive, normal = local_coefficients(cb, sb, u, y_fall, p, general)
     R = radius(ap, bp)
     rtphi = a + b * R
     return R, rtphi, math.sqrt(R * R + rtphi * rtphi), drive, normal
@@ -292,7 +301,7 @@ def rhs(beta: float, y: np.ndarray, p: np.ndarray, dy: np.ndarray) -> None:
 
 @inlined
 def state_rates(
-    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray
+    cb: float, sb: float, u: float, y_fall: float, p: np.ndarray, general: bool | None = True
 ) -> tuple[float, float, float, float, float, float, float, float, float, float]:
     """dβ-rates of the four controlled components at a point of a turn, with the parts the
     quadratures reuse: ``(du, dx, dy, dt, R, r_over_cos, friction, v, drive, normal)``
@@ -301,15 +310,15 @@ def state_rates(
     The rates depend on the state only through u and the turn's own distance down the
     fall line ``y_fall``; this is the one home of the equations of motion (eqs. DVDB,
     DXDB, DYDB, dbdt), which :func:`rhs_trig` writes into an array and the four-component
-    step of :mod:`carving.core.dop853` keeps in registers.
+    step of :mod:`carving.core.dop853` keeps in registers.  ``general``: see :data:`PLANE`.
     """
-    R, _rtphi, r_over_cos, drive, normal = local_closure(cb, sb, u, y_fall, p)
+    R, _rtphi, r_over_cos, drive, normal = local_closure(cb, sb, u, y_fall, p, general)
     mu = p[P_MU]
     K = p[P_K]
     # The friction term is μ N / (m g cos α cos Φ) times R; on a plane N = m g cos α, the
     # ratio normal / cos α is 1.0 exactly and its division is left out (the same bits).
     friction = mu * r_over_cos
-    if p[P_TERRAIN] != 0.0:
+    if general is not None and p[P_TERRAIN] != 0.0:
         friction = friction * (normal / p[P_COS_ALPHA])
     du = 2.0 * (R * sb * drive - friction - K * u * R)
     dx = -p[P_SIGN] * R * cb

@@ -24,6 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from carving.core.borrowed import borrowed
 from carving.core.closure import lower_margin
 from carving.core.dop853 import (
     DENSE_STAGES,
@@ -659,7 +660,7 @@ def turn_before_step(ts: np.ndarray, beta_end: float, max_steps: int) -> bool:
     return True
 
 
-@internal
+@inlined
 def turn_after_step(
     ts: np.ndarray,
     p: np.ndarray,
@@ -830,7 +831,10 @@ def integrate_turn_in(
     rc = work[N_EXTENDED : N_EXTENDED + N_DENSE]
     ytmp = work[N_EXTENDED + N_DENSE]
     ynew = work[N_EXTENDED + N_DENSE + 1]
-    ts = np.empty(N_TURN)  # a turn's own: counted references, but never shared
+    # The turn's state, on a view without a reference count (carving.core.borrowed): the
+    # outcome is read from ``own``, which keeps the array alive to the end.
+    own = np.empty(N_TURN)
+    ts = borrowed(own)
 
     if store:
         cap = 64
@@ -864,7 +868,7 @@ def integrate_turn_in(
         ts, p, beta0, y, beta_end, rtol, atol, h_max, work, marg, seg, base, next_break
     ):
         return TurnOutcome(
-            int(ts[T_STATUS]), beta0, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0
+            int(own[T_STATUS]), beta0, y, 0, nodes_beta[:1], nodes_y[:1], dense[:0], 0.0, 0, 0
         )
     while turn_before_step(ts, beta_end, max_steps):
         beta, h, cb, sb = ts[T_BETA], ts[T_H], ts[T_COS], ts[T_SIN]
@@ -885,19 +889,19 @@ def integrate_turn_in(
         if flags & ENDED:
             break
 
-    n_steps = int(ts[T_STEPS])
+    n_steps = int(own[T_STEPS])
     kept = n_steps if store else -1
     return TurnOutcome(
-        int(ts[T_STATUS]),
-        ts[T_BETA],
+        int(own[T_STATUS]),
+        own[T_BETA],
         y,
         n_steps,
         nodes_beta[: kept + 1],
         nodes_y[: kept + 1],
         dense[: max(kept, 0)],
-        ts[T_COUNTER],
-        int(ts[T_RHS]),
-        int(ts[T_REJECTED]),
+        own[T_COUNTER],
+        int(own[T_RHS]),
+        int(own[T_REJECTED]),
     )
 
 
