@@ -154,8 +154,8 @@ CHUNK = 16
 
 
 # --- Two runs at a time in lockstep (the lanes) ------------------------------------------
-#: Rows of a lane's work array: the stages (row 0 of the next step's f), the continuous
-#: extension, a scratch state, and the step's end state ``ynew``.
+#: The row of a lane's work array (:func:`carving.core.turn.turn_work`) that holds the
+#: step's end state ``ynew``.
 _YNEW = N_EXTENDED + N_DENSE + 1
 
 
