@@ -552,7 +552,7 @@ def integrate_turn_compiled(
 # :func:`turn_before_step` (the step size cut to land on β_fin or a breakpoint) and
 # :func:`turn_after_step` (error norm, acceptance, events, the next step size).  The step
 # itself lies between the last two, so that a driver may take the steps of several turns
-# together (the two lanes of the batch core, :mod:`carving.core.lanes`) while each turn
+# together (the two lanes of the batch core, :func:`carving.core.batch.run_lanes`) while each turn
 # keeps its own decisions: every turn is the same sequence of operations whichever way it
 # is driven, so it gives the same bits.  Counts and flags are held as floats (exact).
 T_BETA = 0  #: β at the start of the next step [rad]
