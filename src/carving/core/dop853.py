@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from carving.core.jit import inlined, internal
-from carving.core.system import N_STATE, S_U, S_Y, rhs, rhs_trig, state_rates
+from carving.core.system import N_STATE, PLANE, S_U, S_Y, rhs, rhs_trig, state_rates
 
 N_STAGES = 12  #: stages of a step (the right-hand side evaluations of a step)
 N_EXTENDED = 16  #: with the FSAL stage and the three stages of the continuous extension
@@ -423,6 +423,7 @@ def _stage4(
     y: tuple[float, float, float, float],
     h: float,
     p: np.ndarray,
+    general: bool | None,
     k0: tuple[float, float, float, float],
     k1: tuple[float, float, float, float],
     k2: tuple[float, float, float, float],
@@ -439,7 +440,8 @@ def _stage4(
     s_end: float,
 ) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
     """:func:`stage` on a four-component state held in registers: ``(argument, rates)``
-    of stage s, the argument being ``ynew`` for s = 12."""
+    of stage s, the argument being ``ynew`` for s = 12 (``general``: see
+    :data:`carving.core.system.PLANE`)."""
     t = (
         tableau_row(s, y[0], h, k0[0], k1[0], k2[0], k3[0], k4[0], k5[0], k6[0], k7[0],
                     k8[0], k9[0], k10[0], k11[0]),
@@ -454,7 +456,9 @@ def _stage4(
         c, s_ = c_end, s_end
     else:
         c, s_ = offset_trig(cb, sb, beta, NODES[s] * h)
-    du, dx, dy, dt, _R, _roc, _friction, _v, _drive, _normal = state_rates(c, s_, t[S_U], t[S_Y], p)
+    du, dx, dy, dt, _R, _roc, _friction, _v, _drive, _normal = state_rates(
+        c, s_, t[S_U], t[S_Y], p, general
+    )
     return t, (du, dx, dy, dt)
 
 
@@ -500,7 +504,7 @@ def step4(
     y4 = (y[0], y[1], y[2], y[3])
     z = (0.0, 0.0, 0.0, 0.0)  # the rows a stage does not use
     k0 = (k[0, 0], k[0, 1], k[0, 2], k[0, 3])
-    a = (beta, cb, sb, y4, h, p)
+    a = (beta, cb, sb, y4, h, p, True)
     _, k1 = _stage4(1, *a, k0, z, z, z, z, z, z, z, z, z, z, z, c_end, s_end)
     _, k2 = _stage4(2, *a, k0, k1, z, z, z, z, z, z, z, z, z, z, c_end, s_end)
     _, k3 = _stage4(3, *a, k0, k1, k2, z, z, z, z, z, z, z, z, z, c_end, s_end)
@@ -513,6 +517,29 @@ def step4(
     _, k10 = _stage4(10, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, z, z, c_end, s_end)
     _, k11 = _stage4(11, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, z, c_end, s_end)
     yn, k12 = _stage4(12, *a, k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, c_end, s_end)
+    _store4(k, ynew, yn, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12)
+    return c_end, s_end
+
+
+@inlined
+def _store4(
+    k: np.ndarray,
+    ynew: np.ndarray,
+    yn: tuple[float, float, float, float],
+    k1: tuple[float, float, float, float],
+    k2: tuple[float, float, float, float],
+    k3: tuple[float, float, float, float],
+    k4: tuple[float, float, float, float],
+    k5: tuple[float, float, float, float],
+    k6: tuple[float, float, float, float],
+    k7: tuple[float, float, float, float],
+    k8: tuple[float, float, float, float],
+    k9: tuple[float, float, float, float],
+    k10: tuple[float, float, float, float],
+    k11: tuple[float, float, float, float],
+    k12: tuple[float, float, float, float],
+) -> None:
+    """Write a step held in registers out: ``ynew`` and rows 1..12 of ``k``."""
     for i in range(N_STATE):
         ynew[i] = yn[i]
         k[1, i] = k1[i]
@@ -527,7 +554,80 @@ def step4(
         k[10, i] = k10[i]
         k[11, i] = k11[i]
         k[12, i] = k12[i]
-    return c_end, s_end
+
+
+@inlined
+def step4x2(
+    beta_a: float,
+    cb_a: float,
+    sb_a: float,
+    y_a: np.ndarray,
+    h_a: float,
+    p_a: np.ndarray,
+    k_a: np.ndarray,
+    ynew_a: np.ndarray,
+    beta_b: float,
+    cb_b: float,
+    sb_b: float,
+    y_b: np.ndarray,
+    h_b: float,
+    p_b: np.ndarray,
+    k_b: np.ndarray,
+    ynew_b: np.ndarray,
+) -> tuple[float, float, float, float]:
+    """:func:`step4` of two independent steps ("lanes" a and b) in lockstep: stage s of
+    one, then stage s of the other, all in registers.
+
+    Each stage of a step waits for the previous one (its square roots and divisions:
+    the stages are latency-bound); two independent chains leave the processor the other
+    one to work on meanwhile.  Each lane's operations are those of :func:`step4`, in the
+    same order (the same :func:`_stage4`), so each gives :func:`step4`'s bits.  The
+    parameters are :func:`step4`'s, once for each lane; both must describe a plane slope
+    with a constant balance law (:data:`carving.core.system.PLANE`: the stages are then
+    straight-line code; on a terrain or a schedule they would be wrong).  Inlined, so that
+    the caller's lanes stay in one block of code.
+
+    Returns
+    -------
+    tuple of float
+        ``(cos(β_a + h_a), sin(β_a + h_a), cos(β_b + h_b), sin(β_b + h_b))``.
+    """
+    ca = math.cos(beta_a + h_a)
+    sa = math.sin(beta_a + h_a)
+    cb = math.cos(beta_b + h_b)
+    sb = math.sin(beta_b + h_b)
+    z = (0.0, 0.0, 0.0, 0.0)  # the rows a stage does not use
+    a0 = (k_a[0, 0], k_a[0, 1], k_a[0, 2], k_a[0, 3])
+    b0 = (k_b[0, 0], k_b[0, 1], k_b[0, 2], k_b[0, 3])
+    a = (beta_a, cb_a, sb_a, (y_a[0], y_a[1], y_a[2], y_a[3]), h_a, p_a, PLANE)
+    b = (beta_b, cb_b, sb_b, (y_b[0], y_b[1], y_b[2], y_b[3]), h_b, p_b, PLANE)
+    _, a1 = _stage4(1, *a, a0, z, z, z, z, z, z, z, z, z, z, z, ca, sa)
+    _, b1 = _stage4(1, *b, b0, z, z, z, z, z, z, z, z, z, z, z, cb, sb)
+    _, a2 = _stage4(2, *a, a0, a1, z, z, z, z, z, z, z, z, z, z, ca, sa)
+    _, b2 = _stage4(2, *b, b0, b1, z, z, z, z, z, z, z, z, z, z, cb, sb)
+    _, a3 = _stage4(3, *a, a0, a1, a2, z, z, z, z, z, z, z, z, z, ca, sa)
+    _, b3 = _stage4(3, *b, b0, b1, b2, z, z, z, z, z, z, z, z, z, cb, sb)
+    _, a4 = _stage4(4, *a, a0, a1, a2, a3, z, z, z, z, z, z, z, z, ca, sa)
+    _, b4 = _stage4(4, *b, b0, b1, b2, b3, z, z, z, z, z, z, z, z, cb, sb)
+    _, a5 = _stage4(5, *a, a0, a1, a2, a3, a4, z, z, z, z, z, z, z, ca, sa)
+    _, b5 = _stage4(5, *b, b0, b1, b2, b3, b4, z, z, z, z, z, z, z, cb, sb)
+    _, a6 = _stage4(6, *a, a0, a1, a2, a3, a4, a5, z, z, z, z, z, z, ca, sa)
+    _, b6 = _stage4(6, *b, b0, b1, b2, b3, b4, b5, z, z, z, z, z, z, cb, sb)
+    _, a7 = _stage4(7, *a, a0, a1, a2, a3, a4, a5, a6, z, z, z, z, z, ca, sa)
+    _, b7 = _stage4(7, *b, b0, b1, b2, b3, b4, b5, b6, z, z, z, z, z, cb, sb)
+    _, a8 = _stage4(8, *a, a0, a1, a2, a3, a4, a5, a6, a7, z, z, z, z, ca, sa)
+    _, b8 = _stage4(8, *b, b0, b1, b2, b3, b4, b5, b6, b7, z, z, z, z, cb, sb)
+    _, a9 = _stage4(9, *a, a0, a1, a2, a3, a4, a5, a6, a7, a8, z, z, z, ca, sa)
+    _, b9 = _stage4(9, *b, b0, b1, b2, b3, b4, b5, b6, b7, b8, z, z, z, cb, sb)
+    _, a10 = _stage4(10, *a, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, z, z, ca, sa)
+    _, b10 = _stage4(10, *b, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, z, z, cb, sb)
+    _, a11 = _stage4(11, *a, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, z, ca, sa)
+    _, b11 = _stage4(11, *b, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, z, cb, sb)
+    ya, a12 = _stage4(12, *a, a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, ca, sa)
+    yb, b12 = _stage4(12, *b, b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, cb, sb)
+    _store4(k_a, ynew_a, ya, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12)
+    _store4(k_b, ynew_b, yb, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, b12)
+    return ca, sa, cb, sb
 
 
 @internal
