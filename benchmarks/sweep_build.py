@@ -3,7 +3,7 @@
 Run from the repository root::
 
     .venv/bin/python benchmarks/sweep_build.py                        # this tree, 3600 points
-    .venv/bin/python benchmarks/sweep_build.py --src /work/main/src --src src --repeats 3
+    .venv/bin/python benchmarks/sweep_build.py --src OLD/src --src src --repeats 3
     .venv/bin/python benchmarks/sweep_build.py --quick                # smoke mode, 40 points
 
 What is measured: :func:`carving.studies.points.asymptotic_points` (``parallel=False``, as a
@@ -18,9 +18,10 @@ specifications (``specs``) is timed on its own.
 
 Each ``--src`` is measured in a process of its own (its ``src`` directory first on the path),
 the sources alternated ``--repeats`` times in the same run, so that their ratio is measured
-under the same load; the best time of each is reported per point, with the machine and the
-load average.  Each process first runs the points once (loading the compiled kernels and the
-caches of a worker), then times ``--inner`` passes.  The script never asserts a time.  The
+under the same load; the fastest pass of the fastest process of each is reported
+per point (its parts add up to its total), with the machine and the load average.  Each
+process first runs the points once (loading the compiled kernels and the caches of a
+worker), then times ``--inner`` passes.  The script never asserts a time.  The
 last line of stdout is one JSON object with every number.
 """
 
@@ -77,19 +78,9 @@ def measure(points: int, inner: int) -> dict[str, Any]:
         total = time.perf_counter() - t
         times = {"specs": t_specs, "total": total, "kernel": kernel[0],
                  "python": total - kernel[0]}  # fmt: skip
-        best = {k: min(v, best.get(k, v)) for k, v in times.items()}
+        if total < best.get("total", float("inf")):  # the fastest pass, whole
+            best = times
     return {f"{k}_us": 1e6 * v / points for k, v in best.items()}
-
-
-def _cpu_model() -> str:
-    """The processor's name (Linux), else the machine's type."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
 
 
 def _child(src: str, points: int, inner: int) -> dict[str, Any]:
@@ -113,7 +104,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.child:
         print(json.dumps(measure(args.points, args.inner)))
         return 0
+    # The core benchmark's report helper, so that both name the machine alike.
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from core import cpu_model
+
     sources = args.src or ["src"]
+    if len(set(sources)) != len(sources):
+        ap.error("--src: each source directory once")
     load_before = os.getloadavg()
     runs: dict[str, list[dict[str, Any]]] = {s: [] for s in sources}
     for _ in range(args.repeats):
@@ -121,9 +118,10 @@ def main(argv: list[str] | None = None) -> int:
             got = _child(src, args.points, args.inner)
             runs[src].append(got)
             print(f"{src}: " + ", ".join(f"{k} {v:.1f}" for k, v in got.items()), flush=True)
-    best = {s: {k: min(r[k] for r in rs) for k in rs[0]} for s, rs in runs.items()}
+    # The fastest process of each source, whole (its parts add up to its total).
+    best = {s: min(rs, key=lambda r: r["total_us"]) for s, rs in runs.items()}
     report: dict[str, Any] = {
-        "machine": f"{_cpu_model()}, {os.cpu_count()} CPUs",
+        "machine": f"{cpu_model()}, {os.cpu_count()} CPUs",
         "python": platform.python_version(),
         "points": args.points,
         "load_before": load_before,

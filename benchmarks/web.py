@@ -38,7 +38,7 @@ the times are inflated.  No time is asserted.  The last line of standard output 
 JSON object with every number.  ``--screenshot PNG`` also saves the page (the docs'
 screenshot, ``docs/web-explorer.png``, is made so).
 
-With ``--src DIR`` given twice or more (source trees, e.g. ``/work/main/src`` and
+With ``--src DIR`` given twice or more (source trees, e.g. ``OLD/src`` and
 ``src``), each tree's ``carving serve`` runs in a process of its own and the browser
 changes alternate between them, in blocks of a few changes each, so that the load of
 the machine is shared alike: compare the trees' numbers of the same run (their ratio),
@@ -482,7 +482,11 @@ def source_server(src: str) -> Iterator[tuple[str, Any]]:
         yield url, handle
     finally:
         proc.terminate()
-        proc.wait(30)
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:  # a server that ignores SIGTERM is not left running
+            proc.kill()
+            proc.wait()
 
 
 def _server_cpu(handle: Any) -> float:
@@ -582,6 +586,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.src:
         if len(args.src) < 2:
             parser.error("--src: give two source trees or more to compare")
+        if len(set(args.src)) != len(args.src):
+            parser.error("--src: each source tree once")
         compared = compare_sources(args.src, repeats)
         report = {"compared": compared, "repeats": repeats, "block": BLOCK, "machine": machine()}
         if not args.json_only:

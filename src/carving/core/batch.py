@@ -269,6 +269,23 @@ def _step_alone(
     turn has ended."""
     if not turn_before_step(ts, beta_end, max_steps):
         return True
+    return _take_step(ts, p, y, work, marg, beta_end, rtol, atol, h_max)
+
+
+@internal
+def _take_step(
+    ts: np.ndarray,
+    p: np.ndarray,
+    y: np.ndarray,
+    work: np.ndarray,
+    marg: np.ndarray,
+    beta_end: float,
+    rtol: float,
+    atol: float,
+    h_max: float,
+) -> bool:
+    """The step :func:`carving.core.turn.turn_before_step` has just cut, taken by one lane
+    on its own and judged; whether its turn has ended."""
     k = work[0:N_EXTENDED]
     cos_end, sin_end = step4(ts[T_BETA], ts[T_COS], ts[T_SIN], y, ts[T_H], p, k, work[_YNEW])
     flags = turn_after_step(
@@ -338,10 +355,12 @@ def run_lanes(
             )
             ea = fa & ENDED != 0
             eb = fb & ENDED != 0
-        elif not ea:  # lane b has just ended: lane a steps alone this once
-            ea = _step_alone(sa, pa, ya, wa, ma, beta_fin[ia], rtol, atol, h_max, max_steps)
+        # One lane has just ended at its step limit: the other takes the step it has cut
+        # (cutting it again could move its bookkeeping) alone, this once.
+        elif not ea:
+            ea = _take_step(sa, pa, ya, wa, ma, beta_fin[ia], rtol, atol, h_max)
         elif not eb:
-            eb = _step_alone(sb, pb, yb, wb, mb, beta_fin[ib], rtol, atol, h_max, max_steps)
+            eb = _take_step(sb, pb, yb, wb, mb, beta_fin[ib], rtol, atol, h_max)
         if ea:
             ia, da, nxt = _advance(ia, da, nxt, hi, *batch, ya, wa, ma, sa)
         if eb:

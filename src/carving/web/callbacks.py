@@ -39,7 +39,7 @@ from carving.web.figures import (
     trajectory_figure,
     views,
 )
-from carving.web.layout import DOWNLOADS, section_data, section_table
+from carving.web.layout import DOWNLOADS, SUMMARY_COLUMNS, section_data, section_table
 from carving.web.messages import plain_message
 from carving.web.runs import (
     asymptotic_of,
@@ -422,7 +422,7 @@ APPLY_SCRIPT = """function(state, drawn) {
             if (section.rows.length) {
                 const table = element('table');
                 const head = table.createTHead().insertRow();
-                for (const title of ['quantity', 'value', 'in everyday units']) {
+                for (const title of drawn.columns) {
                     head.appendChild(element('th', title));
                 }
                 const body = table.createTBody();
@@ -449,7 +449,7 @@ def _edited(edit: Any) -> tuple[str, str | None]:
         raise dash.exceptions.PreventUpdate  # not an edit the page sends
     name, value, kind = edit["name"], edit.get("value"), edit.get("kind")
     if kind == "slider":
-        if name not in SLIDERS or not isinstance(value, int | float | None):
+        if name not in SLIDERS or type(value) is bool or not isinstance(value, int | float | None):
             raise dash.exceptions.PreventUpdate
         return name, None if value is None else slider_text(name, value)
     return name, None if value is None else str(value)
@@ -524,10 +524,11 @@ def draw_state(query: str, pins: list[str], track: dict[str, Any] | None = None)
 
 def _drawn(sections: list[dict[str, Any]], link: str) -> dict[str, Any]:
     """What the page's script draws beside the views (:data:`APPLY_SCRIPT`): the
-    summary's ``sections`` and the download links of the query ``link`` (none when
-    empty)."""
+    summary's ``sections``, its tables' ``columns`` and the download links of the query
+    ``link`` (none when empty)."""
     return {
         "sections": sections,
+        "columns": list(SUMMARY_COLUMNS),
         "links": {kind: f"/download/run.{kind}{link}" if link else "" for kind in DOWNLOADS},
     }
 

@@ -59,6 +59,10 @@ def _md(text: str) -> str:
     return _MARKDOWN_SPECIAL.sub(r"\\\1", text)
 
 
+#: The titles of a summary table's columns (the Markdown table and the page's script).
+SUMMARY_COLUMNS = ("quantity", "value", "in everyday units")
+
+
 def section_table(section: Section) -> dcc.Markdown:
     """A summary section as one Markdown component: its title, its sentence and a table
     (quantity, value, dimensional value).
@@ -70,7 +74,7 @@ def section_table(section: Section) -> dcc.Markdown:
     if section.note:
         lines += [_md(section.note), ""]
     if section.rows:
-        lines += ["| quantity | value | in everyday units |", "|:--|--:|--:|"]
+        lines += ["| " + " | ".join(SUMMARY_COLUMNS) + " |", "|:--|--:|--:|"]
         lines += [f"| {_md(r.quantity)} | {_md(r.value)} | {_md(r.dimensional)} |"
                   for r in section.rows]  # fmt: skip
     return dcc.Markdown("\n".join(lines), className="summary-section")

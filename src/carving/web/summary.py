@@ -2,9 +2,10 @@
 critical slopes, each dimensionless with its dimensional value beside (km/h, m, s, g).
 
 Each section is a title and rows of (quantity, dimensionless value, dimensional value);
-:mod:`carving.web.layout` renders them as tables.  Numbers come from the analyses
-(:mod:`carving.analysis.cycle`, :mod:`carving.analysis.critical`, the speed limits of
-:mod:`carving.model.setup`); nothing is recomputed here.
+the page's script draws them as tables (``carving.web.callbacks.APPLY_SCRIPT``; the
+critical slopes' section is Markdown, :func:`carving.web.layout.section_table`).  Numbers
+come from the analyses (:mod:`carving.analysis.cycle`, :mod:`carving.analysis.critical`,
+the speed limits of :mod:`carving.model.setup`); nothing is recomputed here.
 """
 
 from __future__ import annotations
