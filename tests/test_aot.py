@@ -15,6 +15,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -177,18 +178,29 @@ def test_an_absent_extension_is_named_in_the_compile_notice(monkeypatch):
 
 
 @pytest.mark.slow
+def _aot_and_jit(
+    tmp_path: Path, script: str, args: tuple[tuple[str, ...], tuple[str, ...]]
+) -> list[tuple[Any, Any]]:
+    """``script`` run through the extension with ``args[0]``, then through numba's JIT
+    (``CARVING_AOT=0``) with ``args[1]``, each writing its arrays to an .npz file: for
+    each, what it printed last (JSON) and its arrays."""
+    results = []
+    for mode, extra, settings in (("aot", args[0], {}), ("jit", args[1], {"CARVING_AOT": "0"})):
+        out = tmp_path / f"{mode}.npz"
+        proc = _python(script, str(out), *extra, **settings)
+        assert proc.returncode == 0, proc.stderr
+        results.append((json.loads(proc.stdout.strip().splitlines()[-1]), np.load(out)))
+    return results
+
+
 def test_extension_and_jit_give_the_same_numbers(built, tmp_path):
     """Every sample, summary and transition of the runs of CASES is the same to the last
     bit through the extension and through numba's JIT: the same functions compiled by
     the same numba with the same options (no fastmath: no reordering of operations,
     no fused multiply-adds), only at different times."""
-    results = {}
-    for mode, settings in (("aot", {}), ("jit", {"CARVING_AOT": "0"})):
-        out = tmp_path / f"{mode}.npz"
-        proc = _python(DUMP, str(out), json.dumps(CASES), **settings)
-        assert proc.returncode == 0, proc.stderr
-        results[mode] = (json.loads(proc.stdout.strip().splitlines()[-1]), np.load(out))
-    (aot_info, aot_arrays), (jit_info, jit_arrays) = results["aot"], results["jit"]
+    (aot_info, aot_arrays), (jit_info, jit_arrays) = _aot_and_jit(
+        tmp_path, DUMP, ((json.dumps(CASES),), (json.dumps(CASES),))
+    )
     assert aot_info == {"state": "used", "numba": False}
     assert jit_info == {"state": "off", "numba": True}
     assert sorted(aot_arrays.files) == sorted(jit_arrays.files)
@@ -228,13 +240,10 @@ def test_a_sweep_worker_runs_the_extension_alone_and_its_numbers_are_the_jits(bu
     what numba's JIT gives (``CARVING_AOT=0``: what a stale or absent extension falls
     back to; its parallel loops, which give the serial loops' bits,
     tests/test_core_python_paths.py)."""
-    results = {}
-    for mode, how, settings in (("aot", "serial", {}), ("jit", "parallel", {"CARVING_AOT": "0"})):
-        out = tmp_path / f"{mode}.npz"
-        proc = _python(SWEEP_DUMP, str(out), json.dumps(SWEEP_GRID), how, **settings)
-        assert proc.returncode == 0, proc.stderr
-        results[mode] = (json.loads(proc.stdout.strip().splitlines()[-1]), np.load(out))
-    (aot_info, aot_arrays), (jit_info, jit_arrays) = results["aot"], results["jit"]
+    grid = json.dumps(SWEEP_GRID)
+    (aot_info, aot_arrays), (jit_info, jit_arrays) = _aot_and_jit(
+        tmp_path, SWEEP_DUMP, ((grid, "serial"), (grid, "parallel"))
+    )
     assert aot_info == {"state": "used", "numba": False}
     assert jit_info == {"state": "off", "numba": True}
     assert sorted(aot_arrays.files) == sorted(jit_arrays.files)
@@ -247,6 +256,7 @@ def test_a_sweep_worker_runs_the_extension_alone_and_its_numbers_are_the_jits(bu
 
 RUN_CHECK = """
 import sys
+from typing import Any
 from carving.cli.main import main
 code = main(sys.argv[1:])
 print(code, 'numba' in sys.modules)
