@@ -43,9 +43,7 @@ from carving.model.setup import (
     MAX_TURNS,
     RunSetup,
     SolverOptions,
-    _check_limit_args,
-    _lower_speed_limit,
-    _upper_speed_limit,
+    speed_window,
 )
 from carving.model.simulate import simulate_run
 
@@ -140,13 +138,10 @@ class TurnMap:
         beta_start, u_factor = turn_link(
             math.radians(setup.turn_end_deg), setup.transition.steering
         )
-        # Both limits take the same arguments: checked once (the error either would raise).
-        start_deg = _check_limit_args(setup.parameters, setup.balance, math.degrees(beta_start))
-        hi = _upper_speed_limit(setup.parameters, setup.balance, start_deg)
-        if setup.root_policy is RootPolicy.PHYSICAL:
-            lo = _lower_speed_limit(setup.parameters, setup.balance, start_deg)
-        else:
-            lo = 0.0
+        lo, hi = speed_window(
+            setup.parameters, setup.balance, math.degrees(beta_start),
+            lower=setup.root_policy is RootPolicy.PHYSICAL,
+        )  # fmt: skip
         return cls(
             core_parameters=setup.core_parameters(True),
             beta_start=beta_start,

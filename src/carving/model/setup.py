@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -410,6 +411,31 @@ def _upper_speed_limit(parameters: ModelParameters, balance: BalanceLaw, beta_de
     bp = -balance.eta * math.cos(math.radians(beta_deg)) * parameters.tan_alpha + balance.offset
     m = min(bp, 0.0)
     return math.sqrt(max(math.sqrt(1.0 + m * m) - balance.load, 0.0) / balance.eta)
+
+
+class SpeedWindow(NamedTuple):
+    """The speeds [V_sc] at one traverse angle between which a turn can be carved.
+
+    Attributes
+    ----------
+    lower : float
+        :func:`lower_speed_limit` (0.0 when not asked for).
+    upper : float
+        :func:`upper_speed_limit`.
+    """
+
+    lower: float
+    upper: float
+
+
+def speed_window(
+    parameters: ModelParameters, balance: BalanceLaw, beta_deg: float, lower: bool = True
+) -> SpeedWindow:
+    """Both speed limits [V_sc] at β [deg] (the lower one only when ``lower``), their
+    common arguments checked once, with the error either limit would raise."""
+    beta = _check_limit_args(parameters, balance, beta_deg)
+    upper = _upper_speed_limit(parameters, balance, beta)
+    return SpeedWindow(_lower_speed_limit(parameters, balance, beta) if lower else 0.0, upper)
 
 
 def check_terrain(setup: RunSetup) -> None:
